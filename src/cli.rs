@@ -1,0 +1,61 @@
+//! Command-line surface of the `sh_cardio` binary: one subcommand per job. Each subcommand's
+//! arguments live in the module named for it; this file only lists them and dispatches.
+
+mod bench;
+mod export;
+mod histogram;
+mod mcap;
+mod model_args;
+mod node;
+mod replay;
+mod reproduce;
+mod simulate;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+
+/// Seidel-Herzel baroreflex model with stochastic sympathetic delays: batch experiments and a
+/// real-time ROS 2 node.
+#[derive(Debug, Parser)]
+#[command(name = "sh_cardio", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the model faster than real time and write per-beat (and optionally per-sample) CSV.
+    Simulate(simulate::SimulateArgs),
+    /// Bifurcation diagram: RR intervals against one swept parameter (all cores).
+    Sweep(sweep::SweepArgs),
+    /// RR-interval histograms with a log-scale probability axis, model and/or real data.
+    Histogram(histogram::HistogramArgs),
+    /// Regenerate every figure of the paper the model can produce, with a claims report.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Measure simulation speed (simulated seconds per CPU second) and sweep wall time.
+    Bench(bench::BenchArgs),
+    /// Run the real-time ROS 2 node (the main job).
+    Node(node::NodeArgs),
+    /// MCAP file tools: info, recover.
+    Mcap(mcap::McapArgs),
+    /// Republish a recording on its topics with its original timing.
+    Replay(replay::ReplayArgs),
+    /// Export a recording to one CSV file per topic.
+    Export(export::ExportArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Histogram(args) => histogram::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Node(args) => node::run(args),
+        Command::Mcap(args) => mcap::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Export(args) => export::run(args),
+    }
+}

@@ -1,0 +1,1 @@
+//! Shared model options (--config, --preset, --set) for subcommands that build a model.

@@ -1,0 +1,32 @@
+//! # sh_cardio — the Seidel-Herzel baroreflex model with stochastic sympathetic delays
+//!
+//! A real-time ROS 2 node and a set of batch experiments built on one pure simulation core.
+//! The model is the Seidel-Herzel (SH) model of the baroreceptor-cardiac reflex as restated by
+//! Dudkowska & Makowiec ("Influence of stochastic delays in Seidel-Herzel model of human
+//! cardiorespiratory system"), with their `ĉ_vNa = 1.0` modification and stochastic delays
+//! `θ + ξ`, `ξ ~ U[-ξ̂, ξ̂]`.
+//!
+//! ## Layout
+//! | module | owns |
+//! |---|---|
+//! | [`model`] | the pure simulation core: parameters and presets, equations, delay lines, RK4 stepping, beat events, the seeded delay-noise source. No ROS, no I/O, no async, no clocks. |
+//! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
+//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, histograms, the paper reproduction, the benchmark |
+//! | [`plot`] | PNG figures (plotters, bundled DejaVu Sans font) |
+//! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
+//! | [`ros`] | the ROS 2 adapter: participant on loopback, node, publishers, services, parameters, the real-time driver |
+//! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
+//! | [`replay`] | republishing a recording on its topics with its original timing |
+//!
+//! The core is driven the same way by every caller: build a [`model::Simulation`] from
+//! [`model::Params`], call [`model::Simulation::step`] and look at what it returns (a beat is a
+//! value, not a callback); change delays or noise between steps.
+
+pub mod batch;
+pub mod config;
+pub mod interfaces;
+pub mod model;
+pub mod plot;
+pub mod record;
+pub mod replay;
+pub mod ros;
