@@ -1,0 +1,157 @@
+//! The topics' message types, mirroring `msg/msg/*.msg` field by field (same order, same names,
+//! same types: `float64` = `f64`, `uint64` = `u64`, `string` = `String`). The units are in the
+//! names; the `.msg` comments say what each field means.
+
+use serde::{Deserialize, Serialize};
+
+use super::builtin::{Header, Time};
+use super::{Dependency, RosInterface, TypeName, PACKAGE};
+
+/// Types that a stamped message (one starting with a `std_msgs/Header`) depends on.
+const STAMPED_DEPENDENCIES: &[Dependency] = &[Dependency::of::<Header>(), Dependency::of::<Time>()];
+
+/// `sh_cardio_msgs/msg/BloodPressure` (topic `blood_pressure`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BloodPressure {
+    /// Stamp: the simulated instant on ROS time.
+    pub header: Header,
+    /// Arterial pressure p(t) [mmHg].
+    pub pressure_mmhg: f64,
+    /// dp/dt [mmHg/s].
+    pub dp_dt_mmhg_per_s: f64,
+    /// Windkessel time constant τ_v [s].
+    pub tau_v_s: f64,
+    /// True during systole.
+    pub in_systole: bool,
+    /// Simulated time since start or reset [s].
+    pub sim_time_s: f64,
+}
+
+/// `sh_cardio_msgs/msg/NeuralActivity` (topic `neural_activity`). Activities are dimensionless.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NeuralActivity {
+    /// Stamp: the simulated instant on ROS time.
+    pub header: Header,
+    /// ν_b, baroreceptor activity.
+    pub baroreceptor_activity: f64,
+    /// ν_s, sympathetic activity.
+    pub sympathetic_activity: f64,
+    /// ν_p, parasympathetic activity.
+    pub parasympathetic_activity: f64,
+    /// ν_s(t − θ_cNa(t)), reaching the heart.
+    pub sympathetic_activity_delayed_cardiac: f64,
+    /// ν_s(t − θ_vNa(t)), reaching the vessels.
+    pub sympathetic_activity_delayed_vascular: f64,
+    /// ν_p(t − θ_p), reaching the sinus node.
+    pub parasympathetic_activity_delayed: f64,
+    /// Cardiac noradrenaline c_cNa.
+    pub c_cna: f64,
+    /// Vascular noradrenaline c_vNa.
+    pub c_vna: f64,
+    /// Sinus-node phase φ, 0..1.
+    pub sinus_phase: f64,
+    /// Simulated time since start or reset [s].
+    pub sim_time_s: f64,
+}
+
+/// `sh_cardio_msgs/msg/Heartbeat` (topic `heartbeat`, one per beat).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Heartbeat {
+    /// Stamp: the beat onset t_i on ROS time.
+    pub header: Header,
+    /// Beat number since start or reset.
+    pub beat_index: u64,
+    /// Beat onset t_i, simulated time [s].
+    pub beat_time_s: f64,
+    /// RR interval that ended at this beat [s].
+    pub rr_interval_s: f64,
+    /// 60 / rr_interval_s [1/min].
+    pub heart_rate_bpm: f64,
+    /// Systolic peak d + S [mmHg].
+    pub systolic_mmhg: f64,
+    /// Diastolic pressure d [mmHg].
+    pub diastolic_mmhg: f64,
+    /// Contractility S [mmHg].
+    pub contractility_mmhg: f64,
+    /// Effective cardiac delay θ_cNa + ξ_cNa [s].
+    pub theta_cna_s: f64,
+    /// Effective vascular delay θ_vNa + ξ_vNa [s].
+    pub theta_vna_s: f64,
+    /// ξ_cNa in force [s].
+    pub xi_cna_s: f64,
+    /// ξ_vNa in force [s].
+    pub xi_vna_s: f64,
+}
+
+/// `sh_cardio_msgs/msg/SimulationStatus` (topic `status`, about 1 Hz).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimulationStatus {
+    /// Stamp: the simulated instant on ROS time.
+    pub header: Header,
+    /// Simulated time since start or reset [s].
+    pub sim_time_s: f64,
+    /// Wall time since the driver started [s].
+    pub wall_time_s: f64,
+    /// Requested simulated/wall time ratio.
+    pub time_scale: f64,
+    /// Achieved simulated/wall time ratio over the last status period.
+    pub real_time_factor: f64,
+    /// Integration steps since start or reset.
+    pub steps: u64,
+    /// Late timer ticks, caught up.
+    pub late_ticks: u64,
+    /// Beats since start or reset.
+    pub beats: u64,
+    /// Sensor-topic rate [Hz].
+    pub publish_rate_hz: f64,
+    /// Nominal θ_cNa [s].
+    pub theta_cna_s: f64,
+    /// Nominal θ_vNa [s].
+    pub theta_vna_s: f64,
+    /// Noise half-width ξ̂_cNa [s].
+    pub xi_cna_s: f64,
+    /// Noise half-width ξ̂_vNa [s].
+    pub xi_vna_s: f64,
+    /// `per-beat` or `per-step`.
+    pub noise_mode: String,
+    /// Respiration on or off.
+    pub respiration: bool,
+    /// Starting preset name.
+    pub preset: String,
+    /// Current noise seed.
+    pub seed: u64,
+    /// Recorder writing.
+    pub recording: bool,
+    /// File being recorded.
+    pub recording_path: String,
+    /// Messages recorded.
+    pub recorded_messages: u64,
+    /// Messages the recorder dropped.
+    pub recording_dropped_messages: u64,
+    /// Last recorder error.
+    pub recording_error: String,
+}
+
+macro_rules! message_interface {
+    ($rust:ty, $name:literal) => {
+        impl ros2_client::Message for $rust {}
+        impl RosInterface for $rust {
+            const TYPE: TypeName = TypeName::msg(PACKAGE, $name);
+            const DEPENDENCIES: &'static [Dependency] = STAMPED_DEPENDENCIES;
+            const DEFINITION: &'static str = include_str!(concat!("../../msg/msg/", $name, ".msg"));
+        }
+    };
+}
+
+message_interface!(BloodPressure, "BloodPressure");
+message_interface!(NeuralActivity, "NeuralActivity");
+message_interface!(Heartbeat, "Heartbeat");
+message_interface!(SimulationStatus, "SimulationStatus");
+
+/// Builds a header stamped at `nanos` nanoseconds of ROS time.
+pub fn header_at(nanos: i64) -> Header {
+    Header {
+        stamp: Time::from_nanos(nanos),
+        frame_id: String::new(),
+    }
+}
