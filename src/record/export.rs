@@ -1,0 +1,299 @@
+//! `sh_cardio export FILE --csv DIR`: one CSV file per topic with every decoded field.
+//!
+//! Payloads are decoded with the Rust mirrors of the message types (`crate::interfaces`),
+//! chosen by the channel's schema name; a message becomes columns by flattening its serde
+//! form (`header.stamp.sec`, `pressure_mmhg`, …). Topics whose type has no mirror are skipped
+//! and reported, not guessed at.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use serde_yaml::Value;
+
+use super::profile::{deserialize_cdr, PayloadError};
+use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent};
+
+/// Decodes one payload into its serde form.
+pub type DecodeFn = fn(&[u8]) -> Result<Value, PayloadError>;
+
+fn decode_as<T: serde::de::DeserializeOwned + serde::Serialize>(
+    payload: &[u8],
+) -> Result<Value, PayloadError> {
+    let value: T = deserialize_cdr(payload)?;
+    // serde_yaml's mapping keeps field order (serde_json's would sort the columns).
+    Ok(serde_yaml::to_value(&value).expect("message types serialize to a YAML value"))
+}
+
+/// Decoders by ROS type name (`pkg/msg/Type`).
+#[derive(Default, Clone)]
+pub struct Decoders {
+    by_type: BTreeMap<String, DecodeFn>,
+}
+
+impl Decoders {
+    /// No decoders.
+    pub fn empty() -> Self {
+        Self::default()
+    }
+
+    /// Registers `T` for `type_name`.
+    pub fn register<T: serde::de::DeserializeOwned + serde::Serialize>(
+        &mut self,
+        type_name: &str,
+    ) -> &mut Self {
+        self.by_type.insert(type_name.to_string(), decode_as::<T>);
+        self
+    }
+
+    /// The decoder for `type_name`.
+    pub fn get(&self, type_name: &str) -> Option<DecodeFn> {
+        self.by_type.get(type_name).copied()
+    }
+
+    /// Registered type names.
+    pub fn types(&self) -> impl Iterator<Item = &str> {
+        self.by_type.keys().map(String::as_str)
+    }
+}
+
+/// Flattens a serde value into `(column, cell)` pairs: nested fields join with `.`, array
+/// elements get their index.
+pub fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
+    let join = |key: &str| {
+        if prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{prefix}.{key}")
+        }
+    };
+    match value {
+        Value::Mapping(map) => {
+            for (key, v) in map {
+                let key = match key {
+                    Value::String(s) => s.clone(),
+                    other => serde_yaml::to_string(other)
+                        .unwrap_or_default()
+                        .trim()
+                        .to_string(),
+                };
+                flatten(&join(&key), v, out);
+            }
+        }
+        Value::Tagged(tagged) => flatten(prefix, &tagged.value, out),
+        Value::Sequence(items) => {
+            for (i, v) in items.iter().enumerate() {
+                flatten(&join(&i.to_string()), v, out);
+            }
+        }
+        Value::String(s) => out.push((prefix.to_string(), csv_quote(s))),
+        Value::Null => out.push((prefix.to_string(), String::new())),
+        Value::Bool(b) => out.push((prefix.to_string(), b.to_string())),
+        Value::Number(n) => out.push((prefix.to_string(), number_cell(n))),
+    }
+}
+
+/// A number as a CSV cell: integers as they are, floats with the shortest exact form.
+fn number_cell(n: &serde_yaml::Number) -> String {
+    if let Some(i) = n.as_i64() {
+        i.to_string()
+    } else if let Some(u) = n.as_u64() {
+        u.to_string()
+    } else {
+        let f = n.as_f64().unwrap_or(f64::NAN);
+        format!("{f:?}")
+    }
+}
+
+fn csv_quote(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The CSV file name of a topic: `/ns/blood_pressure` → `ns_blood_pressure.csv`.
+pub fn csv_name(topic: &str) -> String {
+    format!("{}.csv", topic.trim_start_matches('/').replace('/', "_"))
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExportReport {
+    /// Topic → (file, rows).
+    pub files: BTreeMap<String, (PathBuf, u64)>,
+    /// Topic → type name, for topics skipped because no decoder knows the type.
+    pub skipped: BTreeMap<String, String>,
+    /// Messages whose payload did not decode (first error per topic).
+    pub decode_errors: BTreeMap<String, (u64, String)>,
+}
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("cannot create {path}: {source}")]
+    Create {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("reading {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: ScanError<std::io::Error>,
+    },
+}
+
+struct Sheet {
+    out: BufWriter<File>,
+    columns: Vec<String>,
+    rows: u64,
+}
+
+/// Writes `dir/<topic>.csv` for every topic of `input` (or of `topics`, if not empty) whose
+/// type `decoders` knows. Columns: `log_time_ns`, `publish_time_ns`, then the message fields
+/// in `.msg` order. Every row of a file has the columns of its first message.
+pub fn export_csv(
+    input: &Path,
+    dir: &Path,
+    topics: &[String],
+    decoders: &Decoders,
+) -> Result<ExportReport, ExportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExportError::Create {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let file = File::open(input).map_err(|source| ExportError::Read {
+        path: input.to_path_buf(),
+        source: ScanError::Io(source),
+    })?;
+    let mut report = ExportReport::default();
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    // channel id → (topic, decoder)
+    let mut channels: BTreeMap<u16, (String, Option<DecodeFn>)> = BTreeMap::new();
+    let mut sheets: BTreeMap<u16, Sheet> = BTreeMap::new();
+    let mut cells = Vec::new();
+    let wanted =
+        |topic: &str| topics.is_empty() || topics.iter().any(|t| super::topic_matches(topic, t));
+    let result = scan(BufReader::new(file), BadCrcPolicy::Keep, |event| {
+        match event {
+            ScanEvent::Schema { id, name, .. } => {
+                schemas.insert(id, name.to_string());
+            }
+            ScanEvent::Channel(c) => {
+                let type_name = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                let decoder = if wanted(&c.topic) {
+                    let d = decoders.get(&type_name);
+                    if d.is_none() {
+                        report.skipped.insert(c.topic.clone(), type_name);
+                    }
+                    d
+                } else {
+                    None
+                };
+                channels.insert(c.id, (c.topic, decoder));
+            }
+            ScanEvent::Message { header, data } => {
+                let Some((topic, Some(decode))) = channels.get(&header.channel_id) else {
+                    return Ok(());
+                };
+                let value = match decode(data) {
+                    Ok(v) => v,
+                    Err(err) => {
+                        let entry = report
+                            .decode_errors
+                            .entry(topic.clone())
+                            .or_insert((0, err.to_string()));
+                        entry.0 += 1;
+                        return Ok(());
+                    }
+                };
+                cells.clear();
+                flatten("", &value, &mut cells);
+                let sheet = match sheets.entry(header.channel_id) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        let path = dir.join(csv_name(topic));
+                        let file = File::create(&path)?;
+                        let mut out = BufWriter::new(file);
+                        let columns: Vec<String> = cells.iter().map(|(k, _)| k.clone()).collect();
+                        write!(out, "log_time_ns,publish_time_ns")?;
+                        for c in &columns {
+                            write!(out, ",{c}")?;
+                        }
+                        writeln!(out)?;
+                        report.files.insert(topic.clone(), (path, 0));
+                        e.insert(Sheet {
+                            out,
+                            columns,
+                            rows: 0,
+                        })
+                    }
+                };
+                write!(sheet.out, "{},{}", header.log_time, header.publish_time)?;
+                let by_name: BTreeMap<&str, &str> = cells
+                    .iter()
+                    .map(|(k, v)| (k.as_str(), v.as_str()))
+                    .collect();
+                for c in &sheet.columns {
+                    write!(
+                        sheet.out,
+                        ",{}",
+                        by_name.get(c.as_str()).copied().unwrap_or("")
+                    )?;
+                }
+                writeln!(sheet.out)?;
+                sheet.rows += 1;
+            }
+            _ => {}
+        }
+        Ok::<(), std::io::Error>(())
+    });
+    result.map_err(|source| ExportError::Read {
+        path: input.to_path_buf(),
+        source,
+    })?;
+    for (id, mut sheet) in sheets {
+        sheet.out.flush().map_err(|source| ExportError::Create {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        if let Some((topic, _)) = channels.get(&id) {
+            if let Some(entry) = report.files.get_mut(topic) {
+                entry.1 = sheet.rows;
+            }
+        }
+    }
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nested_fields_flatten_to_dotted_columns_in_field_order() {
+        let value: Value = serde_yaml::from_str(
+            "header: {stamp: {sec: 1, nanosec: 2}, frame_id: 'a,b'}\nv: [1.5, 2.0]",
+        )
+        .unwrap();
+        let mut out = Vec::new();
+        flatten("", &value, &mut out);
+        let keys: Vec<_> = out.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "header.stamp.sec",
+                "header.stamp.nanosec",
+                "header.frame_id",
+                "v.0",
+                "v.1"
+            ]
+        );
+        assert_eq!(out[2].1, "\"a,b\"");
+        assert_eq!(csv_name("/ns/blood_pressure"), "ns_blood_pressure.csv");
+    }
+}
