@@ -52,6 +52,20 @@ impl Decoders {
         self.by_type.get(type_name).copied()
     }
 
+    /// Decoders for every type this project publishes (`crate::interfaces`), by ROS name.
+    pub fn project() -> Self {
+        use crate::interfaces::{
+            BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
+        };
+        let mut d = Self::empty();
+        d.register::<BloodPressure>(&BloodPressure::TYPE.ros_name())
+            .register::<NeuralActivity>(&NeuralActivity::TYPE.ros_name())
+            .register::<Heartbeat>(&Heartbeat::TYPE.ros_name())
+            .register::<SimulationStatus>(&SimulationStatus::TYPE.ros_name())
+            .register::<Clock>(&Clock::TYPE.ros_name());
+        d
+    }
+
     /// Registered type names.
     pub fn types(&self) -> impl Iterator<Item = &str> {
         self.by_type.keys().map(String::as_str)

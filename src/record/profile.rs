@@ -59,10 +59,16 @@ pub fn frame_cdr_le(body: &[u8]) -> Vec<u8> {
 
 /// Serializes `message` as a ROS 2 payload: encapsulation header `CDR_LE`, then the
 /// little-endian CDR body (alignment counted from the end of the header, as RTPS does).
-pub fn serialize_cdr<T: serde::Serialize>(message: &T) -> Result<Vec<u8>, cdr_encoding::Error> {
+pub fn serialize_cdr<T: serde::Serialize>(
+    message: &T,
+) -> Result<Vec<u8>, rustdds::serialization::Error> {
     let mut out = Vec::with_capacity(128);
     out.extend_from_slice(&CDR_LE_HEADER);
-    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut out, message)?;
+    rustdds::serialization::to_writer_with_rep_id(
+        &mut out,
+        message,
+        rustdds::RepresentationIdentifier::CDR_LE,
+    )?;
     Ok(out)
 }
 
@@ -77,7 +83,7 @@ pub enum PayloadError {
     Encapsulation { got: u16 },
     /// The CDR body does not match the type.
     #[error("CDR body does not decode as the expected type: {0}")]
-    Cdr(#[from] cdr_encoding::Error),
+    Cdr(#[from] rustdds::serialization::Error),
 }
 
 /// Decodes a ROS 2 payload (encapsulation header + CDR body) into `T`.
@@ -87,12 +93,12 @@ pub fn deserialize_cdr<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Result
     }
     let kind = u16::from_be_bytes([payload[0], payload[1]]);
     let body = &payload[4..];
-    let value = match kind {
-        0x0001 => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body)?.0,
-        0x0000 => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(body)?.0,
+    let encoding = match kind {
+        0x0001 => rustdds::RepresentationIdentifier::CDR_LE,
+        0x0000 => rustdds::RepresentationIdentifier::CDR_BE,
         got => return Err(PayloadError::Encapsulation { got }),
     };
-    Ok(value)
+    Ok(rustdds::serialization::deserialize_from_cdr_with_rep_id::<T>(body, encoding)?.0)
 }
 
 /// Reliability of a publisher, as rosbag2 records it.
