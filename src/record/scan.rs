@@ -113,14 +113,16 @@ where
     // Offset of the next record's start: the 8 magic bytes, then opcode + length + body each.
     let mut offset: u64 = mcap::MAGIC.len() as u64;
     let mut any_record = false;
+    let mut bytes_in: u64 = 0;
     while let Some(event) = reader.next_event() {
         let event = match event {
             Ok(event) => event,
             Err(err) => {
-                if !any_record {
-                    if let McapError::BadMagic = err {
-                        return Err(ScanError::NotMcap);
-                    }
+                // Garbage, or too short to hold even the magic: not an MCAP file at all.
+                if !any_record
+                    && (matches!(err, McapError::BadMagic) || bytes_in < mcap::MAGIC.len() as u64)
+                {
+                    return Err(ScanError::NotMcap);
                 }
                 report.stopped = Some((offset, describe_stop(&err)));
                 break;
@@ -130,6 +132,7 @@ where
             LinearReadEvent::ReadRequest(need) => {
                 let buf = reader.insert(need.clamp(1, MAX_READ));
                 let n = read_some(&mut input, buf)?;
+                bytes_in += n as u64;
                 reader.notify_read(n);
             }
             LinearReadEvent::Record { opcode, data } => {
@@ -155,6 +158,10 @@ where
                 deliver(record, &mut report, &mut visit)?;
             }
         }
+    }
+    if !any_record && report.stopped.is_none() {
+        // Ended cleanly without a single record: an empty input.
+        return Err(ScanError::NotMcap);
     }
     Ok(report)
 }
