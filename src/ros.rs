@@ -1,6 +1,36 @@
-//! The ROS 2 adapter (being written).
+//! The ROS 2 adapter: the real-time node on ros2-client + RustDDS + tokio.
+//!
+//! The node owns one [`crate::model::Simulation`] in a single simulation task, paced by a
+//! tokio timer so that simulated time follows wall time × `time_scale` without drift; beats are
+//! published as they happen, sensor samples once per tick. Services and parameter changes
+//! become commands on a channel into that task, applied between integration steps after a
+//! check that has no side effects. DDS traffic stays on loopback unless the user opts in.
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`node_config`] | the `node:` config section ([`NodeConfig`]) and its validation |
+//! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
+//! | [`qos`] | each topic's QoS and why |
+//! | [`pacer`] | the drift-free wall-time → step-count mapping |
+//! | [`commands`] | service requests and parameter changes: checks and application to the model |
+//! | [`convert`] | model samples and beats → wire messages |
+//! | [`sink`] | the [`MessageSink`] hook for the recorder (every published message, typed) |
+//! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
+//! | [`runner`] | ROS entities, service tasks and the simulation task: [`run_node`] |
 
-/// The `node:` section of the configuration file.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct NodeConfig {}
+pub mod commands;
+pub mod convert;
+pub mod network;
+pub mod node_config;
+pub mod pacer;
+pub mod qos;
+pub mod runner;
+pub mod sink;
+pub mod stats;
+
+pub use node_config::{
+    ClockMode, NetworkRange, NodeConfig, NodeConfigError, SensorReliability, ServiceMappingName,
+};
+pub use runner::{run_node, NodeError, NodeSetup};
+pub use sink::{MemorySink, MessageSink, Outgoing, PublishedMessage, RecordingStatus, TopicInfo};
+pub use stats::RunReport;

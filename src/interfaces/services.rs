@@ -91,9 +91,9 @@ pub struct StopRecordingResponse {
 /// A service type of `sh_cardio_msgs`: its name, `.srv` text and Rust request/response types.
 pub trait RosService {
     /// Rust mirror of the request half.
-    type Request: ros2_client::Message + Default + Clone + Send + 'static;
+    type Request: ros2_client::Message + Default + Clone + Send + Sync + 'static;
     /// Rust mirror of the response half.
-    type Response: ros2_client::Message + Default + Clone + Send + 'static;
+    type Response: ros2_client::Message + Default + Clone + Send + Sync + 'static;
     /// The service type name without suffix, e.g. `SetDelays`.
     const NAME: &'static str;
     /// The `.srv` text.

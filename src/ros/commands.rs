@@ -1,0 +1,438 @@
+//! Model commands from services and parameters: checked without side effects first (the
+//! model's `Params::check_*`), applied between integration steps only when valid. A refused
+//! request leaves the running simulation exactly as it was and says which field, which value
+//! and what range.
+
+use std::str::FromStr;
+
+use ros2_client::ParameterValue;
+
+use crate::interfaces::{CommandResponse, ResetRequest, SetDelaysRequest, SetNoiseRequest};
+use crate::model::{NoiseMode, ParamError, Params, Preset, Simulation};
+
+use super::node_config::{check_range, MAX_PUBLISH_RATE_HZ, MAX_TIME_SCALE, MIN_PUBLISH_RATE_HZ};
+
+fn refused(error: impl std::fmt::Display) -> CommandResponse {
+    CommandResponse {
+        success: false,
+        message: format!("refused: {error}"),
+    }
+}
+
+/// `set_delays`: new nominal θ_cNa, θ_vNa.
+pub fn set_delays(sim: &mut Simulation, request: &SetDelaysRequest) -> CommandResponse {
+    if let Err(e) = sim
+        .params()
+        .check_delays(request.theta_cna_s, request.theta_vna_s)
+    {
+        return refused(e);
+    }
+    match sim.set_delays(request.theta_cna_s, request.theta_vna_s) {
+        Ok(()) => CommandResponse {
+            success: true,
+            message: format!(
+                "theta_cna_s = {} s, theta_vna_s = {} s from t = {:.3} s",
+                request.theta_cna_s,
+                request.theta_vna_s,
+                sim.time_s()
+            ),
+        },
+        Err(e) => refused(e),
+    }
+}
+
+/// Parses a noise mode; the empty string keeps `current`.
+pub fn parse_noise_mode(text: &str, current: NoiseMode) -> Result<NoiseMode, ParamError> {
+    if text.is_empty() {
+        Ok(current)
+    } else {
+        NoiseMode::from_str(text)
+    }
+}
+
+/// `set_noise`: new ξ̂ half-widths, mode, optional reseed.
+pub fn set_noise(sim: &mut Simulation, request: &SetNoiseRequest) -> CommandResponse {
+    let mode = match parse_noise_mode(&request.noise_mode, sim.params().noise_mode) {
+        Ok(mode) => mode,
+        Err(e) => return refused(format!("noise_mode: {e}")),
+    };
+    if let Err(e) = sim.params().check_noise(request.xi_cna_s, request.xi_vna_s) {
+        return refused(e);
+    }
+    let reseed = request.reseed.then_some(request.seed);
+    match sim.set_noise(request.xi_cna_s, request.xi_vna_s, mode, reseed) {
+        Ok(()) => CommandResponse {
+            success: true,
+            message: format!(
+                "xi_cna_s = {} s, xi_vna_s = {} s, noise_mode = {mode}{} from t = {:.3} s",
+                request.xi_cna_s,
+                request.xi_vna_s,
+                match reseed {
+                    Some(seed) => format!(", reseeded with {seed}"),
+                    None => String::new(),
+                },
+                sim.time_s()
+            ),
+        },
+        Err(e) => refused(e),
+    }
+}
+
+/// `reset`: back to t = 0 with the current parameters.
+pub fn reset(sim: &mut Simulation, request: &ResetRequest) -> CommandResponse {
+    let reseed = request.reseed.then_some(request.seed);
+    sim.reset(reseed);
+    CommandResponse {
+        success: true,
+        message: format!("reset to t = 0 with seed {}", sim.seed()),
+    }
+}
+
+/// Names of the node's declared ROS 2 parameters.
+pub mod names {
+    /// θ_cNa [s] (Double).
+    pub const THETA_CNA_S: &str = "theta_cna_s";
+    /// θ_vNa [s] (Double).
+    pub const THETA_VNA_S: &str = "theta_vna_s";
+    /// ξ̂_cNa [s] (Double).
+    pub const XI_CNA_S: &str = "xi_cna_s";
+    /// ξ̂_vNa [s] (Double).
+    pub const XI_VNA_S: &str = "xi_vna_s";
+    /// `per-beat` / `per-step` (String).
+    pub const NOISE_MODE: &str = "noise_mode";
+    /// Respiration on/off (Bool).
+    pub const RESPIRATION: &str = "respiration";
+    /// Simulated/wall time ratio (Double).
+    pub const TIME_SCALE: &str = "time_scale";
+    /// Sensor-topic rate [Hz] (Double).
+    pub const PUBLISH_RATE_HZ: &str = "publish_rate_hz";
+    /// Parameter preset (String); setting it restarts the model from that preset.
+    pub const PRESET: &str = "preset";
+}
+
+/// What the parameter validator compares a new value with: the running values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterSnapshot {
+    /// Model parameters in force.
+    pub params: Params,
+    /// Current time scale.
+    pub time_scale: f64,
+    /// Current sensor rate, Hz.
+    pub publish_rate_hz: f64,
+    /// Current preset name.
+    pub preset: String,
+}
+
+impl ParameterSnapshot {
+    /// The parameters to declare, with their current values.
+    pub fn declarations(&self) -> Vec<(&'static str, ParameterValue)> {
+        let p = &self.params;
+        vec![
+            (names::THETA_CNA_S, ParameterValue::Double(p.theta_cna_s)),
+            (names::THETA_VNA_S, ParameterValue::Double(p.theta_vna_s)),
+            (names::XI_CNA_S, ParameterValue::Double(p.xi_cna_s)),
+            (names::XI_VNA_S, ParameterValue::Double(p.xi_vna_s)),
+            (
+                names::NOISE_MODE,
+                ParameterValue::String(p.noise_mode.to_string()),
+            ),
+            (names::RESPIRATION, ParameterValue::Boolean(p.respiration)),
+            (names::TIME_SCALE, ParameterValue::Double(self.time_scale)),
+            (
+                names::PUBLISH_RATE_HZ,
+                ParameterValue::Double(self.publish_rate_hz),
+            ),
+            (names::PRESET, ParameterValue::String(self.preset.clone())),
+        ]
+    }
+}
+
+fn expect_double(name: &str, value: &ParameterValue) -> Result<f64, String> {
+    match value {
+        ParameterValue::Double(v) => Ok(*v),
+        other => Err(format!(
+            "{name} must be a double (write 3.0, not 3), got {other:?}"
+        )),
+    }
+}
+
+/// A parameter change, checked and typed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParameterChange {
+    /// New θ_cNa, θ_vNa (the other one unchanged).
+    Delays(f64, f64),
+    /// New ξ̂ and mode.
+    Noise(f64, f64, NoiseMode),
+    /// Respiration on/off.
+    Respiration(bool),
+    /// New time scale.
+    TimeScale(f64),
+    /// New sensor rate, Hz.
+    PublishRate(f64),
+    /// Restart from a preset.
+    Preset(Preset),
+}
+
+/// Checks `name = value` against the running values, without side effects, and says what it
+/// would change. The error text names parameter, value and allowed range.
+pub fn check_parameter(
+    snapshot: &ParameterSnapshot,
+    name: &str,
+    value: &ParameterValue,
+) -> Result<ParameterChange, String> {
+    let p = &snapshot.params;
+    match name {
+        names::THETA_CNA_S | names::THETA_VNA_S => {
+            let v = expect_double(name, value)?;
+            let (c, vna) = if name == names::THETA_CNA_S {
+                (v, p.theta_vna_s)
+            } else {
+                (p.theta_cna_s, v)
+            };
+            p.check_delays(c, vna).map_err(|e| e.to_string())?;
+            Ok(ParameterChange::Delays(c, vna))
+        }
+        names::XI_CNA_S | names::XI_VNA_S => {
+            let v = expect_double(name, value)?;
+            let (c, vna) = if name == names::XI_CNA_S {
+                (v, p.xi_vna_s)
+            } else {
+                (p.xi_cna_s, v)
+            };
+            p.check_noise(c, vna).map_err(|e| e.to_string())?;
+            Ok(ParameterChange::Noise(c, vna, p.noise_mode))
+        }
+        names::NOISE_MODE => match value {
+            ParameterValue::String(text) => NoiseMode::from_str(text)
+                .map(|mode| ParameterChange::Noise(p.xi_cna_s, p.xi_vna_s, mode))
+                .map_err(|e| format!("noise_mode: {e}")),
+            other => Err(format!("noise_mode must be a string, got {other:?}")),
+        },
+        names::RESPIRATION => match value {
+            ParameterValue::Boolean(on) => Ok(ParameterChange::Respiration(*on)),
+            other => Err(format!("respiration must be a bool, got {other:?}")),
+        },
+        names::TIME_SCALE => {
+            let v = expect_double(name, value)?;
+            check_range("time_scale", v, 0.0, MAX_TIME_SCALE).map_err(|e| e.to_string())?;
+            Ok(ParameterChange::TimeScale(v))
+        }
+        names::PUBLISH_RATE_HZ => {
+            let v = expect_double(name, value)?;
+            check_range(
+                "publish_rate_hz",
+                v,
+                MIN_PUBLISH_RATE_HZ,
+                MAX_PUBLISH_RATE_HZ,
+            )
+            .map_err(|e| e.to_string())?;
+            Ok(ParameterChange::PublishRate(v))
+        }
+        names::PRESET => match value {
+            ParameterValue::String(text) => Preset::from_str(text)
+                .map(ParameterChange::Preset)
+                .map_err(|e| e.to_string()),
+            other => Err(format!("preset must be a string, got {other:?}")),
+        },
+        other => Err(format!("unknown parameter `{other}`")),
+    }
+}
+
+/// The model parameters of `preset` with the running node's delays, noise, respiration and
+/// step carried over (a preset names the physiology, not the experiment).
+pub fn preset_params(preset: Preset, running: &Params) -> Params {
+    Params {
+        theta_cna_s: running.theta_cna_s,
+        theta_vna_s: running.theta_vna_s,
+        xi_cna_s: running.xi_cna_s,
+        xi_vna_s: running.xi_vna_s,
+        noise_mode: running.noise_mode,
+        respiration: running.respiration,
+        step_s: running.step_s,
+        ..Params::preset(preset)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sim() -> Simulation {
+        Simulation::new(Params::preset(Preset::Printed), 1).unwrap()
+    }
+
+    fn advance(sim: &mut Simulation, steps: usize) {
+        for _ in 0..steps {
+            sim.step().unwrap();
+        }
+    }
+
+    #[test]
+    fn valid_delays_are_applied() {
+        let mut sim = sim();
+        let response = set_delays(
+            &mut sim,
+            &SetDelaysRequest {
+                theta_cna_s: 3.0,
+                theta_vna_s: 1.5,
+            },
+        );
+        assert!(response.success, "{}", response.message);
+        assert_eq!(sim.params().theta_cna_s, 3.0);
+        assert_eq!(sim.params().theta_vna_s, 1.5);
+    }
+
+    #[test]
+    fn a_negative_delay_is_refused_naming_field_value_and_range_and_changes_nothing() {
+        let mut sim = sim();
+        advance(&mut sim, 100);
+        let before = sim.clone();
+        let response = set_delays(
+            &mut sim,
+            &SetDelaysRequest {
+                theta_cna_s: -1.0,
+                theta_vna_s: 1.65,
+            },
+        );
+        assert!(!response.success);
+        assert!(
+            response.message.contains("theta_cna_s"),
+            "{}",
+            response.message
+        );
+        assert!(response.message.contains("-1"), "{}", response.message);
+        assert!(
+            response.message.contains("0 ..= 30"),
+            "{}",
+            response.message
+        );
+        assert_eq!(sim.params(), before.params());
+        assert_eq!(sim.sample(), before.sample());
+    }
+
+    #[test]
+    fn non_finite_delays_and_noise_above_the_delay_are_refused() {
+        let mut sim = sim();
+        for theta in [f64::NAN, f64::INFINITY] {
+            let r = set_delays(
+                &mut sim,
+                &SetDelaysRequest {
+                    theta_cna_s: theta,
+                    theta_vna_s: 1.65,
+                },
+            );
+            assert!(!r.success);
+        }
+        let before = sim.params().clone();
+        let r = set_noise(
+            &mut sim,
+            &SetNoiseRequest {
+                xi_cna_s: 2.0,
+                xi_vna_s: 0.0,
+                noise_mode: String::new(),
+                reseed: false,
+                seed: 0,
+            },
+        );
+        assert!(!r.success);
+        assert!(r.message.contains("xi_cna_s"), "{}", r.message);
+        assert_eq!(sim.params(), &before);
+    }
+
+    #[test]
+    fn an_unknown_noise_mode_is_refused() {
+        let mut sim = sim();
+        let r = set_noise(
+            &mut sim,
+            &SetNoiseRequest {
+                xi_cna_s: 0.5,
+                xi_vna_s: 0.5,
+                noise_mode: "sometimes".into(),
+                reseed: false,
+                seed: 0,
+            },
+        );
+        assert!(!r.success);
+        assert!(r.message.contains("noise_mode"), "{}", r.message);
+        assert!(r.message.contains("sometimes"), "{}", r.message);
+        assert_eq!(sim.params().xi_cna_s, 0.0);
+    }
+
+    #[test]
+    fn noise_with_reseed_is_applied() {
+        let mut sim = sim();
+        let r = set_noise(
+            &mut sim,
+            &SetNoiseRequest {
+                xi_cna_s: 0.5,
+                xi_vna_s: 0.25,
+                noise_mode: "per-step".into(),
+                reseed: true,
+                seed: 99,
+            },
+        );
+        assert!(r.success, "{}", r.message);
+        assert_eq!(sim.params().noise_mode, NoiseMode::PerStep);
+        assert_eq!(sim.seed(), 99);
+    }
+
+    #[test]
+    fn reset_returns_to_time_zero() {
+        let mut sim = sim();
+        advance(&mut sim, 500);
+        let r = reset(&mut sim, &ResetRequest::default());
+        assert!(r.success);
+        assert_eq!(sim.steps(), 0);
+    }
+
+    fn snapshot() -> ParameterSnapshot {
+        ParameterSnapshot {
+            params: Params::preset(Preset::Printed),
+            time_scale: 1.0,
+            publish_rate_hz: 100.0,
+            preset: "printed".into(),
+        }
+    }
+
+    #[test]
+    fn parameters_are_checked_against_the_running_values() {
+        let s = snapshot();
+        assert_eq!(
+            check_parameter(&s, names::THETA_CNA_S, &ParameterValue::Double(3.0)),
+            Ok(ParameterChange::Delays(3.0, s.params.theta_vna_s))
+        );
+        let err = check_parameter(&s, names::PUBLISH_RATE_HZ, &ParameterValue::Double(5000.0))
+            .unwrap_err();
+        assert!(err.contains("publish_rate_hz = 5000"), "{err}");
+        assert!(err.contains("1 ..= 1000"), "{err}");
+        assert!(check_parameter(&s, names::THETA_CNA_S, &ParameterValue::Integer(3)).is_err());
+        assert!(check_parameter(&s, names::XI_CNA_S, &ParameterValue::Double(5.0)).is_err());
+        assert!(check_parameter(&s, names::PRESET, &ParameterValue::String("x".into())).is_err());
+        assert_eq!(
+            check_parameter(
+                &s,
+                names::PRESET,
+                &ParameterValue::String("figure-fit".into())
+            ),
+            Ok(ParameterChange::Preset(Preset::FigureFit))
+        );
+        assert!(check_parameter(&s, names::TIME_SCALE, &ParameterValue::Double(-1.0)).is_err());
+    }
+
+    #[test]
+    fn every_declared_parameter_passes_its_own_check() {
+        let s = snapshot();
+        for (name, value) in s.declarations() {
+            assert!(check_parameter(&s, name, &value).is_ok(), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_preset_keeps_the_experiment_settings() {
+        let mut running = Params::preset(Preset::Printed);
+        running.theta_cna_s = 3.0;
+        let p = preset_params(Preset::FigureFit, &running);
+        assert_eq!(p.theta_cna_s, 3.0);
+        assert_eq!(p.k_vna, Params::preset(Preset::FigureFit).k_vna);
+    }
+}

@@ -1,0 +1,284 @@
+//! The `node:` section of the configuration file: how the node appears on the ROS graph, how
+//! fast it publishes and runs, and where its DDS traffic may go.
+
+use serde::{Deserialize, Serialize};
+
+/// Highest sensor-topic rate accepted, Hz (the upper bound).
+pub const MAX_PUBLISH_RATE_HZ: f64 = 1000.0;
+/// Lowest sensor-topic rate accepted, Hz.
+pub const MIN_PUBLISH_RATE_HZ: f64 = 1.0;
+/// Largest accepted ratio of simulated to wall time. One core does ≈ 5,000 simulated seconds per
+/// CPU second, so 1000 leaves headroom for publishing.
+pub const MAX_TIME_SCALE: f64 = 1000.0;
+
+/// The `node:` section. Every field has a default, so an empty section is valid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NodeConfig {
+    /// ROS node name (`ros2 node list` shows `<namespace>/<name>`).
+    pub name: String,
+    /// ROS namespace, `/` for none. Topics and services are relative names, so they move with it.
+    pub namespace: String,
+    /// Rate of `blood_pressure` and `neural_activity` in wall-clock Hz (1 ..= 1000). Each sample
+    /// is the model state at that instant; with `time_scale` > 1 the samples are sparser in
+    /// simulated time, while `heartbeat` still carries every beat.
+    pub publish_rate_hz: f64,
+    /// Rate of `status` in wall-clock Hz.
+    pub status_rate_hz: f64,
+    /// Simulated seconds per wall second: 1 = real time, > 1 accelerated, 0 = paused.
+    pub time_scale: f64,
+    /// Request/reply wire format of the node's own services, matching the peer's RMW.
+    pub service_mapping: ServiceMappingName,
+    /// Reliability of the sensor streams (`blood_pressure`, `neural_activity`).
+    pub sensor_reliability: SensorReliability,
+    /// Keep-last depth of `heartbeat`: a subscriber that falls this many beats behind loses beats.
+    pub heartbeat_depth: usize,
+    /// Where discovery and data may go unless the environment says otherwise
+    /// (`ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`).
+    pub network: NetworkRange,
+    /// DDS domain; when absent, `ROS_DOMAIN_ID` or 0.
+    pub domain_id: Option<u16>,
+    /// Publish `/clock` (rosgraph_msgs/Clock): `auto` = when `time_scale` ≠ 1.
+    pub clock: ClockMode,
+    /// Also log to `/rosout` (stderr always).
+    pub rosout: bool,
+}
+
+impl Default for NodeConfig {
+    fn default() -> Self {
+        NodeConfig {
+            name: "sh_cardio".into(),
+            namespace: "/".into(),
+            publish_rate_hz: 100.0,
+            status_rate_hz: 1.0,
+            time_scale: 1.0,
+            service_mapping: ServiceMappingName::Fastdds,
+            sensor_reliability: SensorReliability::Reliable,
+            heartbeat_depth: 1000,
+            network: NetworkRange::Localhost,
+            domain_id: None,
+            clock: ClockMode::Auto,
+            rosout: true,
+        }
+    }
+}
+
+/// Which RMW's service wire format the node's services speak.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ServiceMappingName {
+    /// Fast DDS (ROS 2's default RMW): ros2-client's `ServiceMapping::Enhanced`.
+    #[default]
+    Fastdds,
+    /// rmw_cyclonedds: `ServiceMapping::Cyclone`.
+    Cyclonedds,
+}
+
+impl ServiceMappingName {
+    /// The ros2-client mapping.
+    pub fn mapping(self) -> ros2_client::ServiceMapping {
+        match self {
+            ServiceMappingName::Fastdds => ros2_client::ServiceMapping::Enhanced,
+            ServiceMappingName::Cyclonedds => ros2_client::ServiceMapping::Cyclone,
+        }
+    }
+}
+
+impl std::str::FromStr for ServiceMappingName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fastdds" => Ok(ServiceMappingName::Fastdds),
+            "cyclonedds" => Ok(ServiceMappingName::Cyclonedds),
+            other => Err(format!(
+                "unknown service mapping `{other}`: expected fastdds or cyclonedds"
+            )),
+        }
+    }
+}
+
+/// Reliability of the sensor streams.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SensorReliability {
+    /// Reliable (what `ros2 topic echo` and rclpy's default subscriber use, so they match).
+    #[default]
+    Reliable,
+    /// Best effort, like ROS 2's sensor-data profile (only best-effort subscribers' fit).
+    BestEffort,
+}
+
+/// Discovery range when the environment does not decide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum NetworkRange {
+    /// Loopback only: simulated patient data stays on this machine.
+    #[default]
+    Localhost,
+    /// Every interface (multicast discovery on the LAN).
+    Subnet,
+}
+
+/// When to publish `/clock`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockMode {
+    /// When `time_scale` ≠ 1.
+    #[default]
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// A `node:` value outside its allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NodeConfigError {
+    /// A number outside its range (or not finite).
+    #[error("node.{name} = {value} is out of range: allowed {min} ..= {max}")]
+    OutOfRange {
+        /// Field name.
+        name: &'static str,
+        /// Rejected value.
+        value: f64,
+        /// Lowest allowed.
+        min: f64,
+        /// Highest allowed.
+        max: f64,
+    },
+    /// A name ROS 2 would not accept.
+    #[error("node.{field} = `{value}` is not a valid ROS 2 name: {reason}")]
+    BadName {
+        /// `name` or `namespace`.
+        field: &'static str,
+        /// Rejected value.
+        value: String,
+        /// What ros2-client said.
+        reason: String,
+    },
+}
+
+/// Checks one number against an inclusive range (NaN fails).
+pub fn check_range(
+    name: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), NodeConfigError> {
+    if value.is_finite() && (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(NodeConfigError::OutOfRange {
+            name,
+            value,
+            min,
+            max,
+        })
+    }
+}
+
+impl NodeConfig {
+    /// Checks every value without side effects.
+    pub fn validate(&self) -> Result<(), NodeConfigError> {
+        check_range(
+            "publish_rate_hz",
+            self.publish_rate_hz,
+            MIN_PUBLISH_RATE_HZ,
+            MAX_PUBLISH_RATE_HZ,
+        )?;
+        check_range("status_rate_hz", self.status_rate_hz, 0.1, 100.0)?;
+        check_range("time_scale", self.time_scale, 0.0, MAX_TIME_SCALE)?;
+        check_range(
+            "heartbeat_depth",
+            self.heartbeat_depth as f64,
+            1.0,
+            100_000.0,
+        )?;
+        if let Some(domain) = self.domain_id {
+            check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
+        }
+        self.node_name().map(|_| ())
+    }
+
+    /// The ros2-client node name.
+    pub fn node_name(&self) -> Result<ros2_client::NodeName, NodeConfigError> {
+        let namespace = if self.namespace.starts_with('/') {
+            self.namespace.clone()
+        } else {
+            format!("/{}", self.namespace)
+        };
+        ros2_client::NodeName::new(&namespace, &self.name).map_err(|e| NodeConfigError::BadName {
+            field: "name",
+            value: format!("{namespace}/{}", self.name),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Whether `/clock` is published at this time scale.
+    pub fn publishes_clock(&self, time_scale: f64) -> bool {
+        match self.clock {
+            ClockMode::Auto => time_scale != 1.0,
+            ClockMode::Always => true,
+            ClockMode::Never => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_config_is_valid_and_loopback_only() {
+        let config = NodeConfig::default();
+        assert_eq!(config.validate(), Ok(()));
+        assert_eq!(config.network, NetworkRange::Localhost);
+        assert_eq!(
+            config.service_mapping.mapping(),
+            ros2_client::ServiceMapping::Enhanced
+        );
+    }
+
+    #[test]
+    fn out_of_range_rates_are_refused_with_the_range() {
+        let config = NodeConfig {
+            publish_rate_hz: 5000.0,
+            ..NodeConfig::default()
+        };
+        let err = config.validate().unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "node.publish_rate_hz = 5000 is out of range: allowed 1 ..= 1000"
+        );
+        let config = NodeConfig {
+            time_scale: f64::NAN,
+            ..NodeConfig::default()
+        };
+        assert!(config.validate().is_err());
+    }
+
+    #[test]
+    fn unknown_keys_are_refused_and_values_spelled_as_in_the_docs() {
+        let parsed: NodeConfig = serde_yaml::from_str(
+            "service_mapping: cyclonedds\nsensor_reliability: best-effort\nnetwork: subnet\nclock: always\n",
+        )
+        .unwrap();
+        assert_eq!(parsed.service_mapping, ServiceMappingName::Cyclonedds);
+        assert_eq!(parsed.sensor_reliability, SensorReliability::BestEffort);
+        assert_eq!(parsed.network, NetworkRange::Subnet);
+        assert!(serde_yaml::from_str::<NodeConfig>("publish_rate: 3\n").is_err());
+    }
+
+    #[test]
+    fn a_bad_node_name_is_refused() {
+        let config = NodeConfig {
+            name: "bad name".into(),
+            ..NodeConfig::default()
+        };
+        assert!(matches!(
+            config.validate(),
+            Err(NodeConfigError::BadName { .. })
+        ));
+    }
+}

@@ -1,0 +1,92 @@
+//! The QoS of each topic and service, chosen as ROS 2 users expect (see docs/NODE.md):
+//!
+//! | topic | QoS | why |
+//! |---|---|---|
+//! | `blood_pressure`, `neural_activity` | reliable (config: best-effort), volatile, keep-last 10 | matches `ros2 topic echo` and rclpy's default (reliable) subscribers; a full send window drops the sample instead of stalling the simulation |
+//! | `heartbeat` | reliable, volatile, keep-last `heartbeat_depth` (1000) | every beat matters; the deep history lets a subscriber that keeps up on average lose none |
+//! | `status` | reliable, transient-local, keep-last 1 | a late joiner gets the current state at once |
+//! | `/clock` | best-effort, volatile, keep-last 1 | rclcpp's `ClockQoS`; only the newest time matters |
+//! | services | reliable, volatile, keep-last 10 | ROS 2 `rmw_qos_profile_services_default` |
+
+use std::time::Duration;
+
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::QosProfile;
+
+use super::node_config::{NodeConfig, SensorReliability};
+
+/// A reliable publisher never waits longer than this for send-window space on a sensor topic.
+pub const SENSOR_WHEN_FULL: WhenFull = WhenFull::Fail;
+/// Heartbeats may wait this long (rare: about one beat per second).
+pub const HEARTBEAT_WHEN_FULL: WhenFull = WhenFull::Wait(Duration::from_millis(20));
+
+/// Summary of a topic's QoS for recorders (rosbag2's `offered_qos_profiles`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicQos {
+    /// Reliable (else best effort).
+    pub reliable: bool,
+    /// Transient local (else volatile).
+    pub transient_local: bool,
+    /// Keep-last depth.
+    pub depth: usize,
+}
+
+impl TopicQos {
+    /// The ros2-client profile.
+    pub fn profile(self, when_full: WhenFull) -> QosProfile {
+        let base = QosProfile::publisher_default();
+        let base = if self.reliable {
+            base.reliability(Reliability::Reliable { when_full })
+        } else {
+            base.reliability(Reliability::BestEffort)
+        };
+        base.durability(if self.transient_local {
+            Durability::TransientLocal
+        } else {
+            Durability::Volatile
+        })
+        .history(History::KeepLast { depth: self.depth })
+    }
+}
+
+/// QoS of the two sensor streams.
+pub fn sensor(config: &NodeConfig) -> TopicQos {
+    TopicQos {
+        reliable: config.sensor_reliability == SensorReliability::Reliable,
+        transient_local: false,
+        depth: 10,
+    }
+}
+
+/// QoS of `heartbeat`.
+pub fn heartbeat(config: &NodeConfig) -> TopicQos {
+    TopicQos {
+        reliable: true,
+        transient_local: false,
+        depth: config.heartbeat_depth,
+    }
+}
+
+/// QoS of `status`.
+pub const STATUS: TopicQos = TopicQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
+
+/// QoS of `/clock`.
+pub const CLOCK: TopicQos = TopicQos {
+    reliable: false,
+    transient_local: false,
+    depth: 1,
+};
+
+/// QoS of service requests and replies.
+pub fn service() -> QosProfile {
+    TopicQos {
+        reliable: true,
+        transient_local: false,
+        depth: 10,
+    }
+    .profile(WhenFull::DEFAULT)
+}

@@ -1,0 +1,787 @@
+//! The running node: ROS entities, service tasks, and the real-time simulation task that owns
+//! the model. Everything that changes the model goes through one channel into that task, so
+//! commands are applied between integration steps and never race with stepping.
+
+use std::cell::Cell;
+use std::future::Future;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use futures::FutureExt;
+use ros2_client::ros2::LogLevel;
+use ros2_client::{Name, NodeOptions, ParameterValue, Publisher, Server};
+use tokio::sync::{mpsc, oneshot};
+use tokio::time::MissedTickBehavior;
+
+use crate::interfaces::{
+    BloodPressure, NeuralActivity, Reset, SetDelays, SetNoise, StartRecording, StopRecording,
+};
+use crate::interfaces::{
+    Clock, CommandResponse, Heartbeat, ResetRequest, RosInterface, RosService, SetDelaysRequest,
+    SetNoiseRequest, SimulationStatus, StartRecordingRequest, StartRecordingResponse,
+    StopRecordingRequest, StopRecordingResponse, Time,
+};
+use crate::model::{ModelError, ParamError, Params, Simulation};
+
+use super::commands::{self, ParameterChange, ParameterSnapshot};
+use super::convert;
+use super::network::{self, NetworkChoice};
+use super::node_config::{NodeConfig, NodeConfigError};
+use super::pacer::Pacer;
+use super::qos;
+use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
+use super::stats::{cpu_seconds, RunReport, TickStats};
+
+/// Everything the node needs to start.
+#[derive(Debug, Clone)]
+pub struct NodeSetup {
+    /// The `node:` section.
+    pub node: NodeConfig,
+    /// Model parameters (already overridden by config and `--set`).
+    pub params: Params,
+    /// Seed of the delay-noise generator.
+    pub seed: u64,
+    /// Name of the preset `params` started from.
+    pub preset: String,
+}
+
+/// Why the node could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// A `node:` value is invalid. Fix the config.
+    #[error(transparent)]
+    Config(#[from] NodeConfigError),
+    /// The model parameters are invalid. Fix the config.
+    #[error("model parameters: {0}")]
+    Params(#[from] ParamError),
+    /// The environment or the DDS participant (see [`network`]).
+    #[error(transparent)]
+    Network(#[from] network::NetworkError),
+    /// ros2-client refused to create an entity (node, topic, publisher, service).
+    #[error("cannot create {what}: {reason}")]
+    Create {
+        /// Which entity.
+        what: String,
+        /// ros2-client's error.
+        reason: String,
+    },
+}
+
+fn create_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> NodeError + '_ {
+    move |e| NodeError::Create {
+        what: what.to_string(),
+        reason: format!("{e:?}"),
+    }
+}
+
+type Reply<T> = oneshot::Sender<T>;
+
+/// A request to the simulation task.
+enum Command {
+    SetDelays(SetDelaysRequest, Reply<CommandResponse>),
+    SetNoise(SetNoiseRequest, Reply<CommandResponse>),
+    Reset(ResetRequest, Reply<CommandResponse>),
+    StartRecording(StartRecordingRequest, Reply<StartRecordingResponse>),
+    StopRecording(Reply<StopRecordingResponse>),
+    Parameter(ParameterChange),
+}
+
+thread_local! {
+    /// True while the simulation task mirrors a change into the parameter store itself, so the
+    /// set action does not send it back as a command (ros2-client runs set actions synchronously
+    /// on the calling thread).
+    static MIRRORING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn mirroring<T>(f: impl FnOnce() -> T) -> T {
+    MIRRORING.with(|m| m.set(true));
+    let result = f();
+    MIRRORING.with(|m| m.set(false));
+    result
+}
+
+/// Logs to stderr (through `log`) and to `/rosout`.
+#[derive(Clone)]
+struct Logger {
+    rosout: Option<Arc<ros2_client::NodeLoggingHandle>>,
+}
+
+impl Logger {
+    fn log(&self, level: LogLevel, text: &str) {
+        match level {
+            LogLevel::Fatal | LogLevel::Error => log::error!("{text}"),
+            LogLevel::Warn => log::warn!("{text}"),
+            LogLevel::Info => log::info!("{text}"),
+            LogLevel::Debug => log::debug!("{text}"),
+        }
+        if let Some(handle) = &self.rosout {
+            ros2_client::rosout!(**handle, level, "{}", text);
+        }
+    }
+    fn info(&self, text: &str) {
+        self.log(LogLevel::Info, text);
+    }
+    fn warn(&self, text: &str) {
+        self.log(LogLevel::Warn, text);
+    }
+    fn error(&self, text: &str) {
+        self.log(LogLevel::Error, text);
+    }
+}
+
+fn wall_now_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as i64)
+        .unwrap_or(0)
+}
+
+/// Topic indices in the list given to the sink.
+const BLOOD_PRESSURE: usize = 0;
+const NEURAL_ACTIVITY: usize = 1;
+const HEARTBEAT: usize = 2;
+const STATUS: usize = 3;
+const CLOCK: usize = 4;
+
+struct Publishers {
+    blood_pressure: Publisher<BloodPressure>,
+    neural_activity: Publisher<NeuralActivity>,
+    heartbeat: Publisher<Heartbeat>,
+    status: Publisher<SimulationStatus>,
+    clock: Publisher<Clock>,
+}
+
+/// The simulation task's state.
+struct Driver {
+    sim: Simulation,
+    node_config: NodeConfig,
+    preset: String,
+    pacer: Pacer,
+    /// Steps made before the last reset or preset change (so ROS time keeps going forward).
+    steps_before_reset: u64,
+    /// ROS time of simulated t = 0 of the first run, ns.
+    origin_ns: i64,
+    started: Instant,
+    publishers: Publishers,
+    sink: Option<Box<dyn MessageSink>>,
+    logger: Logger,
+    snapshot: Arc<Mutex<ParameterSnapshot>>,
+    node: Arc<ros2_client::Node>,
+    failure_logged: bool,
+    stats: TickStats,
+    status_prev: (Instant, f64),
+    late_ticks: u64,
+    dropped_publications: u64,
+}
+
+impl Driver {
+    fn total_steps(&self) -> u64 {
+        self.steps_before_reset + self.sim.steps()
+    }
+
+    /// ROS time of simulated instant `t_s` of the current run, ns.
+    fn stamp_ns(&self, t_s: f64) -> i64 {
+        let before_ns = self.steps_before_reset as i64 * self.pacer.step_ns() as i64;
+        self.origin_ns + before_ns + (t_s * 1e9).round() as i64
+    }
+
+    fn emit(&mut self, topic_index: usize, stamp_ns: i64, payload: Outgoing) {
+        if let Some(sink) = self.sink.as_mut() {
+            sink.on_message(PublishedMessage {
+                topic_index,
+                log_time_ns: wall_now_ns().max(0) as u64,
+                publish_time_ns: stamp_ns.max(0) as u64,
+                payload,
+            });
+        }
+    }
+
+    fn publish_beat(&mut self, beat: &crate::model::Beat) {
+        let stamp = self.stamp_ns(beat.t_s);
+        let message = convert::heartbeat(beat, stamp);
+        let copy = self.sink.is_some().then(|| message.clone());
+        if let Err(e) = self.publishers.heartbeat.publish(message) {
+            self.dropped_publications += 1;
+            log::warn!("heartbeat {} not published: {e:?}", beat.index);
+        }
+        if let Some(copy) = copy {
+            self.emit(HEARTBEAT, stamp, Outgoing::Heartbeat(copy));
+        }
+    }
+
+    fn publish_samples(&mut self) {
+        let sample = self.sim.sample();
+        let stamp = self.stamp_ns(sample.t_s);
+        let bp = convert::blood_pressure(&sample, stamp);
+        let na = convert::neural_activity(&sample, stamp);
+        let copies = self.sink.is_some().then(|| (bp.clone(), na.clone()));
+        if self.publishers.blood_pressure.publish(bp).is_err() {
+            self.dropped_publications += 1;
+        }
+        if self.publishers.neural_activity.publish(na).is_err() {
+            self.dropped_publications += 1;
+        }
+        if let Some((bp, na)) = copies {
+            self.emit(BLOOD_PRESSURE, stamp, Outgoing::BloodPressure(bp));
+            self.emit(NEURAL_ACTIVITY, stamp, Outgoing::NeuralActivity(na));
+        }
+        if self.node_config.publishes_clock(self.pacer.time_scale()) {
+            let clock = Clock {
+                clock: Time::from_nanos(stamp),
+            };
+            let copy = self.sink.is_some().then(|| clock.clone());
+            let _ = self.publishers.clock.publish(clock);
+            if let Some(copy) = copy {
+                self.emit(CLOCK, stamp, Outgoing::Clock(copy));
+            }
+        }
+    }
+
+    /// One timer tick: advance the model to the wall-clock target, publishing each beat as it
+    /// happens, then publish one sample of every sensor topic.
+    fn on_tick(&mut self, scheduled: Instant, period: Duration) {
+        let now = Instant::now();
+        let lateness = now.saturating_duration_since(scheduled);
+        if lateness >= period {
+            self.late_ticks += 1;
+        }
+        if self.pacer.time_scale() <= 0.0 {
+            return;
+        }
+        if self.sim.failure().is_some() {
+            let steps = self.total_steps();
+            self.pacer.reanchor(self.pacer.time_scale(), now, steps);
+        } else {
+            let target = self.pacer.target_steps(now);
+            let mut done = 0u32;
+            while self.total_steps() < target {
+                match self.sim.step() {
+                    Ok(Some(beat)) => self.publish_beat(&beat),
+                    Ok(None) => {}
+                    Err(e) => {
+                        self.on_model_error(&e);
+                        break;
+                    }
+                }
+                done += 1;
+                // Never hold the task for more than a period: publish what we have, catch
+                // up at the next tick (which is then counted late).
+                if done.is_multiple_of(1024) && now.elapsed() > period {
+                    break;
+                }
+            }
+        }
+        self.publish_samples();
+        let published = Instant::now();
+        self.stats.record(
+            published,
+            published.saturating_duration_since(scheduled),
+            self.pacer.lag_s(published, self.total_steps()),
+        );
+    }
+
+    fn on_model_error(&mut self, error: &ModelError) {
+        if !self.failure_logged {
+            self.failure_logged = true;
+            self.logger.error(&format!(
+                "the model left its physiological range and stopped: {error}; call the `reset` \
+                 service or change parameters to restart"
+            ));
+        }
+    }
+
+    fn publish_status(&mut self) {
+        let now = Instant::now();
+        let sim_total_s = self.total_steps() as f64 * self.pacer.step_ns() as f64 * 1e-9;
+        let (prev_wall, prev_sim) = self.status_prev;
+        let dt = now.saturating_duration_since(prev_wall).as_secs_f64();
+        let rtf = if dt > 0.0 {
+            (sim_total_s - prev_sim) / dt
+        } else {
+            0.0
+        };
+        self.status_prev = (now, sim_total_s);
+        let recording = self.sink.as_ref().map(|s| s.status()).unwrap_or_default();
+        let p = self.sim.params();
+        let stamp = self.stamp_ns(self.sim.time_s());
+        let status = SimulationStatus {
+            header: crate::interfaces::messages::header_at(stamp),
+            sim_time_s: self.sim.time_s(),
+            wall_time_s: now.saturating_duration_since(self.started).as_secs_f64(),
+            time_scale: self.pacer.time_scale(),
+            real_time_factor: rtf,
+            steps: self.sim.steps(),
+            late_ticks: self.late_ticks,
+            beats: self.sim.beats(),
+            publish_rate_hz: self.node_config.publish_rate_hz,
+            theta_cna_s: p.theta_cna_s,
+            theta_vna_s: p.theta_vna_s,
+            xi_cna_s: p.xi_cna_s,
+            xi_vna_s: p.xi_vna_s,
+            noise_mode: p.noise_mode.to_string(),
+            respiration: p.respiration,
+            preset: self.preset.clone(),
+            seed: self.sim.seed(),
+            recording: recording.recording,
+            recording_path: recording.path,
+            recorded_messages: recording.recorded_messages,
+            recording_dropped_messages: recording.dropped_messages,
+            recording_error: recording.error,
+        };
+        let copy = self.sink.is_some().then(|| status.clone());
+        if self.publishers.status.publish(status).is_err() {
+            self.dropped_publications += 1;
+        }
+        if let Some(copy) = copy {
+            self.emit(STATUS, stamp, Outgoing::Status(copy));
+        }
+    }
+
+    /// Updates the validator's snapshot and mirrors the running values into the parameter
+    /// store (without re-triggering the set action).
+    fn sync_parameters(&mut self) {
+        let snapshot = ParameterSnapshot {
+            params: self.sim.params().clone(),
+            time_scale: self.pacer.time_scale(),
+            publish_rate_hz: self.node_config.publish_rate_hz,
+            preset: self.preset.clone(),
+        };
+        let declarations = snapshot.declarations();
+        *self.snapshot.lock().expect("parameter snapshot lock") = snapshot;
+        let node = &self.node;
+        mirroring(|| {
+            for (name, value) in declarations {
+                if node.get_parameter(name).as_ref() != Some(&value) {
+                    if let Err(e) = node.set_parameter(name, value) {
+                        log::warn!("parameter {name} not mirrored: {e}");
+                    }
+                }
+            }
+        });
+    }
+
+    fn restart_run(&mut self, sim: Simulation) {
+        self.steps_before_reset += self.sim.steps();
+        self.sim = sim;
+        self.failure_logged = false;
+        let steps = self.total_steps();
+        self.pacer
+            .reanchor(self.pacer.time_scale(), Instant::now(), steps);
+    }
+
+    /// Applies one command between steps. Returns a new publish rate if it changed.
+    fn apply(&mut self, command: Command) -> Option<f64> {
+        let mut new_rate = None;
+        match command {
+            Command::SetDelays(request, reply) => {
+                let response = commands::set_delays(&mut self.sim, &request);
+                self.report("set_delays", &response);
+                let _ = reply.send(response);
+            }
+            Command::SetNoise(request, reply) => {
+                let response = commands::set_noise(&mut self.sim, &request);
+                self.report("set_noise", &response);
+                let _ = reply.send(response);
+            }
+            Command::Reset(request, reply) => {
+                let before = self.sim.steps();
+                let response = commands::reset(&mut self.sim, &request);
+                // `reset` put the model back to step 0: account for the steps it had made.
+                self.steps_before_reset += before;
+                self.failure_logged = false;
+                let steps = self.total_steps();
+                self.pacer
+                    .reanchor(self.pacer.time_scale(), Instant::now(), steps);
+                self.report("reset", &response);
+                let _ = reply.send(response);
+            }
+            Command::StartRecording(request, reply) => {
+                let path = (!request.path.is_empty()).then_some(request.path.as_str());
+                let response = match self.sink.as_mut() {
+                    Some(sink) => match sink.start(path) {
+                        Ok(path) => StartRecordingResponse {
+                            success: true,
+                            message: format!("recording to {path}"),
+                            path,
+                        },
+                        Err(e) => StartRecordingResponse {
+                            success: false,
+                            message: e,
+                            path: String::new(),
+                        },
+                    },
+                    None => StartRecordingResponse {
+                        success: false,
+                        message: "this node was started without a recorder".into(),
+                        path: String::new(),
+                    },
+                };
+                self.logger
+                    .info(&format!("start_recording: {}", response.message));
+                let _ = reply.send(response);
+            }
+            Command::StopRecording(reply) => {
+                let response = match self.sink.as_mut().map(|s| s.stop()) {
+                    Some(Ok((path, message_count))) => StopRecordingResponse {
+                        success: true,
+                        message: format!("finished {path} with {message_count} messages"),
+                        path,
+                        message_count,
+                    },
+                    Some(Err(e)) => StopRecordingResponse {
+                        success: false,
+                        message: e,
+                        ..Default::default()
+                    },
+                    None => StopRecordingResponse {
+                        success: false,
+                        message: "this node was started without a recorder".into(),
+                        ..Default::default()
+                    },
+                };
+                self.logger
+                    .info(&format!("stop_recording: {}", response.message));
+                let _ = reply.send(response);
+            }
+            Command::Parameter(change) => {
+                new_rate = self.apply_parameter(change);
+            }
+        }
+        self.sync_parameters();
+        new_rate
+    }
+
+    fn apply_parameter(&mut self, change: ParameterChange) -> Option<f64> {
+        let result: Result<String, String> = match change.clone() {
+            ParameterChange::Delays(c, v) => self
+                .sim
+                .set_delays(c, v)
+                .map(|()| format!("theta_cna_s = {c} s, theta_vna_s = {v} s"))
+                .map_err(|e| e.to_string()),
+            ParameterChange::Noise(c, v, mode) => self
+                .sim
+                .set_noise(c, v, mode, None)
+                .map(|()| format!("xi_cna_s = {c} s, xi_vna_s = {v} s, noise_mode = {mode}"))
+                .map_err(|e| e.to_string()),
+            ParameterChange::Respiration(on) => {
+                self.sim.set_respiration(on);
+                Ok(format!("respiration = {on}"))
+            }
+            ParameterChange::TimeScale(scale) => {
+                let steps = self.total_steps();
+                self.pacer.reanchor(scale, Instant::now(), steps);
+                self.node_config.time_scale = scale;
+                Ok(format!("time_scale = {scale}"))
+            }
+            ParameterChange::PublishRate(rate) => {
+                self.node_config.publish_rate_hz = rate;
+                Ok(format!("publish_rate_hz = {rate}"))
+            }
+            ParameterChange::Preset(preset) => {
+                let params = commands::preset_params(preset, self.sim.params());
+                match Simulation::new(params, self.sim.seed()) {
+                    Ok(sim) => {
+                        self.restart_run(sim);
+                        self.preset = preset.to_string();
+                        Ok(format!("preset = {preset}: model restarted at t = 0"))
+                    }
+                    Err(e) => Err(e.to_string()),
+                }
+            }
+        };
+        match result {
+            Ok(text) => self.logger.info(&format!("parameter set: {text}")),
+            Err(e) => self
+                .logger
+                .warn(&format!("parameter change {change:?} not applied: {e}")),
+        }
+        match change {
+            ParameterChange::PublishRate(rate) => Some(rate),
+            _ => None,
+        }
+    }
+
+    fn report(&self, service: &str, response: &CommandResponse) {
+        if response.success {
+            self.logger
+                .info(&format!("{service}: {}", response.message));
+        } else {
+            self.logger
+                .warn(&format!("{service}: {}", response.message));
+        }
+    }
+}
+
+/// Serves one service: each request becomes a command to the simulation task, whose answer
+/// is the response.
+fn spawn_service<S, F>(
+    server: Server<S::Request, S::Response>,
+    commands: mpsc::UnboundedSender<Command>,
+    make: F,
+) where
+    S: RosService,
+    F: Fn(S::Request, Reply<S::Response>) -> Command + Send + 'static,
+{
+    tokio::spawn(async move {
+        loop {
+            match server.async_receive_request().await {
+                Ok((id, request)) => {
+                    let (tx, rx) = oneshot::channel();
+                    if commands.send(make(request, tx)).is_err() {
+                        break;
+                    }
+                    let Ok(response) = rx.await else { break };
+                    if let Err(e) = server.async_send_response(id, response).await {
+                        log::warn!("{} response not sent: {e:?}", S::NAME);
+                    }
+                }
+                Err(e) => log::warn!("{} request not read: {e:?}", S::NAME),
+            }
+        }
+    });
+}
+
+/// Runs the node until `shutdown` resolves, then finishes the sink and reports what happened.
+/// Must be called inside a tokio runtime (multi-threaded recommended).
+pub async fn run_node(
+    setup: NodeSetup,
+    mut sink: Option<Box<dyn MessageSink>>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<RunReport, NodeError> {
+    let node_config = setup.node.clone();
+    node_config.validate()?;
+    let sim = Simulation::new(setup.params.clone(), setup.seed)?;
+    let choice: NetworkChoice = network::choose_network(&node_config, |k| std::env::var(k).ok())?;
+    let context = network::build_context(&choice)?;
+
+    let snapshot = Arc::new(Mutex::new(ParameterSnapshot {
+        params: sim.params().clone(),
+        time_scale: node_config.time_scale,
+        publish_rate_hz: node_config.publish_rate_hz,
+        preset: setup.preset.clone(),
+    }));
+    let (command_tx, mut command_rx) = mpsc::unbounded_channel::<Command>();
+
+    let mut options = NodeOptions::new()
+        .enable_rosout(node_config.rosout)
+        .start_parameter_services(true);
+    for (name, value) in snapshot.lock().expect("snapshot lock").declarations() {
+        options = options.declare_parameter(name, value);
+    }
+    let validator_snapshot = Arc::clone(&snapshot);
+    options = options.parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
+        let snapshot = validator_snapshot.lock().expect("snapshot lock");
+        commands::check_parameter(&snapshot, name, value).map(|_| ())
+    }));
+    let action_snapshot = Arc::clone(&snapshot);
+    let action_tx = command_tx.clone();
+    options = options.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+        if MIRRORING.with(|m| m.get()) {
+            return Ok(());
+        }
+        let change = {
+            let snapshot = action_snapshot.lock().expect("snapshot lock");
+            commands::check_parameter(&snapshot, name, value)?
+        };
+        action_tx
+            .send(Command::Parameter(change))
+            .map_err(|_| "the simulation task has stopped".to_string())
+    }));
+
+    let node_name = node_config.node_name()?;
+    let mut node = mirroring(|| context.new_node(node_name.clone(), options))
+        .map_err(create_err("the ROS 2 node"))?;
+
+    let topic = |node: &ros2_client::Node,
+                 name: &str,
+                 absolute: bool,
+                 type_name: crate::interfaces::TypeName,
+                 qos: qos::TopicQos|
+     -> Result<(rustdds::Topic, TopicInfo), NodeError> {
+        let ros_name =
+            Name::new(if absolute { "/" } else { "" }, name).map_err(create_err(name))?;
+        let profile = qos.profile(ros2_client::qos::WhenFull::DEFAULT);
+        let topic = node
+            .create_topic(&ros_name, type_name.message_type_name(), &profile)
+            .map_err(create_err(name))?;
+        let resolved = if absolute || node_name.namespace() == "/" {
+            format!("/{name}")
+        } else {
+            format!("{}/{name}", node_name.namespace())
+        };
+        Ok((
+            topic,
+            TopicInfo {
+                topic: resolved,
+                type_name,
+                qos,
+            },
+        ))
+    };
+    let sensor_qos = qos::sensor(&node_config);
+    let heartbeat_qos = qos::heartbeat(&node_config);
+    let (bp_topic, bp_info) = topic(
+        &node,
+        "blood_pressure",
+        false,
+        BloodPressure::TYPE,
+        sensor_qos,
+    )?;
+    let (na_topic, na_info) = topic(
+        &node,
+        "neural_activity",
+        false,
+        NeuralActivity::TYPE,
+        sensor_qos,
+    )?;
+    let (hb_topic, hb_info) = topic(&node, "heartbeat", false, Heartbeat::TYPE, heartbeat_qos)?;
+    let (st_topic, st_info) = topic(&node, "status", false, SimulationStatus::TYPE, qos::STATUS)?;
+    let (clock_topic, clock_info) = topic(&node, "clock", true, Clock::TYPE, qos::CLOCK)?;
+    let publishers = Publishers {
+        blood_pressure: node
+            .create_publisher(&bp_topic, Some(sensor_qos.profile(qos::SENSOR_WHEN_FULL)))
+            .map_err(create_err("blood_pressure publisher"))?,
+        neural_activity: node
+            .create_publisher(&na_topic, Some(sensor_qos.profile(qos::SENSOR_WHEN_FULL)))
+            .map_err(create_err("neural_activity publisher"))?,
+        heartbeat: node
+            .create_publisher(
+                &hb_topic,
+                Some(heartbeat_qos.profile(qos::HEARTBEAT_WHEN_FULL)),
+            )
+            .map_err(create_err("heartbeat publisher"))?,
+        status: node
+            .create_publisher(&st_topic, Some(qos::STATUS.profile(qos::SENSOR_WHEN_FULL)))
+            .map_err(create_err("status publisher"))?,
+        clock: node
+            .create_publisher(&clock_topic, None)
+            .map_err(create_err("/clock publisher"))?,
+    };
+    let topics = vec![bp_info, na_info, hb_info, st_info, clock_info];
+    if let Some(sink) = sink.as_mut() {
+        sink.advertise(&topics);
+    }
+
+    let mapping = node_config.service_mapping.mapping();
+    macro_rules! server {
+        ($service:ty, $name:literal) => {
+            node.create_server::<<$service as RosService>::Request, <$service as RosService>::Response>(
+                mapping,
+                &Name::new("", $name).map_err(create_err($name))?,
+                &<$service>::service_type_name(),
+                qos::service(),
+                qos::service(),
+            )
+            .map_err(create_err(concat!("service ", $name)))?
+        };
+    }
+    let set_delays_server = server!(SetDelays, "set_delays");
+    let set_noise_server = server!(SetNoise, "set_noise");
+    let reset_server = server!(Reset, "reset");
+    let start_recording_server = server!(StartRecording, "start_recording");
+    let stop_recording_server = server!(StopRecording, "stop_recording");
+
+    let spinner = node.spinner().map_err(create_err("the node spinner"))?;
+    tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("ROS 2 spinner stopped: {e:?}");
+        }
+    });
+
+    spawn_service::<SetDelays, _>(set_delays_server, command_tx.clone(), Command::SetDelays);
+    spawn_service::<SetNoise, _>(set_noise_server, command_tx.clone(), Command::SetNoise);
+    spawn_service::<Reset, _>(reset_server, command_tx.clone(), Command::Reset);
+    spawn_service::<StartRecording, _>(
+        start_recording_server,
+        command_tx.clone(),
+        Command::StartRecording,
+    );
+    spawn_service::<StopRecording, _>(
+        stop_recording_server,
+        command_tx.clone(),
+        |_: StopRecordingRequest, reply| Command::StopRecording(reply),
+    );
+    drop(command_tx);
+
+    let node = Arc::new(node);
+    let logger = Logger {
+        rosout: node_config.rosout.then(|| Arc::new(node.logging_handle())),
+    };
+    logger.info(&format!(
+        "{} on domain {} ({}; discovery range {:?}), services {:?} mapping, {} Hz sensors, time_scale {}",
+        node_name.fully_qualified_name(),
+        choice.domain_id,
+        choice.reason,
+        choice.range,
+        node_config.service_mapping,
+        node_config.publish_rate_hz,
+        node_config.time_scale
+    ));
+
+    let started = Instant::now();
+    let cpu_start = cpu_seconds();
+    let mut driver = Driver {
+        pacer: Pacer::new(sim.params().step_s, node_config.time_scale, started, 0),
+        sim,
+        node_config: node_config.clone(),
+        preset: setup.preset.clone(),
+        steps_before_reset: 0,
+        origin_ns: wall_now_ns(),
+        started,
+        publishers,
+        sink,
+        logger: logger.clone(),
+        snapshot,
+        node: Arc::clone(&node),
+        failure_logged: false,
+        stats: TickStats::new(1.0 / node_config.publish_rate_hz),
+        status_prev: (started, 0.0),
+        late_ticks: 0,
+        dropped_publications: 0,
+    };
+
+    let make_interval = |rate_hz: f64| {
+        let period = Duration::from_secs_f64(1.0 / rate_hz);
+        let mut interval = tokio::time::interval(period);
+        interval.set_missed_tick_behavior(MissedTickBehavior::Skip);
+        (interval, period)
+    };
+    let (mut ticks, mut period) = make_interval(node_config.publish_rate_hz);
+    let (mut status_ticks, _) = make_interval(node_config.status_rate_hz);
+    let shutdown = shutdown.fuse();
+    futures::pin_mut!(shutdown);
+
+    loop {
+        tokio::select! {
+            biased;
+            _ = &mut shutdown => break,
+            scheduled = ticks.tick() => driver.on_tick(scheduled.into_std(), period),
+            Some(command) = command_rx.recv() => {
+                if let Some(rate) = driver.apply(command) {
+                    (ticks, period) = make_interval(rate);
+                    driver.stats.set_period(1.0 / rate);
+                }
+            }
+            _ = status_ticks.tick() => driver.publish_status(),
+        }
+    }
+
+    let ended = Instant::now();
+    let report = RunReport::new(
+        &driver.stats,
+        ended.saturating_duration_since(started).as_secs_f64(),
+        driver.total_steps() as f64 * driver.pacer.step_ns() as f64 * 1e-9,
+        driver.total_steps(),
+        driver.late_ticks,
+        driver.dropped_publications,
+        driver.pacer.lag_s(ended, driver.total_steps()),
+        cpu_start.zip(cpu_seconds()).map(|(a, b)| b - a),
+    );
+    driver
+        .logger
+        .info(&format!("shutting down: {}", report.summary()));
+    if let Some(sink) = driver.sink.as_mut() {
+        sink.finish();
+    }
+    Ok(report)
+}

@@ -1,0 +1,153 @@
+//! The hook through which every message the node publishes can also go somewhere else (the
+//! MCAP recorder of `crate::record`). The simulation task calls the sink right after each
+//! publication, so a sink must never block: queue and return.
+
+use crate::interfaces::{
+    to_cdr, BloodPressure, CdrError, Clock, Heartbeat, NeuralActivity, RosInterface,
+    SimulationStatus, TypeName,
+};
+
+use super::qos::TopicQos;
+
+/// One topic the node publishes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicInfo {
+    /// Fully resolved ROS name, e.g. `/blood_pressure`, `/ns/heartbeat`, `/clock`.
+    pub topic: String,
+    /// Its type (`.ros_name()`, `.dds_name()`; schema via [`crate::interfaces::schema_by_ros_name`]).
+    pub type_name: TypeName,
+    /// Its offered QoS.
+    pub qos: TopicQos,
+}
+
+/// A message as published, typed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outgoing {
+    /// On `blood_pressure`.
+    BloodPressure(BloodPressure),
+    /// On `neural_activity`.
+    NeuralActivity(NeuralActivity),
+    /// On `heartbeat`.
+    Heartbeat(Heartbeat),
+    /// On `status`.
+    Status(SimulationStatus),
+    /// On `/clock`.
+    Clock(Clock),
+}
+
+impl Outgoing {
+    /// The message's type.
+    pub fn type_name(&self) -> TypeName {
+        match self {
+            Outgoing::BloodPressure(_) => BloodPressure::TYPE,
+            Outgoing::NeuralActivity(_) => NeuralActivity::TYPE,
+            Outgoing::Heartbeat(_) => Heartbeat::TYPE,
+            Outgoing::Status(_) => SimulationStatus::TYPE,
+            Outgoing::Clock(_) => Clock::TYPE,
+        }
+    }
+
+    /// The CDR payload as on the wire, with its 4-byte encapsulation header.
+    pub fn to_cdr(&self) -> Result<Vec<u8>, CdrError> {
+        match self {
+            Outgoing::BloodPressure(m) => to_cdr(m),
+            Outgoing::NeuralActivity(m) => to_cdr(m),
+            Outgoing::Heartbeat(m) => to_cdr(m),
+            Outgoing::Status(m) => to_cdr(m),
+            Outgoing::Clock(m) => to_cdr(m),
+        }
+    }
+}
+
+/// One publication.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PublishedMessage {
+    /// Index into the list given to [`MessageSink::advertise`].
+    pub topic_index: usize,
+    /// Wall-clock time of publication, ns since the Unix epoch (MCAP `log_time`).
+    pub log_time_ns: u64,
+    /// The message's own stamp on ROS time, ns (MCAP `publish_time`).
+    pub publish_time_ns: u64,
+    /// The message.
+    pub payload: Outgoing,
+}
+
+/// What a recorder reports for `status`.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RecordingStatus {
+    /// Writing now.
+    pub recording: bool,
+    /// File being written.
+    pub path: String,
+    /// Messages written since the recording started.
+    pub recorded_messages: u64,
+    /// Messages dropped because the queue was full.
+    pub dropped_messages: u64,
+    /// Last error, empty if none.
+    pub error: String,
+}
+
+/// A consumer of everything the node publishes. All methods are called from the simulation
+/// task and must return quickly.
+pub trait MessageSink: Send {
+    /// The node's topics, once, before the first message.
+    fn advertise(&mut self, topics: &[TopicInfo]);
+    /// One published message. Must not block.
+    fn on_message(&mut self, message: PublishedMessage);
+    /// State for `status`.
+    fn status(&self) -> RecordingStatus {
+        RecordingStatus::default()
+    }
+    /// The `start_recording` service: start writing to `path` (or the configured path).
+    /// Returns the path being written.
+    fn start(&mut self, path: Option<&str>) -> Result<String, String> {
+        let _ = path;
+        Err("this node has no recorder".into())
+    }
+    /// The `stop_recording` service: finish the file. Returns its path and message count.
+    fn stop(&mut self) -> Result<(String, u64), String> {
+        Err("this node has no recorder".into())
+    }
+    /// Shutdown: finish whatever is open.
+    fn finish(&mut self) {}
+}
+
+/// A sink that keeps every message in memory, shared with the caller (tests, benchmarks).
+#[derive(Debug, Clone, Default)]
+pub struct MemorySink {
+    inner: std::sync::Arc<std::sync::Mutex<MemorySinkState>>,
+}
+
+/// What a [`MemorySink`] saw.
+#[derive(Debug, Clone, Default)]
+pub struct MemorySinkState {
+    /// From `advertise`.
+    pub topics: Vec<TopicInfo>,
+    /// Every message, in order.
+    pub messages: Vec<PublishedMessage>,
+    /// Whether `finish` was called.
+    pub finished: bool,
+}
+
+impl MemorySink {
+    /// A snapshot of what the sink saw so far.
+    pub fn snapshot(&self) -> MemorySinkState {
+        self.inner.lock().expect("memory sink lock").clone()
+    }
+}
+
+impl MessageSink for MemorySink {
+    fn advertise(&mut self, topics: &[TopicInfo]) {
+        self.inner.lock().expect("memory sink lock").topics = topics.to_vec();
+    }
+    fn on_message(&mut self, message: PublishedMessage) {
+        self.inner
+            .lock()
+            .expect("memory sink lock")
+            .messages
+            .push(message);
+    }
+    fn finish(&mut self) {
+        self.inner.lock().expect("memory sink lock").finished = true;
+    }
+}

@@ -1,0 +1,209 @@
+//! What the real-time driver measures about itself: publication lateness against the timer's
+//! schedule, interval jitter between consecutive publications, simulated-time lag, CPU time.
+//! Printed at shutdown (`sh_cardio node` prints it on stderr), so a run under
+//! `timeout -s INT 600 sh_cardio node` is a benchmark.
+
+use std::time::{Duration, Instant};
+
+/// Keep at most this many samples (10 minutes at 1 kHz ≈ 600,000; beyond that the run's
+/// first part is representative).
+const MAX_SAMPLES: usize = 1_000_000;
+
+/// Per-tick measurements.
+#[derive(Debug, Clone)]
+pub struct TickStats {
+    period_s: f64,
+    last_publish: Option<Instant>,
+    /// Publication instant − scheduled tick instant, µs.
+    lateness_us: Vec<u32>,
+    /// |interval between publications − period|, µs.
+    jitter_us: Vec<u32>,
+    /// Largest simulated-time lag after a tick, s.
+    max_lag_s: f64,
+}
+
+impl TickStats {
+    /// Empty statistics for a timer of `period_s`.
+    pub fn new(period_s: f64) -> TickStats {
+        TickStats {
+            period_s,
+            last_publish: None,
+            lateness_us: Vec::new(),
+            jitter_us: Vec::new(),
+            max_lag_s: 0.0,
+        }
+    }
+
+    /// The timer period changed: intervals across the change are not jitter.
+    pub fn set_period(&mut self, period_s: f64) {
+        self.period_s = period_s;
+        self.last_publish = None;
+    }
+
+    /// Records one tick's publication.
+    pub fn record(&mut self, published: Instant, lateness: Duration, lag_s: f64) {
+        if self.lateness_us.len() < MAX_SAMPLES {
+            self.lateness_us
+                .push(lateness.as_micros().min(u32::MAX as u128) as u32);
+            if let Some(last) = self.last_publish {
+                let interval = published.saturating_duration_since(last).as_secs_f64();
+                let deviation_us = ((interval - self.period_s).abs() * 1e6).round();
+                self.jitter_us
+                    .push(deviation_us.min(u32::MAX as f64) as u32);
+            }
+        }
+        self.last_publish = Some(published);
+        self.max_lag_s = self.max_lag_s.max(lag_s);
+    }
+}
+
+/// The `q` quantile (0..=1) of `values` by nearest rank, µs; 0 when empty.
+pub fn quantile_us(values: &[u32], q: f64) -> u32 {
+    if values.is_empty() {
+        return 0;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_unstable();
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
+}
+
+/// CPU time (user + system) of this process so far, s, from `/proc/self/stat` (Linux; assumes
+/// the kernel's USER_HZ of 100). `None` where that file does not exist.
+pub fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let after = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// A run's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    /// Wall time of the run, s.
+    pub wall_s: f64,
+    /// Simulated time advanced (across resets), s.
+    pub sim_s: f64,
+    /// Integration steps.
+    pub steps: u64,
+    /// Ticks that fired a period or more late.
+    pub late_ticks: u64,
+    /// Publications refused by DDS (full send window on a reliable topic).
+    pub dropped_publications: u64,
+    /// Simulated-time lag behind wall × scale at shutdown, s (drift).
+    pub final_lag_s: f64,
+    /// Largest lag after any tick, s.
+    pub max_lag_s: f64,
+    /// Publication lateness after the scheduled tick: p50, p99, max, µs.
+    pub lateness_us: (u32, u32, u32),
+    /// Interval jitter |Δt − period|: p50, p99, max, µs.
+    pub jitter_us: (u32, u32, u32),
+    /// CPU seconds used during the run.
+    pub cpu_s: Option<f64>,
+}
+
+impl RunReport {
+    /// Assembles the report.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        stats: &TickStats,
+        wall_s: f64,
+        sim_s: f64,
+        steps: u64,
+        late_ticks: u64,
+        dropped_publications: u64,
+        final_lag_s: f64,
+        cpu_s: Option<f64>,
+    ) -> RunReport {
+        let triple = |v: &[u32]| {
+            (
+                quantile_us(v, 0.5),
+                quantile_us(v, 0.99),
+                v.iter().copied().max().unwrap_or(0),
+            )
+        };
+        RunReport {
+            wall_s,
+            sim_s,
+            steps,
+            late_ticks,
+            dropped_publications,
+            final_lag_s,
+            max_lag_s: stats.max_lag_s,
+            lateness_us: triple(&stats.lateness_us),
+            jitter_us: triple(&stats.jitter_us),
+            cpu_s,
+        }
+    }
+
+    /// CPU use as a percentage of one core.
+    pub fn cpu_percent(&self) -> Option<f64> {
+        self.cpu_s
+            .filter(|_| self.wall_s > 0.0)
+            .map(|cpu| 100.0 * cpu / self.wall_s)
+    }
+
+    /// One line for the log.
+    pub fn summary(&self) -> String {
+        format!(
+            "wall {:.1} s, simulated {:.3} s ({} steps), late ticks {}, dropped publications {}, \
+             drift {:.3} ms (max lag {:.3} ms), publish lateness p50/p99/max {}/{}/{} µs, \
+             interval jitter p50/p99/max {}/{}/{} µs, CPU {}",
+            self.wall_s,
+            self.sim_s,
+            self.steps,
+            self.late_ticks,
+            self.dropped_publications,
+            self.final_lag_s * 1e3,
+            self.max_lag_s * 1e3,
+            self.lateness_us.0,
+            self.lateness_us.1,
+            self.lateness_us.2,
+            self.jitter_us.0,
+            self.jitter_us.1,
+            self.jitter_us.2,
+            match (self.cpu_s, self.cpu_percent()) {
+                (Some(s), Some(p)) => format!("{s:.2} s = {p:.2} % of one core"),
+                _ => "unknown".into(),
+            }
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let values: Vec<u32> = (1..=100).collect();
+        assert_eq!(quantile_us(&values, 0.5), 50);
+        assert_eq!(quantile_us(&values, 0.99), 99);
+        assert_eq!(quantile_us(&[], 0.99), 0);
+    }
+
+    #[test]
+    fn jitter_is_the_deviation_from_the_period() {
+        let mut stats = TickStats::new(0.01);
+        let t0 = Instant::now();
+        stats.record(t0, Duration::ZERO, 0.0);
+        stats.record(
+            t0 + Duration::from_micros(10_300),
+            Duration::from_micros(300),
+            0.0,
+        );
+        stats.record(t0 + Duration::from_micros(20_000), Duration::ZERO, 0.0005);
+        assert_eq!(stats.jitter_us, vec![300, 300]);
+        assert_eq!(stats.lateness_us, vec![0, 300, 0]);
+        assert_eq!(stats.max_lag_s, 0.0005);
+    }
+
+    #[test]
+    fn this_process_has_a_cpu_time() {
+        let cpu = cpu_seconds().expect("/proc/self/stat on Linux");
+        assert!(cpu >= 0.0);
+    }
+}
