@@ -1,9 +1,122 @@
-//! `sh_cardio node` arguments (owned by the node work).
+//! `sh_cardio node`: parse the flags, load the configuration, run the real-time ROS 2 node
+//! until SIGINT/SIGTERM (or `--duration-s`), print the run's figures.
 
-/// Arguments of `sh_cardio node`.
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use sh_cardio::config::Config;
+use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
+
+/// Arguments of `sh_cardio node`. Flags override the configuration file; `ROS_DOMAIN_ID`,
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY` come from the environment.
 #[derive(Debug, clap::Args)]
-pub struct NodeArgs {}
+pub struct NodeArgs {
+    /// Configuration file (default: the built-in copy of config/default.yaml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Parameter preset: printed, original-cvna, figure-fit.
+    #[arg(long, value_name = "P")]
+    preset: Option<String>,
+    /// Override one configuration value, e.g. `--set model.theta_cna_s=3.0`,
+    /// `--set node.publish_rate_hz=200` (repeatable, applied in order).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// ROS namespace of the node (topics and services are relative and move with it).
+    #[arg(long, value_name = "NS")]
+    namespace: Option<String>,
+    /// ROS node name.
+    #[arg(long, value_name = "NAME")]
+    name: Option<String>,
+    /// Simulated seconds per wall second (1 = real time, 0 = paused).
+    #[arg(long, value_name = "X")]
+    time_scale: Option<f64>,
+    /// Rate of blood_pressure and neural_activity, wall-clock Hz (1..=1000).
+    #[arg(long, value_name = "HZ")]
+    publish_rate_hz: Option<f64>,
+    /// Service request/reply format: fastdds (ROS 2 default RMW) or cyclonedds.
+    #[arg(long, value_name = "MAPPING")]
+    service_mapping: Option<ServiceMappingName>,
+    /// Stop by itself after this many wall seconds (benchmarks, scripts).
+    #[arg(long, value_name = "S")]
+    duration_s: Option<f64>,
+    /// Write the run's figures (jitter, drift, CPU) as JSON to this file at shutdown.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    // --- recorder (mcap helper) --- flags for the built-in recorder go here.
+    // --- end recorder flags ---
+}
 
-pub fn run(_args: NodeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`node` is being written")
+/// Resolves when SIGINT or SIGTERM arrives, or after `duration_s`.
+async fn shutdown_signal(duration_s: Option<f64>) {
+    let deadline = async {
+        match duration_s {
+            Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s.max(0.0))).await,
+            None => std::future::pending().await,
+        }
+    };
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(e) => {
+                log::warn!("cannot listen for SIGTERM: {e}");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => log::info!("SIGINT received"),
+        _ = terminate => log::info!("SIGTERM received"),
+        _ = deadline => log::info!("--duration-s elapsed"),
+    }
+}
+
+pub fn run(args: NodeArgs) -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("sh_cardio=info"))
+        .init();
+
+    let mut config = Config::load(args.config.as_deref(), args.preset.as_deref(), &args.sets)?;
+    if let Some(namespace) = args.namespace {
+        config.node.namespace = namespace;
+    }
+    if let Some(name) = args.name {
+        config.node.name = name;
+    }
+    if let Some(scale) = args.time_scale {
+        config.node.time_scale = scale;
+    }
+    if let Some(rate) = args.publish_rate_hz {
+        config.node.publish_rate_hz = rate;
+    }
+    if let Some(mapping) = args.service_mapping {
+        config.node.service_mapping = mapping;
+    }
+    config.node.validate()?;
+
+    // --- recorder (mcap helper) --- build the sink from `config.record` / the flags above.
+    let sink: Option<Box<dyn MessageSink>> = None;
+    // --- end recorder ---
+
+    let setup = NodeSetup {
+        node: config.node.clone(),
+        params: config.model.clone(),
+        seed: config.seed,
+        preset: config.preset.to_string(),
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("cannot start the tokio runtime")?;
+    let report = runtime.block_on(run_node(setup, sink, shutdown_signal(args.duration_s)))?;
+    eprintln!("sh_cardio node: {}", report.summary());
+    if let Some(path) = args.report {
+        let json = serde_json::to_string_pretty(&report)?;
+        std::fs::write(&path, json + "\n")
+            .with_context(|| format!("cannot write the report to {}", path.display()))?;
+    }
+    // RustDDS threads may linger a moment; the node is done.
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    Ok(())
 }

@@ -512,6 +512,22 @@ impl Driver {
     }
 }
 
+/// How much earlier than a tick's deadline the tokio timer is asked to wake. tokio's timer
+/// has millisecond granularity and rounds deadlines up, which alone would make every tick
+/// 0-1 ms late; waking early and sleeping the remainder precisely keeps the publication
+/// jitter in the tens of microseconds.
+fn early_wake(period: Duration) -> Duration {
+    (period / 2).min(Duration::from_micros(1500))
+}
+
+/// Sleeps the calling worker thread until `deadline` (at most [`early_wake`], < 1.5 ms).
+fn wait_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline > now {
+        std::thread::sleep(deadline - now);
+    }
+}
+
 /// Serves one service: each request becomes a command to the simulation task, whose answer
 /// is the response.
 fn spawn_service<S, F>(
@@ -742,7 +758,9 @@ pub async fn run_node(
 
     let make_interval = |rate_hz: f64| {
         let period = Duration::from_secs_f64(1.0 / rate_hz);
-        let mut interval = tokio::time::interval(period);
+        let early = early_wake(period);
+        let first = tokio::time::Instant::now() + period - early;
+        let mut interval = tokio::time::interval_at(first, period);
         interval.set_missed_tick_behavior(MissedTickBehavior::Skip);
         (interval, period)
     };
@@ -755,7 +773,11 @@ pub async fn run_node(
         tokio::select! {
             biased;
             _ = &mut shutdown => break,
-            scheduled = ticks.tick() => driver.on_tick(scheduled.into_std(), period),
+            woken = ticks.tick() => {
+                let deadline = woken.into_std() + early_wake(period);
+                wait_until(deadline);
+                driver.on_tick(deadline, period);
+            }
             Some(command) = command_rx.recv() => {
                 if let Some(rate) = driver.apply(command) {
                     (ticks, period) = make_interval(rate);
@@ -774,7 +796,6 @@ pub async fn run_node(
         driver.total_steps(),
         driver.late_ticks,
         driver.dropped_publications,
-        driver.pacer.lag_s(ended, driver.total_steps()),
         cpu_start.zip(cpu_seconds()).map(|(a, b)| b - a),
     );
     driver

@@ -20,6 +20,8 @@ pub struct TickStats {
     jitter_us: Vec<u32>,
     /// Largest simulated-time lag after a tick, s.
     max_lag_s: f64,
+    /// Lag after the last tick, s.
+    last_lag_s: f64,
 }
 
 impl TickStats {
@@ -31,6 +33,7 @@ impl TickStats {
             lateness_us: Vec::new(),
             jitter_us: Vec::new(),
             max_lag_s: 0.0,
+            last_lag_s: 0.0,
         }
     }
 
@@ -54,6 +57,7 @@ impl TickStats {
         }
         self.last_publish = Some(published);
         self.max_lag_s = self.max_lag_s.max(lag_s);
+        self.last_lag_s = lag_s;
     }
 }
 
@@ -80,8 +84,30 @@ pub fn cpu_seconds() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
+/// Median, 99th percentile and maximum of a distribution, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Quantiles {
+    /// Median, µs.
+    pub p50_us: u32,
+    /// 99th percentile, µs.
+    pub p99_us: u32,
+    /// Maximum, µs.
+    pub max_us: u32,
+}
+
+impl Quantiles {
+    /// Of `values`, µs.
+    pub fn of(values: &[u32]) -> Quantiles {
+        Quantiles {
+            p50_us: quantile_us(values, 0.5),
+            p99_us: quantile_us(values, 0.99),
+            max_us: values.iter().copied().max().unwrap_or(0),
+        }
+    }
+}
+
 /// A run's figures.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunReport {
     /// Wall time of the run, s.
     pub wall_s: f64,
@@ -93,16 +119,21 @@ pub struct RunReport {
     pub late_ticks: u64,
     /// Publications refused by DDS (full send window on a reliable topic).
     pub dropped_publications: u64,
-    /// Simulated-time lag behind wall × scale at shutdown, s (drift).
-    pub final_lag_s: f64,
+    /// Simulated-time lag behind wall × scale after the last tick, s: the drift at the end of
+    /// the run (below one step, h, when the pacing has no cumulative error).
+    pub drift_at_last_tick_s: f64,
     /// Largest lag after any tick, s.
     pub max_lag_s: f64,
-    /// Publication lateness after the scheduled tick: p50, p99, max, µs.
-    pub lateness_us: (u32, u32, u32),
-    /// Interval jitter |Δt − period|: p50, p99, max, µs.
-    pub jitter_us: (u32, u32, u32),
+    /// Publication instant after the scheduled tick instant.
+    pub publish_lateness: Quantiles,
+    /// Interval jitter |Δt − period| between consecutive sensor publications.
+    pub interval_jitter: Quantiles,
+    /// Ticks measured.
+    pub ticks: usize,
     /// CPU seconds used during the run.
     pub cpu_s: Option<f64>,
+    /// CPU use as a percentage of one core over the run.
+    pub cpu_percent_of_one_core: Option<f64>,
 }
 
 impl RunReport {
@@ -115,35 +146,22 @@ impl RunReport {
         steps: u64,
         late_ticks: u64,
         dropped_publications: u64,
-        final_lag_s: f64,
         cpu_s: Option<f64>,
     ) -> RunReport {
-        let triple = |v: &[u32]| {
-            (
-                quantile_us(v, 0.5),
-                quantile_us(v, 0.99),
-                v.iter().copied().max().unwrap_or(0),
-            )
-        };
         RunReport {
             wall_s,
             sim_s,
             steps,
             late_ticks,
             dropped_publications,
-            final_lag_s,
+            drift_at_last_tick_s: stats.last_lag_s,
             max_lag_s: stats.max_lag_s,
-            lateness_us: triple(&stats.lateness_us),
-            jitter_us: triple(&stats.jitter_us),
+            publish_lateness: Quantiles::of(&stats.lateness_us),
+            interval_jitter: Quantiles::of(&stats.jitter_us),
+            ticks: stats.lateness_us.len(),
             cpu_s,
+            cpu_percent_of_one_core: cpu_s.filter(|_| wall_s > 0.0).map(|c| 100.0 * c / wall_s),
         }
-    }
-
-    /// CPU use as a percentage of one core.
-    pub fn cpu_percent(&self) -> Option<f64> {
-        self.cpu_s
-            .filter(|_| self.wall_s > 0.0)
-            .map(|cpu| 100.0 * cpu / self.wall_s)
     }
 
     /// One line for the log.
@@ -157,15 +175,15 @@ impl RunReport {
             self.steps,
             self.late_ticks,
             self.dropped_publications,
-            self.final_lag_s * 1e3,
+            self.drift_at_last_tick_s * 1e3,
             self.max_lag_s * 1e3,
-            self.lateness_us.0,
-            self.lateness_us.1,
-            self.lateness_us.2,
-            self.jitter_us.0,
-            self.jitter_us.1,
-            self.jitter_us.2,
-            match (self.cpu_s, self.cpu_percent()) {
+            self.publish_lateness.p50_us,
+            self.publish_lateness.p99_us,
+            self.publish_lateness.max_us,
+            self.interval_jitter.p50_us,
+            self.interval_jitter.p99_us,
+            self.interval_jitter.max_us,
+            match (self.cpu_s, self.cpu_percent_of_one_core) {
                 (Some(s), Some(p)) => format!("{s:.2} s = {p:.2} % of one core"),
                 _ => "unknown".into(),
             }
