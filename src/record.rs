@@ -17,6 +17,7 @@
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
 //! | [`info`] | `sh_cardio mcap info`: topics, counts, time range |
 //! | [`export`] | `sh_cardio export --csv`: one CSV per topic from the typed message mirrors |
+//! | [`sink`] | [`sink::McapSink`], the recorder behind the node's `MessageSink` hook and recording services |
 //!
 //! Recording never blocks the simulation: the caller hands a serialized message to
 //! [`recorder::RecorderHandle::record`], which is a non-blocking `try_send`; a full queue is a
@@ -28,6 +29,7 @@ pub mod profile;
 pub mod recorder;
 pub mod recover;
 pub mod scan;
+pub mod sink;
 pub mod writer;
 
 use std::path::PathBuf;

@@ -1,1 +1,46 @@
-//! (being written)
+//! Replay: republishes a recording's messages on their topics with their original timing
+//! (scaled by a rate), and `/clock` from the recorded stamps, so that downstream nodes cannot
+//! tell the replay from the live node.
+//!
+//! It reads MCAP written by this project and by rosbag2 (or any ROS 2 profile writer) for any
+//! type: payloads are republished as the recorded CDR bytes, under the DDS type name derived
+//! from the schema name (`pkg/msg/Type` → `pkg::msg::dds_::Type_`), with the recorded QoS.
+//!
+//! ## Layout
+//! | module | owns |
+//! |---|---|
+//! | [`recording`] | loading a file: channels (topic, type, QoS) and messages in log-time order |
+//! | [`schedule`] | the pure timing rule: when each message is due for a given rate, across loops |
+//! | [`raw`] | [`raw::RawCdr`], a payload that serializes to exactly its recorded CDR body |
+//! | [`player`] | the ROS side: publishers on a loopback participant, the timed loop, `/clock` |
+
+pub mod player;
+pub mod raw;
+pub mod recording;
+pub mod schedule;
+
+pub use player::{play, PlayReport, ReplayOptions};
+pub use recording::{load, Recording, ReplayChannel};
+
+/// Why a replay could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The file could not be read as MCAP.
+    #[error("reading {path}: {reason}")]
+    Read {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    /// The rate is not a positive finite number.
+    #[error("--rate {0}: expected a positive number (1 = recorded speed)")]
+    BadRate(f64),
+    /// No message of the file is on a selected, replayable topic.
+    #[error("nothing to replay in {path}: {reason}")]
+    Empty {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    /// Creating a ROS entity failed.
+    #[error("creating {what}: {reason}")]
+    Ros { what: String, reason: String },
+}

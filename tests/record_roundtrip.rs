@@ -145,7 +145,7 @@ fn size_rotation_splits_into_finished_files_that_together_hold_every_message() {
         let len = std::fs::metadata(file).unwrap().len();
         // A file ends at the first chunk boundary past the limit: bounded overshoot.
         assert!(
-            len >= 60_000 && len < 60_000 + 3 * 8 * 1024,
+            (60_000..60_000 + 3 * 8 * 1024).contains(&len),
             "{} is {len} bytes",
             file.display()
         );

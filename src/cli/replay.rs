@@ -1,9 +1,89 @@
-//! `sh_cardio replay` arguments (owned by the replay work).
+//! `sh_cardio replay FILE [--rate R] [--loop] [--topics ...]` (see docs/RECORDING.md).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use sh_cardio::replay::{load, play, ReplayOptions};
+use sh_cardio::ros::network::{build_context, choose_network};
+use sh_cardio::ros::NodeConfig;
 
 /// Arguments of `sh_cardio replay`.
 #[derive(Debug, clap::Args)]
-pub struct ReplayArgs {}
+pub struct ReplayArgs {
+    /// The MCAP recording (this project's or rosbag2's).
+    file: PathBuf,
+    /// Speed relative to the recording (1 = as recorded, 10 = ten times faster).
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// Start over after the last message, until Ctrl-C.
+    #[arg(long = "loop")]
+    loop_playback: bool,
+    /// Only these topics (relative or absolute names); default: all.
+    #[arg(long, num_args = 1..)]
+    topics: Vec<String>,
+    /// Do not publish /clock (by default it is published from the recorded stamps unless the
+    /// recording has its own /clock topic).
+    #[arg(long)]
+    no_clock: bool,
+    /// Wait up to this many seconds for a subscriber on every topic before starting.
+    #[arg(long, value_name = "SECONDS")]
+    wait_for_subscribers: Option<f64>,
+    /// Pause this many seconds before the first message.
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    delay: f64,
+}
 
-pub fn run(_args: ReplayArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`replay` is being written")
+pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
+    let recording = load(&args.file, &args.topics)?;
+    for (topic, why) in &recording.skipped {
+        eprintln!("skipping {topic}: {why}");
+    }
+    let options = ReplayOptions {
+        rate: args.rate,
+        loop_playback: args.loop_playback,
+        publish_clock: !args.no_clock,
+        wait_for_subscribers: args.wait_for_subscribers.map(Duration::from_secs_f64),
+        delay: Duration::from_secs_f64(args.delay.max(0.0)),
+        ..ReplayOptions::default()
+    };
+    // Same discovery rules as the node: loopback unless ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+    // (or config node.network: subnet), ROS_DOMAIN_ID honoured.
+    let choice = choose_network(&NodeConfig::default(), |k| std::env::var(k).ok())?;
+    eprintln!(
+        "replaying {} messages on {} topics from {} at rate {} (domain {}, {:?}: {})",
+        recording.messages.len(),
+        recording.channels.len(),
+        args.file.display(),
+        args.rate,
+        choice.domain_id,
+        choice.range,
+        choice.reason
+    );
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")?;
+    let report = runtime.block_on(async {
+        let context = build_context(&choice)?;
+        let shutdown = async {
+            let mut term =
+                tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+                    .expect("SIGTERM handler");
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        };
+        anyhow::Ok(play(&context, &recording, &options, shutdown).await?)
+    })?;
+    for (topic, n) in &report.published {
+        eprintln!("{topic}: {n} messages");
+    }
+    eprintln!(
+        "{} passes, {} /clock messages, {} not published, max lateness {:?}",
+        report.passes, report.clock_messages, report.not_published, report.max_lateness
+    );
+    Ok(())
 }

@@ -330,8 +330,7 @@ mod tests {
             writer.finish().unwrap().0.into_inner()
         } else {
             writer.flush().unwrap();
-            let bytes = writer_bytes(writer);
-            bytes
+            writer_bytes(writer)
         }
     }
 

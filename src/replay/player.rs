@@ -1,0 +1,251 @@
+//! The ROS side of a replay: one publisher per recorded topic (same name, type and QoS as
+//! recorded) on a participant the caller built (loopback unless the user opted in), the timed
+//! loop, and `/clock`.
+//!
+//! `/clock`: a recording that has a `/clock` channel (the node publishes one when
+//! `time_scale` ≠ 1) replays it like any topic. Otherwise the player publishes
+//! `rosgraph_msgs/Clock` itself from the recorded message stamps (`publish_time`, which this
+//! project's recorder sets to the header stamp), at most every `clock_period` of recorded time
+//! and never backwards within a pass, so `use_sim_time` subscribers follow the replay.
+
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::time::Duration;
+
+use ros2_client::qos::WhenFull;
+use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher};
+
+use crate::interfaces::{Clock, RosInterface, Time};
+use crate::record::profile::{QosDurability, QosReliability};
+use crate::ros::qos::TopicQos;
+
+use super::raw::RawCdr;
+use super::recording::Recording;
+use super::schedule::Schedule;
+use super::ReplayError;
+
+/// How to replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayOptions {
+    /// Speed relative to the recording (1 = as recorded, 10 = ten times faster).
+    pub rate: f64,
+    /// Start over after the last message, until shut down.
+    pub loop_playback: bool,
+    /// Publish `/clock` from the recorded stamps when the recording has no `/clock` topic.
+    pub publish_clock: bool,
+    /// Recorded-time period of the synthesized `/clock`.
+    pub clock_period: Duration,
+    /// Before the first message, wait until every replayed topic has a subscriber, at most this
+    /// long (`None`: start at once, like `ros2 bag play`).
+    pub wait_for_subscribers: Option<Duration>,
+    /// Extra pause before the first message (rosbag2's `--delay`).
+    pub delay: Duration,
+    /// Node name of the player.
+    pub node_name: String,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        Self {
+            rate: 1.0,
+            loop_playback: false,
+            publish_clock: true,
+            clock_period: Duration::from_millis(10),
+            wait_for_subscribers: None,
+            delay: Duration::ZERO,
+            node_name: "sh_cardio_replay".into(),
+        }
+    }
+}
+
+/// What a replay did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlayReport {
+    /// Messages published per topic (all passes).
+    pub published: BTreeMap<String, u64>,
+    /// Synthesized `/clock` messages.
+    pub clock_messages: u64,
+    /// Complete passes over the recording.
+    pub passes: u64,
+    /// Messages not published: not little-endian CDR, or the writer refused them.
+    pub not_published: u64,
+    /// Largest delay of a publication behind its due time.
+    pub max_lateness: Duration,
+}
+
+fn ros_err(what: impl Into<String>) -> impl FnOnce(String) -> ReplayError {
+    let what = what.into();
+    move |reason| ReplayError::Ros { what, reason }
+}
+
+/// Replays `recording` on `context` until its end (or forever with `loop_playback`) or until
+/// `shutdown` resolves.
+pub async fn play(
+    context: &Context,
+    recording: &Recording,
+    options: &ReplayOptions,
+    shutdown: impl Future<Output = ()>,
+) -> Result<PlayReport, ReplayError> {
+    if !(options.rate.is_finite() && options.rate > 0.0) {
+        return Err(ReplayError::BadRate(options.rate));
+    }
+    let node_name = NodeName::new("/", &options.node_name)
+        .map_err(|e| ros_err("the player's node name")(format!("{e:?}")))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new().enable_rosout(true))
+        .map_err(|e| ros_err("the player node")(format!("{e:?}")))?;
+
+    let mut publishers: Vec<Option<Publisher<RawCdr>>> = Vec::new();
+    for channel in &recording.channels {
+        let Some((package, type_name)) = channel.package_and_type() else {
+            log::warn!(
+                "{}: type {:?} is not pkg/msg/Type; not replayed",
+                channel.topic,
+                channel.type_name
+            );
+            publishers.push(None);
+            continue;
+        };
+        let name = Name::parse(&channel.topic)
+            .map_err(|e| ros_err(format!("topic name {}", channel.topic))(format!("{e:?}")))?;
+        let qos = TopicQos {
+            reliable: channel.qos.reliability == QosReliability::Reliable,
+            transient_local: channel.qos.durability == QosDurability::TransientLocal,
+            depth: channel.qos.depth.unwrap_or(1000) as usize,
+        }
+        .profile(WhenFull::Wait(Duration::from_millis(5)));
+        let topic = node
+            .create_topic(&name, MessageTypeName::new(package, type_name), &qos)
+            .map_err(|e| ros_err(format!("topic {}", channel.topic))(format!("{e:?}")))?;
+        let publisher = node
+            .create_publisher::<RawCdr>(&topic, Some(qos))
+            .map_err(|e| ros_err(format!("publisher {}", channel.topic))(format!("{e:?}")))?;
+        publishers.push(Some(publisher));
+    }
+    let recorded_clock = recording.channel_index("/clock").is_some();
+    let clock_publisher: Option<Publisher<Clock>> = if options.publish_clock && !recorded_clock {
+        let name = Name::new("/", "clock").expect("valid name");
+        let qos = TopicQos {
+            reliable: true,
+            transient_local: false,
+            depth: 10,
+        }
+        .profile(WhenFull::Fail);
+        let topic = node
+            .create_topic(&name, Clock::TYPE.message_type_name(), &qos)
+            .map_err(|e| ros_err("topic /clock")(format!("{e:?}")))?;
+        Some(
+            node.create_publisher::<Clock>(&topic, Some(qos))
+                .map_err(|e| ros_err("publisher /clock")(format!("{e:?}")))?,
+        )
+    } else {
+        None
+    };
+
+    let spinner = node
+        .spinner()
+        .map_err(|e| ros_err("the player's spinner")(format!("{e:?}")))?;
+    let spin = tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("replay spinner stopped: {e:?}");
+        }
+    });
+
+    tokio::pin!(shutdown);
+    let mut report = PlayReport::default();
+    let result = async {
+        if let Some(limit) = options.wait_for_subscribers {
+            let deadline = tokio::time::Instant::now() + limit;
+            loop {
+                let all = publishers
+                    .iter()
+                    .flatten()
+                    .all(|p| p.get_subscription_count(&node) > 0);
+                if all || tokio::time::Instant::now() >= deadline {
+                    if !all {
+                        log::warn!(
+                            "not every topic has a subscriber after {limit:?}; replaying anyway"
+                        );
+                    }
+                    break;
+                }
+                tokio::select! {
+                    _ = tokio::time::sleep(Duration::from_millis(20)) => {}
+                    _ = &mut shutdown => return Ok(()),
+                }
+            }
+        }
+        let first = recording
+            .messages
+            .first()
+            .expect("load() refuses empty recordings");
+        let last = recording.messages.last().expect("non-empty");
+        let schedule = Schedule::new(
+            first.log_time_ns,
+            last.log_time_ns,
+            recording.messages.len(),
+            options.rate,
+        );
+        let start = tokio::time::Instant::now() + options.delay;
+        let clock_period_ns = options.clock_period.as_nanos() as u64;
+        for pass in 0.. {
+            let mut last_clock_ns: Option<u64> = None;
+            for message in &recording.messages {
+                let due = start + schedule.due(message.log_time_ns, pass);
+                tokio::select! {
+                    biased;
+                    _ = &mut shutdown => return Ok(()),
+                    _ = tokio::time::sleep_until(due) => {}
+                }
+                let now = tokio::time::Instant::now();
+                report.max_lateness = report.max_lateness.max(now.saturating_duration_since(due));
+                if let Some(clock) = &clock_publisher {
+                    let stamp = if message.publish_time_ns > 0 {
+                        message.publish_time_ns
+                    } else {
+                        message.log_time_ns
+                    };
+                    let publish = match last_clock_ns {
+                        None => true,
+                        Some(prev) => stamp >= prev.saturating_add(clock_period_ns),
+                    };
+                    if publish {
+                        let msg = Clock {
+                            clock: Time::from_nanos(stamp as i64),
+                        };
+                        if clock.publish(msg).is_ok() {
+                            report.clock_messages += 1;
+                        }
+                        last_clock_ns = Some(stamp);
+                    }
+                }
+                let channel = &recording.channels[message.channel];
+                let Some(publisher) = &publishers[message.channel] else {
+                    report.not_published += 1;
+                    continue;
+                };
+                let Some(raw) = RawCdr::from_payload(&message.payload) else {
+                    report.not_published += 1;
+                    continue;
+                };
+                match publisher.publish(raw) {
+                    Ok(()) => *report.published.entry(channel.topic.clone()).or_insert(0) += 1,
+                    Err(e) => {
+                        report.not_published += 1;
+                        log::warn!("{}: publish failed: {e:?}", channel.topic);
+                    }
+                }
+            }
+            report.passes += 1;
+            if !options.loop_playback {
+                break;
+            }
+        }
+        Ok::<(), ReplayError>(())
+    }
+    .await;
+    // Let reliable writers hand over their last samples before the participant goes away.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    spin.abort();
+    result.map(|()| report)
+}
