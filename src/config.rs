@@ -1,1 +1,544 @@
-//! (being written)
+//! The configuration file (`config/default.yaml` and files like it) and `--set key=value`
+//! overrides: one [`Config`] for the batch commands and the node alike.
+//!
+//! Layering, last wins: the preset's parameters (`--preset`, else the file's `preset:`, else
+//! `printed`), then the file's keys, then each `--set`. In the file's `model:` section a key
+//! set to `~` (null) keeps the preset's value: `config/default.yaml` lists every parameter but
+//! leaves the two that the presets change (`c_hat_vna`, `k_vna`) to the preset, so
+//! `--preset figure-fit` still means what it says.
+//!
+//! Every problem stops loading with the file (or `--set`), the dotted key and the reason:
+//! unknown keys, wrong types, values out of range (the model's own validation, then the node's
+//! and the recorder's).
+//!
+//! Without `--config`, the copy of `config/default.yaml` built into the binary is used, so the
+//! file in the repository and the defaults of a bare `sh_cardio node` cannot drift apart.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_yaml::{Mapping, Value};
+
+use crate::model::{ParamError, Params, Preset};
+use crate::record::RecordConfig;
+use crate::ros::NodeConfig;
+
+/// The text of `config/default.yaml`, as built into the binary.
+pub const DEFAULT_CONFIG_YAML: &str = include_str!("../config/default.yaml");
+
+/// Where a configuration value came from, for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// A file given with `--config`.
+    File(PathBuf),
+    /// The built-in copy of `config/default.yaml`.
+    BuiltIn,
+    /// A `--set key=value` argument.
+    Set(String),
+    /// A command-line flag such as `--preset`.
+    Flag(&'static str),
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Origin::File(path) => write!(f, "{}", path.display()),
+            Origin::BuiltIn => f.write_str("built-in config/default.yaml"),
+            Origin::Set(arg) => write!(f, "--set {arg}"),
+            Origin::Flag(flag) => write!(f, "--{flag}"),
+        }
+    }
+}
+
+/// Why a configuration could not be loaded. Nothing has started when this is returned.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Not valid YAML (the reason carries line and column).
+    #[error("{origin}: not valid YAML: {reason}")]
+    Syntax { origin: Origin, reason: String },
+    /// A key this program does not know (a typo, or a parameter of another version).
+    #[error("{origin}: key `{key}`: unknown key; expected one of: {expected}")]
+    UnknownKey {
+        origin: Origin,
+        key: String,
+        expected: String,
+    },
+    /// A value of the wrong type or form.
+    #[error("{origin}: key `{key}`: {reason}")]
+    BadValue {
+        origin: Origin,
+        key: String,
+        reason: String,
+    },
+    /// A `--set` argument that is not `key=value`.
+    #[error("--set {arg}: expected key=value, e.g. model.theta_cna_s=3.0")]
+    BadSet { arg: String },
+}
+
+/// Everything a run needs: which preset, the seed, the model parameters, and the node's and
+/// recorder's sections.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The preset the parameters started from (recorded with results so they can be rerun).
+    pub preset: Preset,
+    /// Seed of the delay-noise generator (PCG64): same seed and parameters, same output.
+    pub seed: u64,
+    /// The model parameters, after every override.
+    pub model: Params,
+    /// The ROS 2 node.
+    pub node: NodeConfig,
+    /// The MCAP recorder.
+    pub record: RecordConfig,
+}
+
+/// The keys a `--set` may name without the `model.` prefix are the model's own.
+const SECTIONS: [&str; 5] = ["preset", "seed", "model", "node", "record"];
+
+impl Config {
+    /// Loads `path` (or the built-in default), applies `preset` if given and every `--set`
+    /// in order, and validates the result.
+    pub fn load(
+        path: Option<&Path>,
+        preset: Option<&str>,
+        sets: &[String],
+    ) -> Result<Config, ConfigError> {
+        let (origin, text) = match path {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                    path: path.to_owned(),
+                    source,
+                })?;
+                (Origin::File(path.to_owned()), text)
+            }
+            None => (Origin::BuiltIn, DEFAULT_CONFIG_YAML.to_owned()),
+        };
+        Config::from_yaml(&text, origin, preset, sets)
+    }
+
+    /// As [`Config::load`], from YAML text; `origin` names it in errors.
+    pub fn from_yaml(
+        text: &str,
+        origin: Origin,
+        preset: Option<&str>,
+        sets: &[String],
+    ) -> Result<Config, ConfigError> {
+        let file: Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
+            origin: origin.clone(),
+            reason: e.to_string(),
+        })?;
+        let file = match file {
+            Value::Mapping(m) => m,
+            Value::Null => Mapping::new(),
+            _ => {
+                return Err(ConfigError::BadValue {
+                    origin,
+                    key: "(top level)".into(),
+                    reason: "expected a mapping of sections (preset, seed, model, node, record)"
+                        .into(),
+                })
+            }
+        };
+
+        // 1. the preset: flag, else file, else printed
+        let preset = match preset {
+            Some(name) => parse_preset(name, &Origin::Flag("preset"))?,
+            None => match file.get("preset") {
+                Some(Value::String(name)) => parse_preset(name, &origin)?,
+                Some(Value::Null) | None => Preset::Printed,
+                Some(other) => {
+                    return Err(ConfigError::BadValue {
+                        origin,
+                        key: "preset".into(),
+                        reason: format!("expected a preset name, got {}", describe(other)),
+                    })
+                }
+            },
+        };
+
+        // 2. the base tree for that preset, with the file and every --set merged over it
+        let mut tree = base_tree(preset);
+        let mut file_without_preset = file.clone();
+        file_without_preset.remove("preset");
+        let mut set_by = Vec::new();
+        merge(&mut tree, &file_without_preset, "", &origin, &mut set_by)?;
+        for arg in sets {
+            let set_origin = Origin::Set(arg.clone());
+            let (key, value) = parse_set(arg)?;
+            let mut path: Vec<&str> = key.split('.').collect();
+            if !SECTIONS.contains(&path[0]) {
+                path.insert(0, "model"); // `--set theta_cna_s=3` means model.theta_cna_s
+            }
+            if path == ["preset"] {
+                return Err(ConfigError::BadValue {
+                    origin: set_origin,
+                    key: "preset".into(),
+                    reason: "choose the preset with --preset (it decides the base values)".into(),
+                });
+            }
+            let overlay = nest(&path, value);
+            merge(&mut tree, &overlay, "", &set_origin, &mut set_by)?;
+        }
+
+        // 3. typed, then validated
+        let config: Config =
+            serde_yaml::from_value(Value::Mapping(tree)).map_err(|e| ConfigError::BadValue {
+                origin: origin.clone(),
+                key: "(after overrides)".into(),
+                reason: e.to_string(),
+            })?;
+        // a rejected value is blamed on whatever set it last
+        let blame = |key: &str| {
+            set_by
+                .iter()
+                .rev()
+                .find(|(k, _)| k == key || k.starts_with(&format!("{key}.")))
+                .map(|(_, o)| o.clone())
+                .unwrap_or_else(|| origin.clone())
+        };
+        config.validate(&origin, &blame)?;
+        Ok(config)
+    }
+
+    fn validate(&self, origin: &Origin, blame: &dyn Fn(&str) -> Origin) -> Result<(), ConfigError> {
+        self.model.validate().map_err(|e| {
+            let err = param_error(e, origin.clone());
+            match err {
+                ConfigError::BadValue { key, reason, .. } => ConfigError::BadValue {
+                    origin: blame(&key),
+                    key,
+                    reason,
+                },
+                other => other,
+            }
+        })?;
+        self.node.validate().map_err(|e| ConfigError::BadValue {
+            origin: blame("node"),
+            key: "node".into(),
+            reason: e.to_string(),
+        })?;
+        self.record.check().map_err(|e| ConfigError::BadValue {
+            origin: blame("record"),
+            key: "record".into(),
+            reason: e.to_string(),
+        })?;
+        Ok(())
+    }
+
+    /// The whole configuration as YAML, for metadata records and `--dump-config`.
+    pub fn to_yaml(&self) -> String {
+        serde_yaml::to_string(self).unwrap_or_else(|e| format!("# unserializable: {e}"))
+    }
+}
+
+/// A model validation error as a config error naming `model.<parameter>`.
+pub fn param_error(err: ParamError, origin: Origin) -> ConfigError {
+    let key = match &err {
+        ParamError::NotFinite { name, .. } | ParamError::OutOfRange { name, .. } => {
+            format!("model.{name}")
+        }
+        ParamError::NoiseExceedsDelay { xi_name, .. } => format!("model.{xi_name}"),
+        ParamError::StepTooLarge { .. } => "model.step_s".into(),
+        ParamError::UnknownPreset { .. } => "preset".into(),
+        ParamError::UnknownNoiseMode { .. } => "model.noise_mode".into(),
+    };
+    ConfigError::BadValue {
+        origin,
+        key,
+        reason: err.to_string(),
+    }
+}
+
+fn parse_preset(name: &str, origin: &Origin) -> Result<Preset, ConfigError> {
+    name.parse().map_err(|e: ParamError| ConfigError::BadValue {
+        origin: origin.clone(),
+        key: "preset".into(),
+        reason: e.to_string(),
+    })
+}
+
+/// The defaults of every section as a YAML tree, model values from `preset`.
+fn base_tree(preset: Preset) -> Mapping {
+    let config = Config {
+        preset,
+        seed: 1,
+        model: Params::preset(preset),
+        node: NodeConfig::default(),
+        record: RecordConfig::default(),
+    };
+    match serde_yaml::to_value(&config) {
+        Ok(Value::Mapping(m)) => m,
+        _ => Mapping::new(),
+    }
+}
+
+fn parse_set(arg: &str) -> Result<(&str, Value), ConfigError> {
+    let (key, raw) = arg
+        .split_once('=')
+        .filter(|(k, _)| !k.trim().is_empty())
+        .ok_or_else(|| ConfigError::BadSet { arg: arg.into() })?;
+    let value = serde_yaml::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_owned()));
+    Ok((key.trim(), value))
+}
+
+fn nest(path: &[&str], value: Value) -> Mapping {
+    let mut value = value;
+    for key in path[1..].iter().rev() {
+        let mut m = Mapping::new();
+        m.insert(Value::String((*key).to_owned()), value);
+        value = Value::Mapping(m);
+    }
+    let mut top = Mapping::new();
+    top.insert(Value::String(path[0].to_owned()), value);
+    top
+}
+
+/// Writes `overlay` over `base`, key by key; every overlay key must exist in `base`. A null
+/// overlay value keeps the base value. Mappings merge recursively; anything else replaces,
+/// after a shallow type check (number for number, bool for bool, ...), so that errors name
+/// the key rather than surfacing later from serde.
+fn merge(
+    base: &mut Mapping,
+    overlay: &Mapping,
+    prefix: &str,
+    origin: &Origin,
+    set_by: &mut Vec<(String, Origin)>,
+) -> Result<(), ConfigError> {
+    for (key, value) in overlay {
+        let name = match key {
+            Value::String(s) => s.clone(),
+            other => {
+                return Err(ConfigError::BadValue {
+                    origin: origin.clone(),
+                    key: format!("{prefix}{}", describe(other)),
+                    reason: "keys must be strings".into(),
+                })
+            }
+        };
+        let dotted = format!("{prefix}{name}");
+        let Some(slot) = base.get_mut(key) else {
+            let mut expected: Vec<String> = base
+                .keys()
+                .filter_map(|k| k.as_str().map(|s| format!("{prefix}{s}")))
+                .collect();
+            expected.sort();
+            return Err(ConfigError::UnknownKey {
+                origin: origin.clone(),
+                key: dotted,
+                expected: expected.join(", "),
+            });
+        };
+        match (slot, value) {
+            (_, Value::Null) => {}
+            (Value::Mapping(inner), Value::Mapping(over)) => {
+                merge(inner, over, &format!("{dotted}."), origin, set_by)?
+            }
+            (Value::Mapping(_), other) => {
+                return Err(ConfigError::BadValue {
+                    origin: origin.clone(),
+                    key: dotted,
+                    reason: format!("expected a section (mapping), got {}", describe(other)),
+                });
+            }
+            (slot, other) => {
+                if let Some(reason) = type_mismatch(slot, other) {
+                    return Err(ConfigError::BadValue {
+                        origin: origin.clone(),
+                        key: dotted,
+                        reason,
+                    });
+                }
+                *slot = coerce(slot, other.clone());
+                set_by.push((dotted, origin.clone()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A reason when `value` cannot stand where `default` stands (a null default accepts anything:
+/// it is an optional field).
+fn type_mismatch(default: &Value, value: &Value) -> Option<String> {
+    let ok = match default {
+        Value::Null => true,
+        Value::Number(_) => matches!(value, Value::Number(_)),
+        Value::Bool(_) => matches!(value, Value::Bool(_)),
+        Value::String(_) => matches!(value, Value::String(_) | Value::Number(_) | Value::Bool(_)),
+        Value::Sequence(_) => matches!(value, Value::Sequence(_)),
+        _ => true,
+    };
+    (!ok).then(|| {
+        format!(
+            "expected {} (like the default {}), got {}",
+            describe_kind(default),
+            serde_yaml::to_string(default).unwrap_or_default().trim(),
+            describe(value)
+        )
+    })
+}
+
+/// Strings written without quotes that YAML read as numbers or booleans (`path: 123`) go back
+/// to strings where a string is expected.
+fn coerce(default: &Value, value: Value) -> Value {
+    match (default, &value) {
+        (Value::String(_), Value::Number(n)) => Value::String(n.to_string()),
+        (Value::String(_), Value::Bool(b)) => Value::String(b.to_string()),
+        _ => value,
+    }
+}
+
+fn describe_kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "nothing",
+        Value::Bool(_) => "true or false",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Sequence(_) => "a list",
+        Value::Mapping(_) => "a section",
+        Value::Tagged(_) => "a tagged value",
+    }
+}
+
+fn describe(v: &Value) -> String {
+    let text = serde_yaml::to_string(v).unwrap_or_default();
+    format!("{} `{}`", describe_kind(v), text.trim())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str, preset: Option<&str>, sets: &[&str]) -> Result<Config, ConfigError> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Config::from_yaml(text, Origin::File("test.yaml".into()), preset, &sets)
+    }
+
+    #[test]
+    fn the_default_file_is_the_printed_preset_and_the_section_defaults() {
+        let c = Config::load(None, None, &[]).unwrap();
+        assert_eq!(c.preset, Preset::Printed);
+        assert_eq!(c.model, Params::preset(Preset::Printed));
+        assert_eq!(c.node, NodeConfig::default());
+        assert_eq!(c.record, RecordConfig::default());
+        assert_eq!(c.seed, 1);
+    }
+
+    #[test]
+    fn the_default_file_names_every_model_parameter() {
+        let file: Value = serde_yaml::from_str(DEFAULT_CONFIG_YAML).unwrap();
+        let listed = file["model"].as_mapping().unwrap();
+        let all = match serde_yaml::to_value(Params::default()).unwrap() {
+            Value::Mapping(m) => m,
+            _ => unreachable!(),
+        };
+        for key in all.keys() {
+            assert!(
+                listed.contains_key(key),
+                "config/default.yaml lacks model.{key:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_preset_flag_is_not_undone_by_the_default_file() {
+        for preset in Preset::ALL {
+            let c = Config::load(None, Some(preset.name()), &[]).unwrap();
+            assert_eq!(c.model, Params::preset(preset), "{preset}");
+        }
+    }
+
+    #[test]
+    fn sets_apply_in_order_with_or_without_the_model_prefix() {
+        let c = load(
+            "",
+            None,
+            &[
+                "model.theta_cna_s=3.0",
+                "theta_vna_s=2.5",
+                "seed=42",
+                "noise_mode=per-step",
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.model.theta_cna_s, 3.0);
+        assert_eq!(c.model.theta_vna_s, 2.5);
+        assert_eq!(c.seed, 42);
+        assert_eq!(c.model.noise_mode, crate::model::NoiseMode::PerStep);
+        let c = load("", None, &["initial.p_mmhg=95"]).unwrap();
+        assert_eq!(c.model.initial.p_mmhg, 95.0);
+    }
+
+    #[test]
+    fn an_unknown_key_names_file_key_and_alternatives() {
+        let err = load("model:\n  theta_cna: 3\n", None, &[]).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("test.yaml: key `model.theta_cna`: unknown key"),
+            "{text}"
+        );
+        assert!(text.contains("model.theta_cna_s"), "{text}");
+        let err = load("", None, &["nodee.x=1"]).unwrap_err();
+        assert!(matches!(err, ConfigError::UnknownKey { .. }), "{err}");
+    }
+
+    #[test]
+    fn a_wrong_type_names_the_key() {
+        let err = load("model:\n  theta_cna_s: fast\n", None, &[]).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("key `model.theta_cna_s`") && text.contains("a number"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn an_out_of_range_value_is_rejected_with_the_range() {
+        let err = load("model:\n  xi_cna_s: 2.0\n", None, &[]).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("key `model.xi_cna_s`") && text.contains("1.65"),
+            "{text}"
+        );
+        let err = load("", None, &["node.publish_rate_hz=5000"]).unwrap_err();
+        assert!(err.to_string().contains("publish_rate_hz"), "{err}");
+        // blamed on the override that set it, not on the file
+        let err = load("", None, &["xi_cna_s=3"]).unwrap_err().to_string();
+        assert!(
+            err.starts_with("--set xi_cna_s=3: key `model.xi_cna_s`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn broken_yaml_and_bad_sets_are_reported() {
+        assert!(matches!(
+            load("model: [1,\n", None, &[]),
+            Err(ConfigError::Syntax { .. })
+        ));
+        assert!(matches!(
+            load("", None, &["theta_cna_s"]),
+            Err(ConfigError::BadSet { .. })
+        ));
+        assert!(matches!(
+            load("", Some("fancy"), &[]),
+            Err(ConfigError::BadValue { .. })
+        ));
+    }
+
+    #[test]
+    fn a_missing_file_is_reported_with_its_path() {
+        let err = Config::load(Some(Path::new("/nonexistent/x.yaml")), None, &[]).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("/nonexistent/x.yaml: cannot read"),
+            "{err}"
+        );
+    }
+}

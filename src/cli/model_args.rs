@@ -1,1 +1,113 @@
-//! Shared model options (--config, --preset, --set) for subcommands that build a model.
+//! Options shared by every subcommand that builds a model: where the configuration comes from
+//! and how it is overridden, plus the progress bar the batch commands show.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sh_cardio::config::Config;
+
+/// `--config`, `--preset`, `--set`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModelArgs {
+    /// Configuration file (YAML); default: the built-in copy of config/default.yaml.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Parameter preset: printed (default), original-cvna, figure-fit.
+    #[arg(long, value_name = "P")]
+    pub preset: Option<String>,
+    /// Override one value, e.g. --set model.k_vna=2.2 or --set theta_cna_s=3 (repeatable;
+    /// applied in order, after the file).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ModelArgs {
+    /// Loads the configuration with `extra` overrides applied after the user's `--set`s
+    /// (the subcommand's own flags, such as `--theta-cna`).
+    pub fn load(&self, extra: &[String]) -> anyhow::Result<Config> {
+        let mut sets = self.sets.clone();
+        sets.extend_from_slice(extra);
+        Ok(Config::load(
+            self.config.as_deref(),
+            self.preset.as_deref(),
+            &sets,
+        )?)
+    }
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal), for runs longer than a
+/// second: it appears only after that second has passed.
+pub fn progress_bar(len: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let template = format!(
+        "{{spinner}} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} {unit} (eta {{eta}})"
+    );
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style);
+    }
+    bar.enable_steady_tick(Duration::from_millis(250));
+    bar
+}
+
+/// Respiration switch as the command line spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    /// Respiratory modulation |sin(π f_r t)| drives ν_s and ν_p.
+    On,
+    /// Replaced by its mean 2/π (the paper's analyses).
+    Off,
+}
+
+/// The model flags of `simulate` and `sweep`: shorthands for the `--set`s they stand for,
+/// applied after the file and the user's `--set`s.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModelFlags {
+    /// Mean sympathetic delay to the heart θ_cNa, s (default: the config's, 1.65).
+    #[arg(long, value_name = "S")]
+    pub theta_cna: Option<f64>,
+    /// Mean sympathetic delay to the vessels θ_vNa, s (default: the config's, 1.65).
+    #[arg(long, value_name = "S")]
+    pub theta_vna: Option<f64>,
+    /// Noise half-width on θ_cNa, ξ̂_cNa, s (default 0; must not exceed θ_cNa).
+    #[arg(long, value_name = "S")]
+    pub xi_cna: Option<f64>,
+    /// Noise half-width on θ_vNa, ξ̂_vNa, s (default 0; must not exceed θ_vNa).
+    #[arg(long, value_name = "S")]
+    pub xi_vna: Option<f64>,
+    /// When ξ is drawn: per-beat (default) or per-step.
+    #[arg(long, value_name = "MODE")]
+    pub noise_mode: Option<String>,
+    /// Delay-noise seed (default: the config's, 1).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Respiratory modulation (default: the config's, off as in the paper).
+    #[arg(long, value_enum)]
+    pub respiration: Option<OnOff>,
+}
+
+impl ModelFlags {
+    /// The `--set` arguments these flags stand for.
+    pub fn sets(&self) -> anyhow::Result<Vec<String>> {
+        let mut sets = Vec::new();
+        let mut push = |key: &str, value: Option<String>| {
+            if let Some(value) = value {
+                sets.push(format!("{key}={value}"));
+            }
+        };
+        push("model.theta_cna_s", self.theta_cna.map(|v| v.to_string()));
+        push("model.theta_vna_s", self.theta_vna.map(|v| v.to_string()));
+        push("model.xi_cna_s", self.xi_cna.map(|v| v.to_string()));
+        push("model.xi_vna_s", self.xi_vna.map(|v| v.to_string()));
+        if let Some(mode) = &self.noise_mode {
+            let mode: sh_cardio::model::NoiseMode = mode.parse()?;
+            push("model.noise_mode", Some(mode.to_string()));
+        }
+        push(
+            "model.respiration",
+            self.respiration.map(|r| (r == OnOff::On).to_string()),
+        );
+        push("seed", self.seed.map(|v| v.to_string()));
+        Ok(sets)
+    }
+}

@@ -1,9 +1,107 @@
-//! `sh_cardio simulate` arguments.
+//! `sh_cardio simulate`: one run faster than real time, beats (and samples) to CSV.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use sh_cardio::batch::{csv, run, stats::Summary};
+
+use super::model_args::{progress_bar, ModelArgs, ModelFlags};
 
 /// Arguments of `sh_cardio simulate`.
 #[derive(Debug, clap::Args)]
-pub struct SimulateArgs {}
+pub struct SimulateArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    flags: ModelFlags,
+    /// Simulated time, s, transient included.
+    #[arg(long, value_name = "S", default_value_t = 1000.0)]
+    duration_s: f64,
+    /// Discarded start, s (the paper discards 500 s).
+    #[arg(long, value_name = "S", default_value_t = 500.0)]
+    transient_s: f64,
+    /// Per-beat CSV: index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,contractility_mmhg,
+    /// theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s (beats after the transient).
+    #[arg(long, value_name = "FILE")]
+    beats: PathBuf,
+    /// Per-sample CSV of every signal (after the transient).
+    #[arg(long, value_name = "FILE")]
+    samples: Option<PathBuf>,
+    /// Rate of --samples, Hz of simulated time.
+    #[arg(long, value_name = "R", default_value_t = 100.0)]
+    sample_rate_hz: f64,
+}
 
-pub fn run(_args: SimulateArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`simulate` is being written")
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let sets = args.flags.sets()?;
+    let config = args.model.load(&sets)?;
+    let spec = run::RunSpec {
+        params: config.model.clone(),
+        seed: config.seed,
+        duration_s: args.duration_s,
+        transient_s: args.transient_s,
+        sample_rate_hz: args.samples.as_ref().map(|_| args.sample_rate_hz),
+    };
+    spec.check()?;
+    let bar = progress_bar(args.duration_s.round() as u64, "simulated s");
+    let started = std::time::Instant::now();
+    let out = run::run(&spec, &mut |t_s| bar.set_position(t_s.round() as u64))
+        .context("simulation stopped")?;
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+
+    csv::write_beats(&args.beats, &out.beats)?;
+    if let Some(path) = &args.samples {
+        csv::write_samples(path, &out.samples)?;
+    }
+
+    let p = &config.model;
+    println!(
+        "simulated {:.0} s (preset {}, seed {}, θ_cNa {} s ± {}, θ_vNa {} s ± {}, {}, respiration {}) in {:.2} s wall ({:.0}× real time)",
+        args.duration_s,
+        config.preset,
+        config.seed,
+        p.theta_cna_s,
+        p.xi_cna_s,
+        p.theta_vna_s,
+        p.xi_vna_s,
+        p.noise_mode,
+        if p.respiration { "on" } else { "off" },
+        wall_s,
+        args.duration_s / wall_s.max(1e-9)
+    );
+    let rr: Vec<f64> = out.beats.iter().map(|b| b.rr_interval_s).collect();
+    match Summary::of(&rr) {
+        Some(s) => {
+            let sys: Vec<f64> = out.beats.iter().map(|b| b.systolic_mmhg).collect();
+            let dia: Vec<f64> = out.beats.iter().map(|b| b.diastolic_mmhg).collect();
+            let (sys, dia) = (
+                Summary::of(&sys).unwrap_or(s),
+                Summary::of(&dia).unwrap_or(s),
+            );
+            println!(
+                "{} beats after the {:.0} s transient: RR {:.4} ± {:.4} s (min {:.4}, max {:.4}, {}); \
+                 systolic {:.1} mmHg (range {:.1}-{:.1}), diastolic {:.1} mmHg (range {:.1}-{:.1})",
+                s.count,
+                args.transient_s,
+                s.mean,
+                s.sd,
+                s.min,
+                s.max,
+                if s.is_regular() { "regular" } else { "varying" },
+                sys.mean,
+                sys.min,
+                sys.max,
+                dia.mean,
+                dia.min,
+                dia.max
+            );
+        }
+        None => println!("no beats after the transient"),
+    }
+    println!("wrote {}", args.beats.display());
+    if let Some(path) = &args.samples {
+        println!("wrote {} ({} samples)", path.display(), out.samples.len());
+    }
+    Ok(())
 }

@@ -187,8 +187,11 @@ pub struct Simulation {
     pulse: Option<Pulse>,
     beats: u64,
     last_beat_s: f64,
-    cycle_theta_cna_sum_s: f64,
-    cycle_theta_vna_sum_s: f64,
+    /// Effective delays at the first step of the current cycle, s, and the sums of each step's
+    /// deviation from them: the mean over the cycle is exact (no rounding drift) when the delays
+    /// did not change.
+    cycle_theta_first_s: (f64, f64),
+    cycle_theta_dev_sum_s: (f64, f64),
     cycle_steps: u64,
     failed: Option<ModelError>,
 }
@@ -219,8 +222,8 @@ impl Simulation {
             pulse: None,
             beats: 0,
             last_beat_s: 0.0,
-            cycle_theta_cna_sum_s: 0.0,
-            cycle_theta_vna_sum_s: 0.0,
+            cycle_theta_first_s: (0.0, 0.0),
+            cycle_theta_dev_sum_s: (0.0, 0.0),
             cycle_steps: 0,
             failed: None,
             seed,
@@ -414,8 +417,11 @@ impl Simulation {
 
         self.steps += 1;
         let t_new = self.steps as f64 * h;
-        self.cycle_theta_cna_sum_s += theta_cna_s;
-        self.cycle_theta_vna_sum_s += theta_vna_s;
+        if self.cycle_steps == 0 {
+            self.cycle_theta_first_s = (theta_cna_s, theta_vna_s);
+        }
+        self.cycle_theta_dev_sum_s.0 += theta_cna_s - self.cycle_theta_first_s.0;
+        self.cycle_theta_dev_sum_s.1 += theta_vna_s - self.cycle_theta_first_s.1;
         self.cycle_steps += 1;
 
         let mut beat = None;
@@ -472,8 +478,8 @@ impl Simulation {
         );
         let cycle_steps = self.cycle_steps.max(1) as f64;
         let (theta_cna_s, theta_vna_s) = (
-            self.cycle_theta_cna_sum_s / cycle_steps,
-            self.cycle_theta_vna_sum_s / cycle_steps,
+            self.cycle_theta_first_s.0 + self.cycle_theta_dev_sum_s.0 / cycle_steps,
+            self.cycle_theta_first_s.1 + self.cycle_theta_dev_sum_s.1 / cycle_steps,
         );
         if p.noise_mode == NoiseMode::PerBeat && self.noise.is_active() {
             (self.xi_cna_s, self.xi_vna_s) = self.noise.draw();
@@ -498,8 +504,7 @@ impl Simulation {
             d_mmhg,
             s_mmhg,
         });
-        self.cycle_theta_cna_sum_s = 0.0;
-        self.cycle_theta_vna_sum_s = 0.0;
+        self.cycle_theta_dev_sum_s = (0.0, 0.0);
         self.cycle_steps = 0;
         beat
     }
