@@ -19,6 +19,24 @@
 //! fails with [`PlotError::EmptyData`] and writes no file. Linear axes get a 5 % margin and
 //! constant data is padded (see [`range`]). Missing parent directories of the output path are
 //! created. The path must end in `.png`.
+//!
+//! ```no_run
+//! use sh_cardio::plot::{scatter_png, Scatter};
+//! # fn main() -> Result<(), sh_cardio::plot::PlotError> {
+//! // One (θ_cNa, RR) pair per beat of every swept delay.
+//! let points = vec![(1.5, 0.81), (1.5, 0.79), (2.0, 0.92), (2.0, 0.71)];
+//! scatter_png(
+//!     std::path::Path::new("out/bifurcation_theta_vna_1.65.png"),
+//!     &Scatter {
+//!         title: "RR intervals against θ_cNa (θ_vNa = 1.65 s)",
+//!         x_label: "θ_cNa [s]",
+//!         y_label: "RR interval [s]",
+//!         points: &points,
+//!     },
+//! )?;
+//! # Ok(())
+//! # }
+//! ```
 
 mod error;
 mod histogram;

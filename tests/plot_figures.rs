@@ -405,3 +405,102 @@ fn time_series_refuse_empty_and_mismatched_panels() {
     );
     assert!(!path.exists());
 }
+
+/// Number of series-coloured pixels in each pixel column of `rows`.
+fn coloured_per_column(img: &image::RgbImage, rows: std::ops::Range<u32>) -> Vec<usize> {
+    (0..img.width())
+        .map(|x| {
+            rows.clone()
+                .filter(|&y| saturation(img.get_pixel(x, y)) > 40)
+                .count()
+        })
+        .collect()
+}
+
+#[test]
+fn histogram_bars_are_drawn_on_a_logarithmic_probability_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = out(&dir, "log.png");
+    // Axis: 10⁻² … 1 (two decades). A bar of 0.9 reaches log10(0.9 / 0.01) = 1.954 decades,
+    // one of 0.09 reaches 0.954 decades: height ratio 0.488 on a log axis, 0.1 on a linear one.
+    // The zero bin is skipped, not an error.
+    let panel = HistogramPanel {
+        title: "two decades",
+        x_label: "T [s]",
+        bin_edges: &[0.0, 1.0, 2.0, 3.0, 4.0],
+        probability: &[0.9, 0.09, 0.01, 0.0],
+        series_label: None,
+    };
+    histograms_png(&path, "log axis", &[panel], 1).unwrap();
+    let img = decode(&path);
+    let heights = coloured_per_column(&img, 0..img.height());
+    let tallest = *heights.iter().max().unwrap();
+    let second = *heights
+        .iter()
+        .filter(|h| (**h as f64) < 0.8 * tallest as f64)
+        .max()
+        .unwrap();
+    let ratio = second as f64 / tallest as f64;
+    const LOG_RATIO: f64 = 0.954 / 1.954;
+    const PIXEL_TOLERANCE: f64 = 0.03;
+    assert!(
+        (ratio - LOG_RATIO).abs() < PIXEL_TOLERANCE,
+        "bar heights {second} / {tallest} = {ratio:.3}, expected {LOG_RATIO:.3} (log scale)"
+    );
+}
+
+#[test]
+fn stacked_panels_share_one_time_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = out(&dir, "shared.png");
+    // The line covers 0 … 10 s; the markers only 5 … 10 s. On a shared axis the markers start
+    // half-way along the line, whatever each panel's own data range is.
+    let t_line: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.01).collect();
+    let line = vec![100.0; t_line.len()];
+    let t_beats: Vec<f64> = (0..=10).map(|i| 5.0 + i as f64 * 0.5).collect();
+    let rr: Vec<f64> = t_beats.iter().map(|t| 0.8 + 0.01 * t).collect();
+    let panels = [
+        TracePanel {
+            y_label: "p [mmHg]",
+            t_s: &t_line,
+            values: &line,
+            points: false,
+        },
+        TracePanel {
+            y_label: "T [s]",
+            t_s: &t_beats,
+            values: &rr,
+            points: true,
+        },
+    ];
+    time_series_png(&path, "shared axis", "t [s]", &panels).unwrap();
+    let img = decode(&path);
+    let columns_with_ink = |rows: std::ops::Range<u32>| -> Vec<usize> {
+        let cols = coloured_per_column(&img, rows);
+        (0..cols.len()).filter(|x| cols[*x] > 0).collect()
+    };
+    let line = columns_with_ink(50..230);
+    let (line_start, line_end) = (line[0] as f64, line[line.len() - 1] as f64);
+    // Marker centres: middle of the first and of the last run of inked columns.
+    let beats = columns_with_ink(230..img.height());
+    let run_end = beats.windows(2).position(|w| w[1] > w[0] + 1).unwrap();
+    let run_start = beats.len()
+        - 1
+        - beats
+            .windows(2)
+            .rev()
+            .position(|w| w[1] > w[0] + 1)
+            .unwrap();
+    let first_marker = 0.5 * (beats[0] + beats[run_end]) as f64;
+    let last_marker = 0.5 * (beats[run_start] + beats[beats.len() - 1]) as f64;
+    let middle = 0.5 * (line_start + line_end);
+    const PIXEL_TOLERANCE: f64 = 2.0;
+    assert!(
+        (first_marker - middle).abs() <= PIXEL_TOLERANCE,
+        "first marker at column {first_marker}, line middle is {middle}"
+    );
+    assert!(
+        (last_marker - line_end).abs() <= PIXEL_TOLERANCE,
+        "last marker at column {last_marker}, line ends at {line_end}"
+    );
+}

@@ -20,7 +20,7 @@ pub const OVERLAID_HISTOGRAM_SIZE_PX: (u32, u32) = (1200, 800);
 pub struct HistogramPanel<'a> {
     /// Panel caption, e.g. "ξ_cNa = 0.5 s".
     pub title: &'a str,
-    /// x-axis description with unit, e.g. "RR interval [s]".
+    /// x-axis description with unit, e.g. `"RR interval [s]"`.
     pub x_label: &'a str,
     /// Bin edges in the unit of `x_label`, finite and strictly increasing (at least two).
     pub bin_edges: &'a [f64],
@@ -310,5 +310,48 @@ impl<'a> Bins<'a> {
             run.push((self.edges[i], floor));
             Some(run)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_outline_drops_to_the_floor_around_zero_bins() {
+        let edges = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let p = [0.5, 0.0, 0.3, 0.2];
+        let bins = Bins::checked("t", &edges, &p).unwrap();
+        let runs: Vec<_> = bins.step_runs(0.01).collect();
+        assert_eq!(
+            runs,
+            vec![
+                vec![(0.0, 0.01), (0.0, 0.5), (1.0, 0.5), (1.0, 0.01)],
+                vec![
+                    (2.0, 0.01),
+                    (2.0, 0.3),
+                    (3.0, 0.3),
+                    (3.0, 0.2),
+                    (4.0, 0.2),
+                    (4.0, 0.01)
+                ],
+            ]
+        );
+        assert_eq!(bins.positive().count(), 3);
+        assert_eq!((bins.min_positive, bins.max), (0.2, 0.5));
+    }
+
+    #[test]
+    fn a_nan_edge_is_a_bad_range() {
+        let e = Bins::checked("t", &[0.0, f64::NAN, 2.0], &[0.5, 0.5]).err();
+        assert!(matches!(e, Some(PlotError::BadRange { .. })), "{e:?}");
+    }
+
+    #[test]
+    fn size_follows_the_grid() {
+        assert_eq!(histograms_size_px(4, 2), (1200, 950));
+        assert_eq!(histograms_size_px(3, 2), (1200, 950));
+        assert_eq!(histograms_size_px(1, 2), (600, 500));
+        assert_eq!(histograms_size_px(6, 3), (1800, 950));
     }
 }

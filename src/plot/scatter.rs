@@ -22,9 +22,9 @@ const TWO_PIXEL_DOTS_ABOVE: usize = 20_000;
 pub struct Scatter<'a> {
     /// Figure title, e.g. "RR intervals against θ_cNa (θ_vNa = 1.65 s)".
     pub title: &'a str,
-    /// x-axis description with unit, e.g. "θ_cNa [s]".
+    /// x-axis description with unit, e.g. `"θ_cNa [s]"`.
     pub x_label: &'a str,
-    /// y-axis description with unit, e.g. "RR interval [s]".
+    /// y-axis description with unit, e.g. `"RR interval [s]"`.
     pub y_label: &'a str,
     /// `(x, y)` in the units of the labels; pairs with a NaN/inf coordinate are skipped.
     pub points: &'a [(f64, f64)],

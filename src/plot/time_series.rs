@@ -21,7 +21,7 @@ const LARGE_MARKERS_UP_TO: usize = 5_000;
 /// One trace of [`time_series_png`].
 #[derive(Debug, Clone, Copy)]
 pub struct TracePanel<'a> {
-    /// y-axis description with unit, e.g. "p [mmHg]", "ν_s(t − θ_cNa) [Hz]", "T [s]".
+    /// y-axis description with unit, e.g. `"p [mmHg]"`, `"ν_s(t − θ_cNa) [Hz]"`, `"T [s]"`.
     pub y_label: &'a str,
     /// Sample (or beat) times in seconds, one per value, ascending.
     pub t_s: &'a [f64],
@@ -43,7 +43,7 @@ pub fn time_series_size_px(panels: usize) -> (u32, u32) {
 
 /// Writes the panels stacked top to bottom under `title`, all sharing the time range of the
 /// finite data (so a beat in one panel lines up with the pressure wave above it); the time axis
-/// description `x_label` (e.g. "t [s]") appears once, under the bottom panel.
+/// description `x_label` (e.g. `"t [s]"`) appears once, under the bottom panel.
 ///
 /// Lines with more samples than the panel is wide are reduced per pixel column to the first,
 /// minimum, maximum and last sample (M4), which draws the same picture as the full series.
@@ -240,5 +240,65 @@ impl Iterator for LineRuns<'_> {
             flush(&mut run, idx);
         }
         Some(run)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn runs(t_s: &[f64], values: &[f64], px_per_s: f64) -> Vec<Vec<(f64, f64)>> {
+        let panel = TracePanel {
+            y_label: "x",
+            t_s,
+            values,
+            points: false,
+        };
+        LineRuns::new(&panel, 0.0, px_per_s).collect()
+    }
+
+    #[test]
+    fn a_nan_breaks_the_line_instead_of_bridging_it() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let v = [1.0, 2.0, f64::NAN, 4.0, 5.0];
+        let r = runs(&t, &v, 100.0);
+        assert_eq!(
+            r,
+            vec![vec![(0.0, 1.0), (1.0, 2.0)], vec![(3.0, 4.0), (4.0, 5.0)]]
+        );
+    }
+
+    #[test]
+    fn sparse_samples_are_kept_exactly() {
+        let t: Vec<f64> = (0..50).map(f64::from).collect();
+        let v: Vec<f64> = t.iter().map(|t| t * t).collect();
+        let r = runs(&t, &v, 10.0); // 10 px per sample: one sample per column
+        assert_eq!(r.len(), 1);
+        assert_eq!(
+            r[0],
+            t.iter().copied().zip(v.iter().copied()).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn dense_samples_keep_first_min_max_last_of_each_pixel_column() {
+        // 1000 samples over 10 px: each column keeps at most 4, and the extremes survive.
+        let t: Vec<f64> = (0..1000).map(|i| f64::from(i) * 0.01).collect();
+        let v: Vec<f64> = t.iter().map(|t| (t * 7.0).sin()).collect();
+        let r = runs(&t, &v, 1.0);
+        assert_eq!(r.len(), 1);
+        let kept = &r[0];
+        assert!(kept.len() <= 4 * 10, "kept {}", kept.len());
+        let max = kept.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = kept.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        let true_max = v.iter().copied().fold(f64::MIN, f64::max);
+        let true_min = v.iter().copied().fold(f64::MAX, f64::min);
+        assert_eq!((min, max), (true_min, true_max));
+        assert_eq!(kept[0], (t[0], v[0]));
+        assert_eq!(kept[kept.len() - 1], (t[999], v[999]));
+        assert!(
+            kept.windows(2).all(|w| w[0].0 <= w[1].0),
+            "kept in time order"
+        );
     }
 }
