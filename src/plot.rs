@@ -52,6 +52,9 @@ pub use histogram::{
 pub use scatter::{scatter_png, Scatter, SCATTER_SIZE_PX};
 pub use time_series::{time_series_png, time_series_size_px, TracePanel};
 
+use plotters::coord::CoordTranslate;
+use plotters::drawing::DrawingArea;
+use plotters::prelude::DrawingBackend;
 use plotters::style::{FontStyle, RGBColor, TextStyle};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -136,4 +139,62 @@ pub(crate) fn drawing_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> 
 /// Text style of the given pixel size in the bundled font.
 pub(crate) fn text(size_px: f64) -> TextStyle<'static> {
     TextStyle::from((FONT, size_px))
+}
+
+/// Smallest size a title or caption is shrunk to before it is allowed to overflow (px).
+const MIN_TITLE_FONT_PX: f64 = 12.0;
+
+/// The largest text style from `size_px` down to [`MIN_TITLE_FONT_PX`] in which `label` fits
+/// the width of `area` (less a small inset), so long, informative titles stay readable instead
+/// of being cut at the figure edge.
+pub(crate) fn fitted_text<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+    label: &str,
+    size_px: f64,
+) -> TextStyle<'static> {
+    let available = area.dim_in_pixel().0.saturating_sub(20);
+    let mut size = size_px;
+    while size > MIN_TITLE_FONT_PX {
+        match area.estimate_text_size(label, &text(size)) {
+            Ok((width, _)) if width > available => size -= 1.0,
+            _ => break,
+        }
+    }
+    text(size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plotters::prelude::{BitMapBackend, IntoDrawingArea};
+
+    #[test]
+    fn long_titles_shrink_to_fit_and_short_ones_keep_their_size() {
+        ensure_font().unwrap();
+        let mut buffer = vec![0u8; 600 * 100 * 3];
+        let area = BitMapBackend::with_buffer(&mut buffer, (600, 100)).into_drawing_area();
+        let short = fitted_text(&area, "RR histogram", TITLE_FONT_PX);
+        assert_eq!(short.font.get_size(), TITLE_FONT_PX);
+        let long = "RR intervals vs θ_cNa at θ_vNa = 1.65 s (printed preset; all beats after the transient)";
+        let fitted = fitted_text(&area, long, TITLE_FONT_PX);
+        assert!(fitted.font.get_size() < TITLE_FONT_PX);
+        let (width, _) = area.estimate_text_size(long, &fitted).unwrap();
+        assert!(
+            width <= 580 || fitted.font.get_size() == MIN_TITLE_FONT_PX,
+            "width {width} at {} px",
+            fitted.font.get_size()
+        );
+    }
+
+    #[test]
+    fn only_png_paths_are_accepted() {
+        assert!(matches!(
+            prepare_output(Path::new("fig.svg")),
+            Err(PlotError::NotPng { .. })
+        ));
+        assert!(matches!(
+            prepare_output(Path::new("fig")),
+            Err(PlotError::NotPng { .. })
+        ));
+    }
 }

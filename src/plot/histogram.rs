@@ -2,8 +2,8 @@
 
 use super::range::{decade_label, log_decades, padded};
 use super::{
-    drawing_error, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX, CAPTION_FONT_PX,
-    SERIES_COLOURS, TICK_FONT_PX, TITLE_FONT_PX, TITLE_HEIGHT_PX,
+    drawing_error, fitted_text, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX,
+    CAPTION_FONT_PX, SERIES_COLOURS, TICK_FONT_PX, TITLE_FONT_PX, TITLE_HEIGHT_PX,
 };
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -90,7 +90,9 @@ pub fn histograms_png(
     let rows = panels.len().div_ceil(columns);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let body = root.titled(title, text(TITLE_FONT_PX)).map_err(&err)?;
+    let body = root
+        .titled(title, fitted_text(&root, title, TITLE_FONT_PX))
+        .map_err(&err)?;
     for ((area, panel), bins) in body
         .split_evenly((rows, columns))
         .iter()
@@ -150,7 +152,9 @@ pub fn overlaid_histograms_png(
 
     let root = BitMapBackend::new(path, OVERLAID_HISTOGRAM_SIZE_PX).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let body = root.titled(title, text(TITLE_FONT_PX)).map_err(&err)?;
+    let body = root
+        .titled(title, fitted_text(&root, title, TITLE_FONT_PX))
+        .map_err(&err)?;
     let mut chart = panel_chart(&body, "", x_label, &bins).map_err(&err)?;
     let floor = chart.y_range().start;
     for (i, (s, b)) in series.iter().zip(&bins).enumerate() {
@@ -200,7 +204,7 @@ fn panel_chart<'a, 'b>(
         .x_label_area_size(55)
         .y_label_area_size(75);
     if !caption.is_empty() {
-        builder.caption(caption, text(CAPTION_FONT_PX));
+        builder.caption(caption, fitted_text(area, caption, CAPTION_FONT_PX));
     }
     let mut chart =
         builder.build_cartesian_2d(padded(x_lo, x_hi), log_decades(p_min, p_max).log_scale())?;

@@ -2,8 +2,8 @@
 
 use super::range::{finite_extent, padded};
 use super::{
-    drawing_error, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX, SERIES_COLOURS,
-    TICK_FONT_PX, TITLE_FONT_PX,
+    drawing_error, fitted_text, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX,
+    SERIES_COLOURS, TICK_FONT_PX, TITLE_FONT_PX,
 };
 use plotters::prelude::*;
 use std::path::Path;
@@ -59,7 +59,7 @@ pub fn scatter_png(path: &Path, fig: &Scatter) -> Result<(), PlotError> {
     let root = BitMapBackend::new(path, SCATTER_SIZE_PX).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(fig.title, text(TITLE_FONT_PX))
+        .caption(fig.title, fitted_text(&root, fig.title, TITLE_FONT_PX))
         .margin(20)
         .x_label_area_size(60)
         .y_label_area_size(90)

@@ -2,8 +2,8 @@
 
 use super::range::{finite_extent, padded};
 use super::{
-    drawing_error, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX, SERIES_COLOURS,
-    TICK_FONT_PX, TITLE_FONT_PX, TITLE_HEIGHT_PX,
+    drawing_error, fitted_text, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX,
+    SERIES_COLOURS, TICK_FONT_PX, TITLE_FONT_PX, TITLE_HEIGHT_PX,
 };
 use plotters::prelude::*;
 use std::path::Path;
@@ -102,7 +102,9 @@ pub fn time_series_png(
 
     let root = BitMapBackend::new(path, time_series_size_px(panels.len())).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
-    let body = root.titled(title, text(TITLE_FONT_PX)).map_err(&err)?;
+    let body = root
+        .titled(title, fitted_text(&root, title, TITLE_FONT_PX))
+        .map_err(&err)?;
     let breaks: Vec<u32> = (1..panels.len() as u32)
         .map(|i| i * PANEL_HEIGHT_PX)
         .collect();
