@@ -236,6 +236,7 @@ fn replay_at_rate_one_delivers_the_recorded_sequence_with_its_timing() {
         .collect();
     record(&path, &messages);
     let (received, report) = replay_and_receive(60, &path, 1.0, &[]);
+    eprintln!("{report:?}");
     assert_eq!(report.passes, 1);
     assert_eq!(report.not_published, 0);
     assert!(report.clock_messages > 100);

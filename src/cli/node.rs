@@ -43,6 +43,10 @@ pub struct NodeArgs {
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
     // --- recorder (mcap helper) --- flags for the built-in recorder go here.
+    /// Record every published topic (or `record.topics`) to this MCAP file from the start
+    /// (sets `record.path`); see docs/RECORDING.md.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
     // --- end recorder flags ---
 }
 
@@ -95,7 +99,16 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     config.node.validate()?;
 
     // --- recorder (mcap helper) --- build the sink from `config.record` / the flags above.
-    let sink: Option<Box<dyn MessageSink>> = None;
+    if let Some(path) = args.record {
+        config.record.path = Some(path);
+    }
+    config.record.check()?;
+    // Always present, so `start_recording` works even when nothing is recorded at start.
+    let sink: Option<Box<dyn MessageSink>> =
+        Some(Box::new(sh_cardio::record::sink::McapSink::new(
+            config.record.clone(),
+            sh_cardio::record::sink::McapSink::run_metadata(&config),
+        )));
     // --- end recorder ---
 
     let setup = NodeSetup {
@@ -103,6 +116,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         params: config.model.clone(),
         seed: config.seed,
         preset: config.preset.to_string(),
+        honour_environment: true,
     };
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

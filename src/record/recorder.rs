@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
@@ -77,6 +77,8 @@ enum Command {
 }
 
 struct Shared {
+    /// False once the writer thread has ended (stopped or failed).
+    active: AtomicBool,
     queued: AtomicU64,
     written: AtomicU64,
     dropped: AtomicU64,
@@ -128,6 +130,11 @@ impl RecorderHandle {
             }
             Err(TrySendError::Disconnected(_)) => false,
         }
+    }
+
+    /// Whether the writer thread is still taking messages (cheap: one atomic load).
+    pub fn is_active(&self) -> bool {
+        self.shared.active.load(Ordering::Acquire)
     }
 
     /// The current state and counters.
@@ -307,6 +314,7 @@ impl Recorder {
         let first = open_file(path, &topics, &metadata, &options.writer, 0)?;
         let (tx, rx) = mpsc::sync_channel(options.queue_depth);
         let shared = Arc::new(Shared {
+            active: AtomicBool::new(true),
             queued: AtomicU64::new(0),
             written: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
@@ -331,6 +339,7 @@ impl Recorder {
                     }
                 };
                 *shared.state.lock().expect("poisoned") = final_state;
+                shared.active.store(false, Ordering::Release);
                 result.map(|mut summary| {
                     summary.dropped = shared.dropped.load(Ordering::Relaxed);
                     summary
@@ -618,7 +627,7 @@ impl RecordingControl {
             .read()
             .expect("poisoned")
             .as_ref()
-            .is_some_and(|h| h.status().state == RecorderState::Recording)
+            .is_some_and(RecorderHandle::is_active)
     }
 
     /// The running (or last) recording's status; `None` if nothing was ever recorded.

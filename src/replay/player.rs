@@ -122,7 +122,9 @@ pub async fn play(
             .map_err(|e| ros_err(format!("publisher {}", channel.topic))(format!("{e:?}")))?;
         publishers.push(Some(publisher));
     }
-    let recorded_clock = recording.channel_index("/clock").is_some();
+    let recorded_clock = recording
+        .channel_index("/clock")
+        .is_some_and(|i| recording.channels[i].messages > 0);
     let clock_publisher: Option<Publisher<Clock>> = if options.publish_clock && !recorded_clock {
         let name = Name::new("/", "clock").expect("valid name");
         let qos = TopicQos {
@@ -213,8 +215,9 @@ pub async fn play(
                         let msg = Clock {
                             clock: Time::from_nanos(stamp as i64),
                         };
-                        if clock.publish(msg).is_ok() {
-                            report.clock_messages += 1;
+                        match clock.publish(msg) {
+                            Ok(()) => report.clock_messages += 1,
+                            Err(e) => log::debug!("/clock publish failed: {e:?}"),
                         }
                         last_clock_ns = Some(stamp);
                     }
