@@ -43,6 +43,10 @@ pub struct NodeSetup {
     pub seed: u64,
     /// Name of the preset `params` started from.
     pub preset: String,
+    /// Read `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY` (the
+    /// command line does); `false` uses the config alone (in-process tests, which must not be
+    /// opened to the network by a stray variable).
+    pub honour_environment: bool,
 }
 
 /// Why the node could not start or had to stop.
@@ -528,6 +532,10 @@ fn wait_until(deadline: Instant) {
     }
 }
 
+// Names: ros2-client turns a relative name under the root namespace into `rt//name`, so
+// every topic and service is created as `<node namespace>/<name>`: the same resolution ROS 2
+// gives a relative name, spelled out.
+
 /// Serves one service: each request becomes a command to the simulation task, whose answer
 /// is the response.
 fn spawn_service<S, F>(
@@ -567,7 +575,10 @@ pub async fn run_node(
     let node_config = setup.node.clone();
     node_config.validate()?;
     let sim = Simulation::new(setup.params.clone(), setup.seed)?;
-    let choice: NetworkChoice = network::choose_network(&node_config, |k| std::env::var(k).ok())?;
+    let honour = setup.honour_environment;
+    let choice: NetworkChoice = network::choose_network(&node_config, |k| {
+        honour.then(|| std::env::var(k).ok()).flatten()
+    })?;
     let context = network::build_context(&choice)?;
 
     let snapshot = Arc::new(Mutex::new(ParameterSnapshot {
@@ -614,8 +625,8 @@ pub async fn run_node(
                  type_name: crate::interfaces::TypeName,
                  qos: qos::TopicQos|
      -> Result<(rustdds::Topic, TopicInfo), NodeError> {
-        let ros_name =
-            Name::new(if absolute { "/" } else { "" }, name).map_err(create_err(name))?;
+        let ros_name = Name::new(if absolute { "/" } else { node_name.namespace() }, name)
+            .map_err(create_err(name))?;
         let profile = qos.profile(ros2_client::qos::WhenFull::DEFAULT);
         let topic = node
             .create_topic(&ros_name, type_name.message_type_name(), &profile)
@@ -683,7 +694,7 @@ pub async fn run_node(
         ($service:ty, $name:literal) => {
             node.create_server::<<$service as RosService>::Request, <$service as RosService>::Response>(
                 mapping,
-                &Name::new("", $name).map_err(create_err($name))?,
+                &Name::new(node_name.namespace(), $name).map_err(create_err($name))?,
                 &<$service>::service_type_name(),
                 qos::service(),
                 qos::service(),

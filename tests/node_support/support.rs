@@ -1,0 +1,258 @@
+//! Shared by the `tests/node_*.rs` integration tests: an in-process node on its own DDS domain
+//! (loopback only, environment ignored) and a second, independent ros2-client `Context` that
+//! subscribes and calls services, as a separate ROS 2 process would. RustDDS never matches a
+//! reader and a writer of the same participant, hence the second context. Every wait has a
+//! timeout.
+
+#![allow(dead_code)]
+
+use std::future::Future;
+use std::time::{Duration, Instant};
+
+use ros2_client::{Name, Node, NodeName, NodeOptions, ServiceMapping, Subscription};
+use serde::de::DeserializeOwned;
+use sh_cardio::interfaces::{RosInterface, RosService};
+use sh_cardio::model::{Params, Preset};
+use sh_cardio::ros::network::loopback_context;
+use sh_cardio::ros::{run_node, MemorySink, MessageSink, NodeConfig, NodeSetup, RunReport};
+use tokio::sync::oneshot;
+
+/// Longest wait for discovery and matching on loopback.
+pub const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
+/// Longest wait for one service reply.
+pub const CALL_TIMEOUT: Duration = Duration::from_secs(15);
+
+/// A node running inside this test process.
+pub struct TestNode {
+    pub runtime: tokio::runtime::Runtime,
+    stop: Option<oneshot::Sender<()>>,
+    task: Option<tokio::task::JoinHandle<Result<RunReport, sh_cardio::ros::NodeError>>>,
+    pub sink: MemorySink,
+    pub domain_id: u16,
+}
+
+/// The setup every test starts from: printed preset, seed 1, the given domain, loopback only.
+pub fn setup(domain_id: u16) -> NodeSetup {
+    NodeSetup {
+        node: NodeConfig {
+            domain_id: Some(domain_id),
+            ..NodeConfig::default()
+        },
+        params: Params::preset(Preset::Printed),
+        seed: 1,
+        preset: "printed".into(),
+        honour_environment: false,
+    }
+}
+
+impl TestNode {
+    /// Starts the node of `setup` with a memory sink.
+    pub fn start(setup: NodeSetup) -> TestNode {
+        let _ = env_logger::builder().is_test(true).try_init();
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .expect("tokio runtime");
+        let sink = MemorySink::default();
+        let (stop, stopped) = oneshot::channel::<()>();
+        let domain_id = setup.node.domain_id.expect("tests pin the domain");
+        let boxed: Box<dyn MessageSink> = Box::new(sink.clone());
+        let task = runtime.spawn(run_node(setup, Some(boxed), async {
+            let _ = stopped.await;
+        }));
+        TestNode {
+            runtime,
+            stop: Some(stop),
+            task: Some(task),
+            sink,
+            domain_id,
+        }
+    }
+
+    /// Panics with the node's error if it has stopped by itself.
+    pub fn assert_running(&mut self) {
+        if self.task.as_ref().is_some_and(|t| t.is_finished()) {
+            let task = self.task.take().expect("task");
+            let result = self
+                .runtime
+                .block_on(task)
+                .expect("the node task did not panic");
+            panic!("the node stopped by itself: {result:?}");
+        }
+    }
+
+    /// Stops the node (as SIGINT would) and returns its report.
+    pub fn stop(mut self) -> RunReport {
+        let _ = self.stop.take().expect("not stopped").send(());
+        let task = self.task.take().expect("not stopped");
+        self.runtime
+            .block_on(async { tokio::time::timeout(Duration::from_secs(10), task).await })
+            .expect("the node stops within 10 s of the shutdown signal")
+            .expect("the node task did not panic")
+            .expect("the node ran without error")
+    }
+}
+
+/// An independent ROS 2 participant on the node's domain.
+pub struct Peer {
+    pub node: Node,
+}
+
+impl Peer {
+    /// A peer node `name` on `domain_id` (loopback), with its spinner running on `runtime`.
+    pub fn new(runtime: &tokio::runtime::Runtime, domain_id: u16, name: &str) -> Peer {
+        let context = loopback_context(domain_id).expect("loopback context");
+        let mut node = context
+            .new_node(
+                NodeName::new("/", name).expect("node name"),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .expect("peer node");
+        let spinner = node.spinner().expect("spinner");
+        runtime.spawn(async move {
+            let _ = spinner.spin().await;
+        });
+        Peer { node }
+    }
+
+    /// Subscribes to `topic` (relative to the root namespace unless it starts with `/`) with
+    /// a reliable, keep-last `depth` QoS.
+    pub fn subscribe<T: RosInterface + DeserializeOwned>(
+        &mut self,
+        topic: &str,
+        depth: usize,
+    ) -> Subscription<T> {
+        let qos = ros2_client::QosProfile::subscription_default()
+            .reliability(ros2_client::qos::Reliability::Reliable {
+                when_full: ros2_client::qos::WhenFull::DEFAULT,
+            })
+            .history(ros2_client::qos::History::KeepLast { depth });
+        self.subscribe_with(topic, qos)
+    }
+
+    /// Subscribes to `topic` with a best-effort, keep-last 10 QoS (as rclcpp's `ClockQoS` or
+    /// the sensor-data profile).
+    pub fn subscribe_best_effort<T: RosInterface + DeserializeOwned>(
+        &mut self,
+        topic: &str,
+    ) -> Subscription<T> {
+        let qos = ros2_client::QosProfile::subscription_default()
+            .history(ros2_client::qos::History::KeepLast { depth: 10 });
+        self.subscribe_with(topic, qos)
+    }
+
+    /// Subscribes to `topic` with `qos`.
+    pub fn subscribe_with<T: RosInterface + DeserializeOwned>(
+        &mut self,
+        topic: &str,
+        qos: ros2_client::QosProfile,
+    ) -> Subscription<T> {
+        let name = Name::parse(topic).expect("topic name");
+        let topic = self
+            .node
+            .create_topic(&name, T::TYPE.message_type_name(), &qos)
+            .expect("topic");
+        self.node
+            .create_subscription::<T>(&topic, Some(qos))
+            .expect("subscription")
+    }
+
+    /// A client of the node's service `name` with the given mapping.
+    pub fn client<S: RosService>(
+        &mut self,
+        name: &str,
+        mapping: ServiceMapping,
+    ) -> ros2_client::Client<S::Request, S::Response> {
+        let qos = sh_cardio::ros::qos::service();
+        self.node
+            .create_client::<S::Request, S::Response>(
+                mapping,
+                &Name::parse(name).expect("service name"),
+                &S::service_type_name(),
+                qos.clone(),
+                qos,
+            )
+            .expect("client")
+    }
+}
+
+/// Runs `future` on `runtime`, failing the test after `timeout` with `what`.
+pub fn within<T>(
+    runtime: &tokio::runtime::Runtime,
+    timeout: Duration,
+    what: &str,
+    future: impl Future<Output = T>,
+) -> T {
+    runtime
+        .block_on(async { tokio::time::timeout(timeout, future).await })
+        .unwrap_or_else(|_| panic!("timed out after {timeout:?} waiting for {what}"))
+}
+
+/// Waits for the first message on `subscription` (discovery and matching included).
+pub fn first_message<T: 'static + DeserializeOwned>(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &Subscription<T>,
+    what: &str,
+) -> T {
+    within(runtime, MATCH_TIMEOUT, what, async {
+        subscription.async_take().await.expect("readable").0
+    })
+}
+
+/// Every message arriving on `subscription` during `duration`, with its arrival instant.
+pub fn collect_for<T: 'static + DeserializeOwned>(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &Subscription<T>,
+    duration: Duration,
+) -> Vec<(T, Instant)> {
+    runtime.block_on(async {
+        let deadline = tokio::time::Instant::now() + duration;
+        let mut received = Vec::new();
+        while let Ok(result) = tokio::time::timeout_at(deadline, subscription.async_take()).await {
+            let (message, _) = result.expect("readable");
+            received.push((message, Instant::now()));
+        }
+        received
+    })
+}
+
+/// Calls a service once the server is matched.
+pub fn call<Req, Resp>(
+    runtime: &tokio::runtime::Runtime,
+    peer: &Peer,
+    client: &ros2_client::Client<Req, Resp>,
+    request: Req,
+) -> Resp
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    within(runtime, MATCH_TIMEOUT, "the service to be matched", async {
+        client.wait_for_service(&peer.node).await
+    });
+    within(runtime, CALL_TIMEOUT, "the service reply", async {
+        client
+            .async_call_service(request)
+            .await
+            .expect("service call")
+    })
+}
+
+/// Waits until `predicate` holds for a message on `subscription`, returning it.
+pub fn wait_for<T: 'static + DeserializeOwned>(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &Subscription<T>,
+    timeout: Duration,
+    what: &str,
+    predicate: impl Fn(&T) -> bool,
+) -> T {
+    within(runtime, timeout, what, async {
+        loop {
+            let (message, _) = subscription.async_take().await.expect("readable");
+            if predicate(&message) {
+                return message;
+            }
+        }
+    })
+}
