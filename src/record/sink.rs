@@ -173,7 +173,8 @@ impl MessageSink for McapSink {
                 Ok(path.display().to_string())
             }
             Err(err) => {
-                log::error!("recorder: {err}");
+                log::error!("recorder: {err}; the node keeps publishing without recording");
+                self.start_error = Some(err.to_string());
                 Err(err.to_string())
             }
         }

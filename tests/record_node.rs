@@ -1,0 +1,492 @@
+//! The recorder inside the real node, over real DDS on loopback (ROS_DOMAIN_ID 70-79):
+//! what the file holds equals what a subscriber received; the recording services; SIGTERM gives
+//! a finished file; SIGKILL + `mcap recover` keeps all but the last second; a disk that fills up
+//! stops the recorder with an error in `status` while the node keeps publishing. Every file is
+//! also read by the independent Python readers.
+
+#[path = "node_support/support.rs"]
+mod node_support;
+mod record_support;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use node_support::{call, collect_for, first_message, setup, wait_for, Peer, MATCH_TIMEOUT};
+use sh_cardio::interfaces::{
+    from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
+    StartRecording, StartRecordingRequest, StopRecording, StopRecordingRequest,
+};
+use sh_cardio::record::recover::recover_file;
+use sh_cardio::record::scan::BadCrcPolicy;
+use sh_cardio::record::sink::McapSink;
+use sh_cardio::record::RecordConfig;
+use sh_cardio::ros::{run_node, MessageSink, NodeSetup};
+
+/// A recorded message decoded by the Rust mirrors: (topic, log_time, JSON value).
+type Decoded = (String, u64, serde_json::Value);
+
+fn decode_file(path: &Path) -> (Vec<Decoded>, BTreeMap<String, String>) {
+    let mut out = Vec::new();
+    let mut types = BTreeMap::new();
+    let recording = sh_cardio::replay::load(path, &[]).expect("readable recording");
+    for channel in &recording.channels {
+        types.insert(channel.topic.clone(), channel.type_name.clone());
+    }
+    for m in &recording.messages {
+        let channel = &recording.channels[m.channel];
+        fn j<T: serde::de::DeserializeOwned + serde::Serialize>(p: &[u8]) -> serde_json::Value {
+            serde_json::to_value(from_cdr::<T>(p).expect("decodes")).unwrap()
+        }
+        let t = channel.type_name.as_str();
+        let value = if t == BloodPressure::TYPE.ros_name() {
+            j::<BloodPressure>(&m.payload)
+        } else if t == NeuralActivity::TYPE.ros_name() {
+            j::<NeuralActivity>(&m.payload)
+        } else if t == Heartbeat::TYPE.ros_name() {
+            j::<Heartbeat>(&m.payload)
+        } else if t == SimulationStatus::TYPE.ros_name() {
+            j::<SimulationStatus>(&m.payload)
+        } else if t == Clock::TYPE.ros_name() {
+            j::<Clock>(&m.payload)
+        } else {
+            panic!("unexpected type {t}")
+        };
+        out.push((channel.topic.clone(), m.log_time_ns, value));
+    }
+    (out, types)
+}
+
+/// Runs both Python readers on `path`, expecting exactly the Rust decoding of the file, so
+/// three independent CDR decoders must agree on every value.
+fn python_readers_agree(path: &Path, dir: &Path, extra: &[&str]) {
+    let (decoded, types) = decode_file(path);
+    let mut topics = serde_json::Map::new();
+    for (topic, type_name) in &types {
+        // The Rust reader sorts by log time; the checker compares per topic in file order,
+        // which is log-time order within a topic for this recorder.
+        let list: Vec<serde_json::Value> = decoded
+            .iter()
+            .filter(|(t, _, _)| t == topic)
+            .map(|(_, log, v)| serde_json::json!({"log_time": log, "message": v}))
+            .collect();
+        topics.insert(
+            topic.clone(),
+            serde_json::json!({"type": type_name, "messages": list}),
+        );
+    }
+    let expected = dir.join(format!(
+        "{}.expected.json",
+        path.file_name().unwrap().to_string_lossy()
+    ));
+    std::fs::write(
+        &expected,
+        serde_json::json!({ "topics": topics }).to_string(),
+    )
+    .unwrap();
+    record_support::run_checker(path, &expected, extra);
+}
+
+fn with_time_scale(mut setup: NodeSetup, scale: f64) -> NodeSetup {
+    setup.node.time_scale = scale;
+    setup
+}
+
+struct RecordingNode {
+    runtime: tokio::runtime::Runtime,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    task: Option<
+        tokio::task::JoinHandle<Result<sh_cardio::ros::RunReport, sh_cardio::ros::NodeError>>,
+    >,
+}
+
+impl RecordingNode {
+    fn start(setup: NodeSetup, record: RecordConfig) -> Self {
+        let _ = env_logger::builder().is_test(true).try_init();
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .unwrap();
+        let metadata = BTreeMap::from([("seed".to_string(), setup.seed.to_string())]);
+        let sink: Box<dyn MessageSink> = Box::new(McapSink::new(record, metadata));
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let task = runtime.spawn(run_node(setup, Some(sink), async {
+            let _ = stopped.await;
+        }));
+        Self {
+            runtime,
+            stop: Some(stop),
+            task: Some(task),
+        }
+    }
+
+    fn stop(&mut self) {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+        if let Some(task) = self.task.take() {
+            self.runtime
+                .block_on(task)
+                .unwrap()
+                .expect("node ran without error");
+        }
+    }
+}
+
+#[test]
+fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("node.mcap");
+    let mut node = RecordingNode::start(
+        with_time_scale(setup(70), 5.0),
+        RecordConfig {
+            path: Some(path.clone()),
+            ..RecordConfig::default()
+        },
+    );
+    let mut peer = Peer::new(&node.runtime, 70, "record_listener");
+    let beats_sub = peer.subscribe::<Heartbeat>("/heartbeat", 1000);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 1000);
+    let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
+    let first_bp = first_message(&node.runtime, &bp_sub, "the first blood_pressure");
+    let bp: Vec<BloodPressure> = collect_for(&node.runtime, &bp_sub, Duration::from_secs(4))
+        .into_iter()
+        .map(|(m, _)| m)
+        .collect();
+    let beats: Vec<Heartbeat> =
+        std::iter::from_fn(|| beats_sub.take().ok().flatten().map(|(m, _)| m)).collect();
+    let status = wait_for(
+        &node.runtime,
+        &status_sub,
+        MATCH_TIMEOUT,
+        "a status while recording",
+        |s| s.recording && s.recorded_messages > 0,
+    );
+    assert_eq!(status.recording_path, path.display().to_string());
+    assert_eq!(
+        status.recording_dropped_messages, 0,
+        "no drops at default rates"
+    );
+    assert!(
+        status.recording_error.is_empty(),
+        "{}",
+        status.recording_error
+    );
+    node.stop();
+
+    // The file is finished (summary present) and holds a contiguous run of beats from index 0.
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "clean stop must finish the file"
+    );
+    let (decoded, types) = decode_file(&path);
+    assert_eq!(types["/blood_pressure"], "sh_cardio_msgs/msg/BloodPressure");
+    assert!(
+        types.contains_key("/clock"),
+        "time_scale 5 publishes /clock, which is recorded"
+    );
+    let recorded_beats: Vec<Heartbeat> = decoded
+        .iter()
+        .filter(|(t, _, _)| t == "/heartbeat")
+        .map(|(_, _, v)| serde_json::from_value(v.clone()).unwrap())
+        .collect();
+    assert!(
+        recorded_beats.len() >= 10,
+        "{} beats in ~5 s at time scale 5",
+        recorded_beats.len()
+    );
+    assert!(
+        recorded_beats
+            .iter()
+            .enumerate()
+            .all(|(i, b)| b.beat_index == i as u64),
+        "beats missing from the recording"
+    );
+    // Every beat the subscriber got is in the file, equal.
+    for beat in &beats {
+        assert_eq!(&recorded_beats[beat.beat_index as usize], beat);
+    }
+    // The blood pressure the subscriber received is a contiguous, equal run of the recording.
+    let recorded_bp: Vec<BloodPressure> = decoded
+        .iter()
+        .filter(|(t, _, _)| t == "/blood_pressure")
+        .map(|(_, _, v)| serde_json::from_value(v.clone()).unwrap())
+        .collect();
+    let start = recorded_bp
+        .iter()
+        .position(|m| *m == first_bp)
+        .expect("first received sample recorded");
+    assert!(bp.len() > 300, "only {} samples received in 4 s", bp.len());
+    assert_eq!(
+        &recorded_bp[start + 1..start + 1 + bp.len()],
+        &bp[..],
+        "received ≠ recorded"
+    );
+
+    python_readers_agree(&path, dir.path(), &[]);
+}
+
+#[test]
+fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut node = RecordingNode::start(setup(71), RecordConfig::default());
+    let mut peer = Peer::new(&node.runtime, 71, "record_client");
+    let mapping = ros2_client::ServiceMapping::Enhanced;
+    let start = peer.client::<StartRecording>("/start_recording", mapping);
+    let stop = peer.client::<StopRecording>("/stop_recording", mapping);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
+    first_message(&node.runtime, &bp_sub, "blood_pressure");
+
+    let idle = call(&node.runtime, &peer, &stop, StopRecordingRequest::default());
+    assert!(!idle.success, "stop without a recording must be refused");
+
+    let refused = call(
+        &node.runtime,
+        &peer,
+        &start,
+        StartRecordingRequest {
+            path: "/proc/sh_cardio/no.mcap".into(),
+        },
+    );
+    assert!(!refused.success);
+    assert!(
+        refused.message.contains("/proc/sh_cardio/no.mcap"),
+        "{}",
+        refused.message
+    );
+    let status = wait_for(
+        &node.runtime,
+        &status_sub,
+        MATCH_TIMEOUT,
+        "status with the error",
+        |s| !s.recording_error.is_empty(),
+    );
+    assert!(!status.recording);
+    // The node kept publishing.
+    assert!(collect_for(&node.runtime, &bp_sub, Duration::from_millis(500)).len() > 20);
+
+    let path = dir.path().join("by_service.mcap");
+    let started = call(
+        &node.runtime,
+        &peer,
+        &start,
+        StartRecordingRequest {
+            path: path.display().to_string(),
+        },
+    );
+    assert!(started.success, "{}", started.message);
+    assert_eq!(started.path, path.display().to_string());
+    std::thread::sleep(Duration::from_secs(2));
+    let stopped = call(&node.runtime, &peer, &stop, StopRecordingRequest::default());
+    assert!(stopped.success, "{}", stopped.message);
+    assert_eq!(stopped.path, path.display().to_string());
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("finished by stop_recording");
+    assert_eq!(summary.stats.unwrap().message_count, stopped.message_count);
+    assert!(
+        stopped.message_count > 300,
+        "{} messages in 2 s",
+        stopped.message_count
+    );
+    node.stop();
+}
+
+fn binary() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_sh_cardio"))
+}
+
+fn spawn_node(domain: u16, args: &[&str], shell_prefix: Option<&str>) -> Child {
+    let mut command = match shell_prefix {
+        None => {
+            let mut c = Command::new(binary());
+            c.arg("node").args(args);
+            c
+        }
+        Some(prefix) => {
+            let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+            let mut c = Command::new("sh");
+            c.arg("-c").arg(format!(
+                "{prefix}; exec '{}' node {}",
+                binary().display(),
+                quoted.join(" ")
+            ));
+            c
+        }
+    };
+    command
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env("RUST_LOG", "sh_cardio=info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting sh_cardio node")
+}
+
+fn signal(child: &Child, name: &str) {
+    let status = Command::new("kill")
+        .arg(format!("-{name}"))
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+fn wait_exit(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the node did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Waits until `path` holds at least one flushed chunk.
+fn wait_for_file(path: &Path, min_len: u64, limit: Duration) {
+    let deadline = Instant::now() + limit;
+    while std::fs::metadata(path).map(|m| m.len()).unwrap_or(0) < min_len {
+        assert!(
+            Instant::now() < deadline,
+            "{} did not grow to {min_len} bytes",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn sigterm_gives_a_finished_file_without_recovery() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("term.mcap");
+    let mut child = spawn_node(72, &["--record", path.to_str().unwrap()], None);
+    wait_for_file(&path, 4096, Duration::from_secs(20));
+    std::thread::sleep(Duration::from_secs(2));
+    signal(&child, "TERM");
+    let status = wait_exit(&mut child, Duration::from_secs(20));
+    assert!(status.success(), "node exit status {status}");
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a SIGTERM-ed recording is finished");
+    let stats = summary.stats.unwrap();
+    assert!(
+        stats.message_count > 200,
+        "{} messages",
+        stats.message_count
+    );
+    assert!(summary
+        .metadata_indexes
+        .iter()
+        .any(|m| m.name == "sh_cardio.run"));
+    let info = sh_cardio::record::info::info_file(&path).unwrap();
+    assert!(info.scan.data_end_seen);
+    assert_eq!(info.profile, "ros2");
+    python_readers_agree(&path, dir.path(), &[]);
+}
+
+#[test]
+fn sigkill_then_recover_keeps_all_but_the_last_second_and_both_readers_accept_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("killed.mcap");
+    let mut child = spawn_node(73, &["--record", path.to_str().unwrap()], None);
+    wait_for_file(&path, 4096, Duration::from_secs(20));
+    std::thread::sleep(Duration::from_secs(3));
+    let killed_at_ns = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    signal(&child, "KILL");
+    wait_exit(&mut child, Duration::from_secs(10));
+
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes)
+            .map(|s| s.is_none())
+            .unwrap_or(true),
+        "a killed recording has no summary"
+    );
+    let recovered = dir.path().join("recovered.mcap");
+    let report = recover_file(&path, &recovered, BadCrcPolicy::Keep).unwrap();
+    assert!(report.messages > 200, "{report}");
+    let bytes = std::fs::read(&recovered).unwrap();
+    let stats = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("recovered file is indexed")
+        .stats
+        .unwrap();
+    assert_eq!(stats.message_count, report.messages);
+    // log_time is the wall clock at publication: the last kept message is at most ~1 s (the
+    // flush interval plus scheduling) before the kill.
+    let lost_s = killed_at_ns.saturating_sub(stats.message_end_time) as f64 * 1e-9;
+    assert!(lost_s <= 1.0, "recovery lost the last {lost_s:.3} s");
+    python_readers_agree(&recovered, dir.path(), &[]);
+}
+
+#[test]
+fn a_disk_that_fills_up_stops_the_recorder_with_an_error_while_the_node_keeps_publishing() {
+    // The file size limit (ulimit -f, SIGXFSZ ignored) makes writes fail with EFBIG once the
+    // file reaches 256 blocks — a full disk for this process, without root.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("full.mcap");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let mut peer = Peer::new(&runtime, 74, "full_disk_listener");
+    let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let mut child = spawn_node(
+        74,
+        &[
+            "--record",
+            path.to_str().unwrap(),
+            "--set",
+            "node.publish_rate_hz=1000",
+        ],
+        Some("trap '' XFSZ; ulimit -f 256"),
+    );
+    let failed = wait_for(
+        &runtime,
+        &status_sub,
+        Duration::from_secs(60),
+        "status reporting the recorder error",
+        |s| !s.recording_error.is_empty(),
+    );
+    assert!(!failed.recording, "{failed:?}");
+    assert!(
+        failed.recording_error.contains("full.mcap"),
+        "{}",
+        failed.recording_error
+    );
+    // Still publishing after the recorder stopped.
+    let after = collect_for(&runtime, &bp_sub, Duration::from_secs(1));
+    assert!(
+        after.len() > 200,
+        "only {} samples after the recorder failed",
+        after.len()
+    );
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the node must keep running"
+    );
+    signal(&child, "TERM");
+    let status = wait_exit(&mut child, Duration::from_secs(20));
+    assert!(status.success(), "exit {status}");
+    // What was flushed before the failure is recoverable.
+    let report =
+        recover_file(&path, &dir.path().join("salvaged.mcap"), BadCrcPolicy::Keep).unwrap();
+    assert!(report.messages > 0, "{report}");
+}
