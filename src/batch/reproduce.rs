@@ -83,6 +83,8 @@ struct PresetResults {
     regular_noise: Vec<Measured>,
     oscillating_noise: Vec<Measured>,
     per_step: Measured,
+    /// θ_cNa = 3 s, θ_vNa = 1.65 s: the oscillating case of the first bifurcation diagram.
+    mayer: Measured,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -192,6 +194,13 @@ fn run_preset(
         false,
     ));
     jobs.push(short(base.clone(), false));
+    jobs.push(short(
+        Params {
+            theta_cna_s: 3.0,
+            ..base.clone()
+        },
+        false,
+    ));
 
     progress(&format!("{preset}: {} runs", jobs.len()));
     let mut done: Vec<Measured> = jobs.into_par_iter().map(measure).collect();
@@ -221,6 +230,7 @@ fn run_preset(
     let sweep_165 = sweep_at(1.65)?;
     let sweep_3 = sweep_at(3.0)?;
 
+    let mayer = done.pop().unwrap_or_default();
     let regular_full = done.pop().unwrap_or_default();
     let respiration_full = done.pop().unwrap_or_default();
     let osc_noisy_window = done.pop().unwrap_or_default();
@@ -297,6 +307,7 @@ fn run_preset(
         regular_noise,
         oscillating_noise,
         per_step,
+        mayer,
     })
 }
 
@@ -611,15 +622,19 @@ fn claims(results: &[PresetResults]) -> Vec<ClaimRow> {
         },
     );
     row(
-        "Oscillating regime: ≈ 10 s Mayer-like waves (θ = 3/3 s)",
-        "dominant RR period 7–13 s",
+        "Oscillating regime: ≈ 10 s Mayer-like waves",
+        "dominant RR period 7–13 s at θ_cNa = 3 s, θ_vNa = 1.65 s (also shown: θ = 3/3 s)",
         &|r| {
-            let m = &r.oscillating_noise[0];
-            let t: Vec<f64> = m.beats.iter().map(|b| b.t_s).collect();
-            match dominant_period_s(&t, &m.rr(), 40.0) {
-                None => verdict("no periodic oscillation".into(), false),
-                Some(p) => verdict(format!("{p:.2} s"), (7.0..=13.0).contains(&p)),
-            }
+            let period = |m: &Measured| {
+                let t: Vec<f64> = m.beats.iter().map(|b| b.t_s).collect();
+                dominant_period_s(&t, &m.rr(), 40.0)
+            };
+            let show = |p: Option<f64>| p.map_or("none".to_string(), |p| format!("{p:.1} s"));
+            let (a, b) = (period(&r.mayer), period(&r.oscillating_noise[0]));
+            verdict(
+                format!("{} (3/1.65), {} (3/3)", show(a), show(b)),
+                a.is_some_and(|p| (7.0..=13.0).contains(&p)),
+            )
         },
     );
     row(

@@ -111,8 +111,8 @@ impl DelayLine {
 impl DelayLine {
     /// The signal at `pos`, `pos + ½` and `pos + 1` (grid units): the three distinct times at
     /// which the four RK4 stages of one step read a delayed input. One bounds check and at most
-    /// three loads instead of three full [`DelayLine::at`] calls; the same values up to the
-    /// last bit (the floor of `pos + 1` is taken as `floor(pos) + 1`).
+    /// three loads instead of three full [`DelayLine::at`] calls; the same values up to
+    /// rounding in the last bits.
     #[inline(always)]
     pub fn at_stages(&self, pos: f64) -> [f64; 3] {
         let oldest = (self.newest - self.reach_steps() as i64) as f64;
@@ -128,19 +128,12 @@ impl DelayLine {
         let v1 = self.at_index(k + 1);
         let v2 = self.at_index(k + 2);
         let lerp = |a: f64, b: f64, f: f64| a + (b - a) * f;
-        // pos + ½ has the same floor as pos when frac < ½, the next one otherwise.
-        let half = pos + 0.5;
-        let half_value = if (k + 1) as f64 > half {
-            lerp(v0, v1, half - k as f64)
-        } else {
-            lerp(v1, v2, half - (k + 1) as f64)
-        };
-        let one = pos + 1.0;
-        [
-            lerp(v0, v1, frac),
-            half_value,
-            lerp(v1, v2, one - (k + 1) as f64),
-        ]
+        // pos + ½ lies between samples k and k+1 when frac < ½, between k+1 and k+2 otherwise;
+        // the piecewise-linear form covers both without a branch (with noise drawn per step,
+        // frac is random and a branch here would mispredict half the time).
+        let f_half = frac + 0.5;
+        let half_value = v0 + (v1 - v0) * f_half.min(1.0) + (v2 - v1) * (f_half - 1.0).max(0.0);
+        [lerp(v0, v1, frac), half_value, lerp(v1, v2, frac)]
     }
 }
 
