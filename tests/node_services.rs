@@ -1,0 +1,238 @@
+//! The node's services over real DDS (loopback, Fast DDS mapping): valid requests change the
+//! running model (seen in `status` and in the beats), bad requests are refused with a message
+//! naming field, value and range while publishing goes on untouched. Domains 12 and 13.
+
+#[path = "node_support/support.rs"]
+mod support;
+
+use std::time::Duration;
+
+use ros2_client::ServiceMapping;
+use sh_cardio::interfaces::{
+    BloodPressure, Heartbeat, Reset, ResetRequest, SetDelays, SetDelaysRequest, SetNoise,
+    SetNoiseRequest, SimulationStatus, StartRecording, StartRecordingRequest,
+};
+use support::{call, collect_for, first_message, setup, wait_for, Peer, TestNode};
+
+#[test]
+fn set_delays_and_set_noise_change_status_and_beats() {
+    let mut s = setup(12);
+    s.node.time_scale = 10.0; // beats come faster, so changes show up in seconds
+    let node = TestNode::start(s);
+    let mut peer = Peer::new(&node.runtime, 12, "service_caller");
+    let status = peer.subscribe::<SimulationStatus>("/status", 10);
+    let beats = peer.subscribe::<Heartbeat>("/heartbeat", 1000);
+    let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
+    let set_noise = peer.client::<SetNoise>("/set_noise", ServiceMapping::Enhanced);
+    first_message(&node.runtime, &status, "status");
+
+    let response = call(
+        &node.runtime,
+        &peer,
+        &set_delays,
+        SetDelaysRequest {
+            theta_cna_s: 3.0,
+            theta_vna_s: 1.5,
+        },
+    );
+    assert!(response.success, "{}", response.message);
+    assert!(
+        response.message.contains("theta_cna_s = 3"),
+        "{}",
+        response.message
+    );
+    wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "status with θ = 3/1.5",
+        |s| s.theta_cna_s == 3.0 && s.theta_vna_s == 1.5,
+    );
+    // A beat whose whole RR interval ran under the new delays reports them.
+    wait_for(
+        &node.runtime,
+        &beats,
+        Duration::from_secs(10),
+        "a beat under θ = 3/1.5",
+        |b| (b.theta_cna_s - 3.0).abs() < 1e-9 && (b.theta_vna_s - 1.5).abs() < 1e-9,
+    );
+
+    let response = call(
+        &node.runtime,
+        &peer,
+        &set_noise,
+        SetNoiseRequest {
+            xi_cna_s: 1.0,
+            xi_vna_s: 0.5,
+            noise_mode: "per-beat".into(),
+            reseed: true,
+            seed: 42,
+        },
+    );
+    assert!(response.success, "{}", response.message);
+    let noisy = wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "status with noise",
+        |s| s.xi_cna_s == 1.0 && s.xi_vna_s == 0.5,
+    );
+    assert_eq!(noisy.seed, 42);
+    assert_eq!(noisy.noise_mode, "per-beat");
+    // Beats now carry drawn noise within ±ξ̂, not all equal.
+    let noisy_beats: Vec<Heartbeat> = collect_for(&node.runtime, &beats, Duration::from_secs(3))
+        .into_iter()
+        .map(|(b, _)| b)
+        .filter(|b| b.xi_cna_s != 0.0)
+        .collect();
+    assert!(noisy_beats.len() >= 5, "{} noisy beats", noisy_beats.len());
+    for b in &noisy_beats {
+        assert!(b.xi_cna_s.abs() <= 1.0 && b.xi_vna_s.abs() <= 0.5, "{b:?}");
+    }
+    let first = noisy_beats[0].xi_cna_s;
+    assert!(
+        noisy_beats.iter().any(|b| b.xi_cna_s != first),
+        "ξ is redrawn per beat"
+    );
+    node.stop();
+}
+
+#[test]
+fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
+    let node = TestNode::start(setup(13));
+    let mut peer = Peer::new(&node.runtime, 13, "bad_caller");
+    let status = peer.subscribe::<SimulationStatus>("/status", 10);
+    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
+    let set_noise = peer.client::<SetNoise>("/set_noise", ServiceMapping::Enhanced);
+    let reset = peer.client::<Reset>("/reset", ServiceMapping::Enhanced);
+    let start_recording =
+        peer.client::<StartRecording>("/start_recording", ServiceMapping::Enhanced);
+    let before = first_message(&node.runtime, &status, "status");
+    first_message(&node.runtime, &pressure, "blood_pressure");
+
+    let refused_delays = [
+        (-1.0, 1.65, ["theta_cna_s", "-1", "0 ..= 30"]),
+        (1.65, f64::NAN, ["theta_vna_s", "NaN", "finite"]),
+        (1.65, 45.0, ["theta_vna_s", "45", "0 ..= 30"]),
+    ];
+    for (theta_cna_s, theta_vna_s, words) in refused_delays {
+        let response = call(
+            &node.runtime,
+            &peer,
+            &set_delays,
+            SetDelaysRequest {
+                theta_cna_s,
+                theta_vna_s,
+            },
+        );
+        assert!(
+            !response.success,
+            "θ = {theta_cna_s}/{theta_vna_s} must be refused"
+        );
+        for word in words {
+            assert!(
+                response.message.contains(word),
+                "`{}` should mention `{word}`",
+                response.message
+            );
+        }
+    }
+    let response = call(
+        &node.runtime,
+        &peer,
+        &set_noise,
+        SetNoiseRequest {
+            xi_cna_s: 2.0,
+            xi_vna_s: 0.0,
+            noise_mode: String::new(),
+            reseed: false,
+            seed: 0,
+        },
+    );
+    assert!(!response.success);
+    for word in ["xi_cna_s", "2", "theta_cna_s", "1.65"] {
+        assert!(
+            response.message.contains(word),
+            "`{}` lacks `{word}`",
+            response.message
+        );
+    }
+    let response = call(
+        &node.runtime,
+        &peer,
+        &set_noise,
+        SetNoiseRequest {
+            xi_cna_s: 0.1,
+            xi_vna_s: 0.1,
+            noise_mode: "continuous".into(),
+            reseed: false,
+            seed: 0,
+        },
+    );
+    assert!(!response.success);
+    for word in ["noise_mode", "continuous", "per-beat", "per-step"] {
+        assert!(
+            response.message.contains(word),
+            "`{}` lacks `{word}`",
+            response.message
+        );
+    }
+    let response = call(
+        &node.runtime,
+        &peer,
+        &start_recording,
+        StartRecordingRequest {
+            path: "/proc/sh_cardio_cannot_write_here.mcap".into(),
+        },
+    );
+    assert!(!response.success, "{}", response.message);
+
+    // Publishing went on throughout, and the model is as it was.
+    let during = collect_for(&node.runtime, &pressure, Duration::from_secs(1));
+    assert!(
+        during.len() >= 70,
+        "{} samples in 1 s after refusals",
+        during.len()
+    );
+    let after = wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "a fresh status",
+        |s| s.sim_time_s > before.sim_time_s,
+    );
+    assert_eq!(
+        (
+            after.theta_cna_s,
+            after.theta_vna_s,
+            after.xi_cna_s,
+            after.xi_vna_s
+        ),
+        (
+            before.theta_cna_s,
+            before.theta_vna_s,
+            before.xi_cna_s,
+            before.xi_vna_s
+        )
+    );
+    assert_eq!(after.noise_mode, before.noise_mode);
+    assert_eq!(after.seed, before.seed);
+
+    // reset takes the model back to t = 0.
+    let response = call(&node.runtime, &peer, &reset, ResetRequest::default());
+    assert!(response.success, "{}", response.message);
+    let restarted = wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "status after reset",
+        |s| s.sim_time_s < after.sim_time_s,
+    );
+    assert!(
+        restarted.sim_time_s < 2.0,
+        "sim time {} s after reset",
+        restarted.sim_time_s
+    );
+    node.stop();
+}
