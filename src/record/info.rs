@@ -155,7 +155,13 @@ impl std::fmt::Display for FileInfo {
             for (name, map) in &self.metadata {
                 writeln!(f, "  {name}:")?;
                 for (k, v) in map {
-                    writeln!(f, "    {k}: {v}")?;
+                    let lines = v.lines().count();
+                    if lines > 1 {
+                        // Long values (a whole config, rosbag2's metadata YAML): size only.
+                        writeln!(f, "    {k}: <{lines} lines, {} bytes>", v.len())?;
+                    } else {
+                        writeln!(f, "    {k}: {v}")?;
+                    }
                 }
             }
         }
