@@ -1,0 +1,203 @@
+//! The node's ROS 2 parameters through the standard `rcl_interfaces` services (what
+//! `ros2 param set /sh_cardio theta_cna_s 3.0` calls): declared, validated, applied; refusals
+//! carry the reason. ros2-client serves parameters with the Enhanced (Fast DDS) mapping only.
+//! Domain 14.
+
+#[path = "node_support/support.rs"]
+mod support;
+
+use std::time::Duration;
+
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::{Name, Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
+use sh_cardio::interfaces::{BloodPressure, SetDelays, SetDelaysRequest, SimulationStatus};
+use support::{call, collect_for, first_message, setup, wait_for, Peer, TestNode};
+
+fn set(name: &str, value: ParameterValue) -> SetParametersRequest {
+    SetParametersRequest {
+        parameter: vec![Parameter {
+            name: name.into(),
+            value,
+        }
+        .into()],
+    }
+}
+
+#[test]
+fn parameters_are_declared_validated_and_applied() {
+    let node = TestNode::start(setup(14));
+    let mut peer = Peer::new(&node.runtime, 14, "param_client");
+    let status = peer.subscribe::<SimulationStatus>("/status", 10);
+    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let qos = sh_cardio::ros::qos::service();
+    let set_client = peer
+        .node
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/sh_cardio", "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .expect("set_parameters client");
+    let get_client = peer
+        .node
+        .create_client::<GetParametersRequest, GetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/sh_cardio", "get_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .expect("get_parameters client");
+    first_message(&node.runtime, &status, "status");
+
+    let got = call(
+        &node.runtime,
+        &peer,
+        &get_client,
+        GetParametersRequest {
+            names: vec!["theta_cna_s".into(), "noise_mode".into(), "preset".into()],
+        },
+    );
+    let values: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
+    assert_eq!(
+        values,
+        vec![
+            ParameterValue::Double(1.65),
+            ParameterValue::String("per-beat".into()),
+            ParameterValue::String("printed".into()),
+        ]
+    );
+
+    let result = call(
+        &node.runtime,
+        &peer,
+        &set_client,
+        set("theta_cna_s", ParameterValue::Double(3.0)),
+    );
+    assert!(result.results[0].successful, "{}", result.results[0].reason);
+    wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "θ_cNa = 3 in status",
+        |s| s.theta_cna_s == 3.0,
+    );
+
+    let refusals = [
+        (
+            "publish_rate_hz",
+            ParameterValue::Double(5000.0),
+            "1 ..= 1000",
+        ),
+        (
+            "theta_vna_s",
+            ParameterValue::Double(-2.0),
+            "theta_vna_s = -2",
+        ),
+        ("xi_cna_s", ParameterValue::Double(3.5), "xi_cna_s"),
+        (
+            "noise_mode",
+            ParameterValue::String("sometimes".into()),
+            "per-step",
+        ),
+        (
+            "preset",
+            ParameterValue::String("best".into()),
+            "figure-fit",
+        ),
+        ("theta_cna_s", ParameterValue::Integer(3), "Integer"),
+    ];
+    for (name, value, word) in refusals {
+        let result = call(&node.runtime, &peer, &set_client, set(name, value.clone()));
+        let result = &result.results[0];
+        assert!(!result.successful, "{name} = {value:?} must be refused");
+        assert!(
+            result.reason.contains(word),
+            "`{}` lacks `{word}`",
+            result.reason
+        );
+    }
+
+    // A refused value leaves the running node as it was; the stream never stopped.
+    let samples = collect_for(&node.runtime, &pressure, Duration::from_secs(1));
+    assert!(samples.len() >= 70, "{} samples in 1 s", samples.len());
+    let s = wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "status",
+        |_| true,
+    );
+    assert_eq!((s.theta_cna_s, s.theta_vna_s, s.xi_cna_s), (3.0, 1.65, 0.0));
+    assert_eq!(s.publish_rate_hz, 100.0);
+
+    // Rate and time scale are applied live.
+    let result = call(
+        &node.runtime,
+        &peer,
+        &set_client,
+        set("publish_rate_hz", ParameterValue::Double(200.0)),
+    );
+    assert!(result.results[0].successful, "{}", result.results[0].reason);
+    let result = call(
+        &node.runtime,
+        &peer,
+        &set_client,
+        set("time_scale", ParameterValue::Double(5.0)),
+    );
+    assert!(result.results[0].successful, "{}", result.results[0].reason);
+    let fast = wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "rtf ≈ 5",
+        |s| s.time_scale == 5.0 && (s.real_time_factor - 5.0).abs() < 0.5,
+    );
+    assert_eq!(fast.publish_rate_hz, 200.0);
+    collect_for(&node.runtime, &pressure, Duration::from_millis(200));
+    let samples = collect_for(&node.runtime, &pressure, Duration::from_secs(2));
+    let rate = samples.len() as f64 / 2.0;
+    assert!(
+        (rate - 200.0).abs() < 40.0,
+        "blood_pressure at {rate} Hz after the change"
+    );
+
+    // A service change is mirrored into the parameters.
+    let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
+    let response = call(
+        &node.runtime,
+        &peer,
+        &set_delays,
+        SetDelaysRequest {
+            theta_cna_s: 3.0,
+            theta_vna_s: 2.0,
+        },
+    );
+    assert!(response.success, "{}", response.message);
+    let got = call(
+        &node.runtime,
+        &peer,
+        &get_client,
+        GetParametersRequest {
+            names: vec![
+                "time_scale".into(),
+                "theta_cna_s".into(),
+                "theta_vna_s".into(),
+            ],
+        },
+    );
+    let values: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
+    assert_eq!(
+        values,
+        vec![
+            ParameterValue::Double(5.0),
+            ParameterValue::Double(3.0),
+            ParameterValue::Double(2.0)
+        ]
+    );
+    node.stop();
+}
