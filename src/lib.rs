@@ -11,7 +11,7 @@
 //! |---|---|
 //! | [`model`] | the pure simulation core: parameters and presets, equations, delay lines, RK4 stepping, beat events, the seeded delay-noise source. No ROS, no I/O, no async, no clocks. |
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
-//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, histograms, the paper reproduction, the benchmark |
+//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, statistics, histograms, the paper reproduction, the benchmark |
 //! | [`plot`] | PNG figures (plotters, bundled DejaVu Sans font) |
 //! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
 //! | [`ros`] | the ROS 2 adapter: participant on loopback, node, publishers, services, parameters, the real-time driver |

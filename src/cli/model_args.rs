@@ -64,16 +64,16 @@ pub enum OnOff {
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelFlags {
     /// Mean sympathetic delay to the heart θ_cNa, s (default: the config's, 1.65).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub theta_cna: Option<f64>,
     /// Mean sympathetic delay to the vessels θ_vNa, s (default: the config's, 1.65).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub theta_vna: Option<f64>,
     /// Noise half-width on θ_cNa, ξ̂_cNa, s (default 0; must not exceed θ_cNa).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub xi_cna: Option<f64>,
     /// Noise half-width on θ_vNa, ξ̂_vNa, s (default 0; must not exceed θ_vNa).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub xi_vna: Option<f64>,
     /// When ξ is drawn: per-beat (default) or per-step.
     #[arg(long, value_name = "MODE")]

@@ -14,13 +14,13 @@ pub struct SweepArgs {
     #[arg(long, value_name = "NAME")]
     param: String,
     /// First value.
-    #[arg(long, value_name = "A")]
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
     from: f64,
     /// Last value.
-    #[arg(long, value_name = "B")]
+    #[arg(long, value_name = "B", allow_negative_numbers = true)]
     to: f64,
     /// Increment.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
     step: f64,
     #[command(flatten)]
     model: ModelArgs,
