@@ -421,6 +421,12 @@ fn noise_histograms_png(
     levels: &[f64],
     runs: &[Measured],
 ) -> Result<(), BatchError> {
+    // one x range for all panels, as in the paper, so the unperturbed case shows as the single
+    // line it is rather than blown up to the panel's width
+    let all: Vec<f64> = runs.iter().flat_map(|m| m.rr()).collect();
+    let Some(extent) = Summary::of(&all) else {
+        return Ok(());
+    };
     let mut hists = Vec::new();
     let mut titles = Vec::new();
     for (xi, m) in levels.iter().zip(runs) {
@@ -428,7 +434,7 @@ fn noise_histograms_png(
         if rr.is_empty() {
             continue;
         }
-        hists.push(Histogram::of(&rr, 60, None)?);
+        hists.push(Histogram::of(&rr, 80, Some((extent.min, extent.max)))?);
         titles.push(if *xi == 0.0 {
             format!("θ = {theta_s} s, unperturbed")
         } else {

@@ -1,6 +1,6 @@
 //! Histograms with a log-scale probability axis: a grid of panels, or several series overlaid.
 
-use super::range::{decade_label, log_decades, padded};
+use super::range::{decade_label, log_decades, padded, tick_label};
 use super::{
     drawing_error, fitted_text, prepare_output, text, PlotError, AXIS_LABEL_FONT_PX,
     CAPTION_FONT_PX, SERIES_COLOURS, TICK_FONT_PX, TITLE_FONT_PX, TITLE_HEIGHT_PX,
@@ -214,10 +214,15 @@ fn panel_chart<'a, 'b>(
         .y_desc("probability (log scale)")
         .axis_desc_style(text(AXIS_LABEL_FONT_PX))
         .label_style(text(TICK_FONT_PX))
+        .x_labels(HISTOGRAM_X_TICKS)
+        .x_label_formatter(&|v| tick_label(*v, x_hi - x_lo, HISTOGRAM_X_TICKS))
         .y_label_formatter(&|v| decade_label(*v))
         .draw()?;
     Ok(chart)
 }
+
+/// Tick labels on a histogram's x axis: few enough that a narrow panel never runs them together.
+const HISTOGRAM_X_TICKS: usize = 6;
 
 fn draw_legend<'a, 'b: 'a>(chart: &mut LogChart<'a, 'b>) -> Result<(), DrawError<'b>> {
     chart

@@ -92,6 +92,19 @@ fn superscript(e: i32) -> String {
     s
 }
 
+/// A tick label for `value` on an axis spanning `span` with about `ticks` labels: just enough
+/// decimals to tell neighbouring ticks apart (a histogram of a nearly constant RR series spans
+/// a millisecond, and "0.9323" must not come out as "0.93").
+pub fn tick_label(value: f64, span: f64, ticks: usize) -> String {
+    let step = (span / ticks.max(1) as f64).abs();
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10().floor()).clamp(0.0, 9.0) as usize
+    } else {
+        3
+    };
+    format!("{value:.decimals$}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,5 +160,12 @@ mod tests {
         assert_eq!(decade_label(1e-12), "10⁻¹²");
         assert_eq!(decade_label(2e-3), "");
         assert_eq!(decade_label(0.0), "");
+    }
+
+    #[test]
+    fn tick_labels_keep_enough_decimals_for_narrow_spans() {
+        assert_eq!(tick_label(0.932_34, 0.001, 6), "0.9323");
+        assert_eq!(tick_label(0.75, 0.5, 6), "0.75");
+        assert_eq!(tick_label(120.0, 100.0, 5), "120");
     }
 }
