@@ -4,6 +4,7 @@
 //! - `writer/*`: the sans-thread `Ros2Writer` (zstd chunks, indexes) into memory and into a file;
 //! - `recorder/file`: the whole path — `RecorderHandle::record` (queue) → writer thread → file,
 //!   including the final summary — i.e. what a recording costs per message end to end.
+//!
 //! Figures (messages/s on one core) go into docs/RECORDING.md.
 
 use std::collections::BTreeMap;
@@ -66,7 +67,7 @@ fn stream(n: u64) -> Vec<(usize, u64, Vec<u8>)> {
             ..NeuralActivity::default()
         };
         out.push((1, stamp + 1, to_cdr(&na).unwrap()));
-        if k % 83 == 0 {
+        if k.is_multiple_of(83) {
             let beat = Heartbeat {
                 header: header.clone(),
                 beat_index: k / 83,
@@ -76,7 +77,7 @@ fn stream(n: u64) -> Vec<(usize, u64, Vec<u8>)> {
             };
             out.push((2, stamp + 2, to_cdr(&beat).unwrap()));
         }
-        if k % 100 == 0 {
+        if k.is_multiple_of(100) {
             let status = SimulationStatus {
                 header,
                 sim_time_s: t,

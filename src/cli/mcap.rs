@@ -38,8 +38,7 @@ pub fn run(args: McapArgs) -> anyhow::Result<()> {
         McapCommand::Info { file } => {
             let info =
                 info::info_file(&file).with_context(|| format!("reading {}", file.display()))?;
-            print!("{info}");
-            Ok(())
+            print_ignoring_closed_pipe(&info.to_string())
         }
         McapCommand::Recover {
             input,
@@ -52,9 +51,17 @@ pub fn run(args: McapArgs) -> anyhow::Result<()> {
                 BadCrcPolicy::Keep
             };
             let report = recover::recover_file(&input, &output, policy)?;
-            print!("{report}");
-            println!("wrote {}", output.display());
-            Ok(())
+            print_ignoring_closed_pipe(&format!("{report}wrote {}\n", output.display()))
         }
+    }
+}
+
+/// Prints to stdout; a reader that went away (`| head`) is not an error.
+fn print_ignoring_closed_pipe(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
     }
 }
