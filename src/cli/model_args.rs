@@ -111,3 +111,14 @@ impl ModelFlags {
         Ok(sets)
     }
 }
+
+/// How long each run lasts and how much of its start is discarded (the paper: 1000 s, 500 s).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct RunLength {
+    /// Simulated time of each run, s, transient included.
+    #[arg(long, value_name = "S", default_value_t = 1000.0)]
+    pub duration_s: f64,
+    /// Discarded start of each run, s (the paper discards 500 s).
+    #[arg(long, value_name = "S", default_value_t = 500.0)]
+    pub transient_s: f64,
+}

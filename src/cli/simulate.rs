@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use sh_cardio::batch::{csv, run, stats::Summary};
 
-use super::model_args::{progress_bar, ModelArgs, ModelFlags};
+use super::model_args::{progress_bar, ModelArgs, ModelFlags, RunLength};
 
 /// Arguments of `sh_cardio simulate`.
 #[derive(Debug, clap::Args)]
@@ -14,12 +14,8 @@ pub struct SimulateArgs {
     model: ModelArgs,
     #[command(flatten)]
     flags: ModelFlags,
-    /// Simulated time, s, transient included.
-    #[arg(long, value_name = "S", default_value_t = 1000.0)]
-    duration_s: f64,
-    /// Discarded start, s (the paper discards 500 s).
-    #[arg(long, value_name = "S", default_value_t = 500.0)]
-    transient_s: f64,
+    #[command(flatten)]
+    length: RunLength,
     /// Per-beat CSV: index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,contractility_mmhg,
     /// theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s (beats after the transient).
     #[arg(long, value_name = "FILE")]
@@ -38,12 +34,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let spec = run::RunSpec {
         params: config.model.clone(),
         seed: config.seed,
-        duration_s: args.duration_s,
-        transient_s: args.transient_s,
+        duration_s: args.length.duration_s,
+        transient_s: args.length.transient_s,
         sample_rate_hz: args.samples.as_ref().map(|_| args.sample_rate_hz),
     };
     spec.check()?;
-    let bar = progress_bar(args.duration_s.round() as u64, "simulated s");
+    let bar = progress_bar(args.length.duration_s.round() as u64, "simulated s");
     let started = std::time::Instant::now();
     let out = run::run(&spec, &mut |t_s| bar.set_position(t_s.round() as u64))
         .context("simulation stopped")?;
@@ -58,7 +54,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let p = &config.model;
     println!(
         "simulated {:.0} s (preset {}, seed {}, θ_cNa {} s ± {}, θ_vNa {} s ± {}, {}, respiration {}) in {:.2} s wall ({:.0}× real time)",
-        args.duration_s,
+        args.length.duration_s,
         config.preset,
         config.seed,
         p.theta_cna_s,
@@ -68,7 +64,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         p.noise_mode,
         if p.respiration { "on" } else { "off" },
         wall_s,
-        args.duration_s / wall_s.max(1e-9)
+        args.length.duration_s / wall_s.max(1e-9)
     );
     let rr: Vec<f64> = out.beats.iter().map(|b| b.rr_interval_s).collect();
     match Summary::of(&rr) {
@@ -83,7 +79,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
                 "{} beats after the {:.0} s transient: RR {:.4} ± {:.4} s (min {:.4}, max {:.4}, {}); \
                  systolic {:.1} mmHg (range {:.1}-{:.1}), diastolic {:.1} mmHg (range {:.1}-{:.1})",
                 s.count,
-                args.transient_s,
+                args.length.transient_s,
                 s.mean,
                 s.sd,
                 s.min,

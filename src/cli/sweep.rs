@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use sh_cardio::batch::{csv, sweep};
 use sh_cardio::plot::{scatter_png, Scatter};
 
-use super::model_args::{progress_bar, ModelArgs, ModelFlags};
+use super::model_args::{progress_bar, ModelArgs, ModelFlags, RunLength};
 
 /// Arguments of `sh_cardio sweep`.
 #[derive(Debug, clap::Args)]
@@ -26,12 +26,8 @@ pub struct SweepArgs {
     model: ModelArgs,
     #[command(flatten)]
     flags: ModelFlags,
-    /// Simulated time per value, s, transient included.
-    #[arg(long, value_name = "S", default_value_t = 1000.0)]
-    duration_s: f64,
-    /// Discarded start of each run, s.
-    #[arg(long, value_name = "S", default_value_t = 500.0)]
-    transient_s: f64,
+    #[command(flatten)]
+    length: RunLength,
     /// Which RR intervals to keep: all (every interval after the transient) or extrema (local
     /// maxima and minima of the RR series; the mean for a regular one).
     #[arg(long, value_enum, default_value_t = sweep::Points::All)]
@@ -56,8 +52,8 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         from: args.from,
         to: args.to,
         step: args.step,
-        duration_s: args.duration_s,
-        transient_s: args.transient_s,
+        duration_s: args.length.duration_s,
+        transient_s: args.length.transient_s,
         points: args.points,
     };
     let values = spec.values()?;
@@ -83,7 +79,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         args.to,
         args.step,
         values.len(),
-        args.duration_s,
+        args.length.duration_s,
         config.preset,
         wall_s,
         pool.current_num_threads()
@@ -92,7 +88,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         "{} points ({:?} RR intervals after the {:.0} s transient) → {}",
         rows.len(),
         args.points,
-        args.transient_s,
+        args.length.transient_s,
         args.out.display()
     );
     for p in &failures {
@@ -106,7 +102,11 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         let title = format!(
             "RR intervals vs {} ({}, θ_vNa = {} s, {:?} after {:.0} s)",
-            args.param, config.preset, config.model.theta_vna_s, args.points, args.transient_s
+            args.param,
+            config.preset,
+            config.model.theta_vna_s,
+            args.points,
+            args.length.transient_s
         );
         scatter_png(
             path,
