@@ -34,7 +34,7 @@ pub mod writer;
 
 use std::path::PathBuf;
 
-pub use profile::{QosDurability, QosProfile, QosReliability, TopicSpec};
+pub use profile::{QosDurability, QosLayout, QosProfile, QosReliability, TopicSpec};
 pub use recorder::{Recorder, RecorderHandle, RecorderState, RecorderStatus, RecordingSummary};
 pub use writer::Ros2Writer;
 
@@ -79,6 +79,9 @@ pub struct RecordConfig {
     pub chunk_size_bytes: u64,
     /// Chunk compression.
     pub compression: Compression,
+    /// Layout of the `offered_qos_profiles` channel metadata: `humble` (rmw enum integers, read
+    /// by every rosbag2 and by rosbags) or `jazzy` (policy names, rosbag2 metadata version 9).
+    pub qos_layout: QosLayout,
 }
 
 impl Default for RecordConfig {
@@ -92,6 +95,7 @@ impl Default for RecordConfig {
             flush_interval_s: 0.5,
             chunk_size_bytes: 256 * 1024,
             compression: Compression::Zstd,
+            qos_layout: QosLayout::Humble,
         }
     }
 }

@@ -153,3 +153,35 @@ fn a_snapshot_taken_mid_recording_recovers_to_a_file_both_readers_accept_missing
     .unwrap();
     run_checker(&recovered, &expected, &["--allow-missing-tail-s", "1.0"]);
 }
+
+#[test]
+fn the_jazzy_qos_layout_is_read_by_both_python_readers_too() {
+    use sh_cardio::record::recorder::RecordingControl;
+    use sh_cardio::record::QosLayout;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("jazzy.mcap");
+    let messages = sample_stream(3.0, 100.0);
+    let control = RecordingControl::new(
+        topic_specs(),
+        metadata(),
+        RecordConfig {
+            qos_layout: QosLayout::Jazzy,
+            ..RecordConfig::default()
+        },
+    );
+    control.start(Some(&path)).unwrap();
+    for m in &messages {
+        control.record(m.topic, m.log_time_ns, m.publish_time_ns, m.payload.clone());
+    }
+    control.stop().unwrap();
+    let info = sh_cardio::record::info::info_file(&path).unwrap();
+    let qos = &info.topics.values().next().unwrap().metadata["offered_qos_profiles"];
+    assert!(qos.contains("history: keep_last"), "{qos}");
+    let expected = dir.path().join("expected.json");
+    std::fs::write(
+        &expected,
+        expected_json(&topic_specs(), &messages).to_string(),
+    )
+    .unwrap();
+    run_checker(&path, &expected, &[]);
+}

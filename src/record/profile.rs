@@ -119,6 +119,18 @@ pub enum QosDurability {
     TransientLocal,
 }
 
+/// Which rosbag2 layout `offered_qos_profiles` is written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum QosLayout {
+    /// rmw enum integers (`history: 1`), rosbag2 metadata version ≤ 8 (Humble; also what
+    /// `rosbags` writes for version 8).
+    #[default]
+    Humble,
+    /// Lower-case names (`history: keep_last`), rosbag2 metadata version 9 (Jazzy and later).
+    Jazzy,
+}
+
 /// The part of a publisher's QoS that rosbag2 stores and replays. Deadline, lifespan and
 /// liveliness lease are infinite (the ROS 2 defaults this node uses).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -150,21 +162,37 @@ impl QosProfile {
     /// volatile 2; liveliness automatic 1). `rosbags` and ROS 2 Humble parse this form; Jazzy
     /// parses it for files without a newer rosbag2 metadata version.
     pub fn to_rosbag2_yaml(&self) -> String {
+        self.to_rosbag2_yaml_as(QosLayout::Humble)
+    }
+
+    /// The `offered_qos_profiles` value in the given layout.
+    pub fn to_rosbag2_yaml_as(&self, layout: QosLayout) -> String {
         let (history, depth) = match self.depth {
-            Some(depth) => (1, depth),
-            None => (2, 0),
+            Some(depth) => (("1", "keep_last"), depth),
+            None => (("2", "keep_all"), 0),
         };
         let reliability = match self.reliability {
-            QosReliability::Reliable => 1,
-            QosReliability::BestEffort => 2,
+            QosReliability::Reliable => ("1", "reliable"),
+            QosReliability::BestEffort => ("2", "best_effort"),
         };
         let durability = match self.durability {
-            QosDurability::TransientLocal => 1,
-            QosDurability::Volatile => 2,
+            QosDurability::TransientLocal => ("1", "transient_local"),
+            QosDurability::Volatile => ("2", "volatile"),
         };
+        let liveliness = ("1", "automatic");
+        let pick = |(number, name): (&'static str, &'static str)| match layout {
+            QosLayout::Humble => number,
+            QosLayout::Jazzy => name,
+        };
+        let (history, reliability, durability, liveliness) = (
+            pick(history),
+            pick(reliability),
+            pick(durability),
+            pick(liveliness),
+        );
         let inf = format!("    sec: {INFINITE_SEC}\n    nsec: {INFINITE_NSEC}");
         format!(
-            "- history: {history}\n  depth: {depth}\n  reliability: {reliability}\n  durability: {durability}\n  deadline:\n{inf}\n  lifespan:\n{inf}\n  liveliness: 1\n  liveliness_lease_duration:\n{inf}\n  avoid_ros_namespace_conventions: false"
+            "- history: {history}\n  depth: {depth}\n  reliability: {reliability}\n  durability: {durability}\n  deadline:\n{inf}\n  lifespan:\n{inf}\n  liveliness: {liveliness}\n  liveliness_lease_duration:\n{inf}\n  avoid_ros_namespace_conventions: false"
         )
     }
 
@@ -218,6 +246,8 @@ pub struct TopicSpec {
     pub definition: String,
     /// QoS the node's publisher offers.
     pub qos: QosProfile,
+    /// Layout of the `offered_qos_profiles` metadata.
+    pub qos_layout: QosLayout,
 }
 
 impl TopicSpec {
@@ -239,6 +269,7 @@ impl TopicSpec {
             type_name: type_name.into(),
             definition: definition.into(),
             qos,
+            qos_layout: QosLayout::Humble,
         }
     }
 
@@ -261,7 +292,10 @@ impl TopicSpec {
 
     /// The channel metadata this topic gets in the file.
     pub fn channel_metadata(&self) -> BTreeMap<String, String> {
-        BTreeMap::from([(QOS_METADATA_KEY.to_string(), self.qos.to_rosbag2_yaml())])
+        BTreeMap::from([(
+            QOS_METADATA_KEY.to_string(),
+            self.qos.to_rosbag2_yaml_as(self.qos_layout),
+        )])
     }
 }
 
@@ -295,6 +329,15 @@ mod tests {
         let yaml = qos.to_rosbag2_yaml();
         assert!(yaml.starts_with("- history: 1\n  depth: 100\n  reliability: 2\n  durability: 1\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n"), "{yaml}");
         assert!(yaml.ends_with("avoid_ros_namespace_conventions: false"));
+        assert_eq!(QosProfile::from_rosbag2_yaml(&yaml), Some(qos));
+    }
+
+    #[test]
+    fn the_jazzy_layout_names_the_policies_and_parses_back() {
+        let qos = QosProfile::default();
+        let yaml = qos.to_rosbag2_yaml_as(QosLayout::Jazzy);
+        assert!(yaml.starts_with("- history: keep_last\n  depth: 10\n  reliability: reliable\n  durability: volatile\n"), "{yaml}");
+        assert!(yaml.contains("  liveliness: automatic\n"));
         assert_eq!(QosProfile::from_rosbag2_yaml(&yaml), Some(qos));
     }
 

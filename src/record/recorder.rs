@@ -586,7 +586,10 @@ impl RecordingControl {
             .topics
             .iter()
             .filter(|t| self.config.selects(&t.topic))
-            .cloned()
+            .map(|t| TopicSpec {
+                qos_layout: self.config.qos_layout,
+                ..t.clone()
+            })
             .collect();
         let options = RecorderOptions::from_config(&self.config)?;
         let recorder = Recorder::start(&path, topics, self.metadata.clone(), options)?;
