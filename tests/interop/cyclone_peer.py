@@ -1,0 +1,232 @@
+"""An independent DDS peer for the sh_cardio node: Eclipse Cyclone DDS through its Python binding.
+
+It does what rclpy on rmw_cyclonedds does on the wire, without any ROS installation:
+  * subscribes to rt/blood_pressure and rt/heartbeat with the DDS type names rosidl generates
+    (sh_cardio_msgs::msg::dds_::BloodPressure_, ...), final structs in XCDR1 (plain CDR), and
+    decodes the values;
+  * calls the set_delays service in rmw_cyclonedds' request/reply format: topics
+    rq/set_delaysRequest and rr/set_delaysReply, each sample prefixed by rmw_cyclonedds'
+    cdds_request_header_t {uint64 guid; int64 seq} (the node must run with
+    --service-mapping cyclonedds).
+It prints one JSON object on stdout that the Rust test (tests/node_cyclone_interop.rs) checks.
+Latency is the reception wall time minus the sample's DDS source timestamp (both this host's
+clock), in microseconds.
+
+Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--subscribe-all]
+CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it, as issue 3 specifies).
+"""
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.annotations import final
+from cyclonedds.idl.types import float64, int32, int64, uint32, uint64
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+
+@dataclass
+@final
+class Time_(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+@final
+class Header_(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time_
+    frame_id: str
+
+
+@dataclass
+@final
+class BloodPressure_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::BloodPressure_"):
+    header: Header_
+    pressure_mmhg: float64
+    dp_dt_mmhg_per_s: float64
+    tau_v_s: float64
+    in_systole: bool
+    sim_time_s: float64
+
+
+@dataclass
+@final
+class Heartbeat_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Heartbeat_"):
+    header: Header_
+    beat_index: uint64
+    beat_time_s: float64
+    rr_interval_s: float64
+    heart_rate_bpm: float64
+    systolic_mmhg: float64
+    diastolic_mmhg: float64
+    contractility_mmhg: float64
+    theta_cna_s: float64
+    theta_vna_s: float64
+    xi_cna_s: float64
+    xi_vna_s: float64
+
+
+@dataclass
+@final
+class SetDelays_Request_(IdlStruct, typename="sh_cardio_msgs::srv::dds_::SetDelays_Request_"):
+    # rmw_cyclonedds' cdds_request_header_t, prepended to every request and reply
+    client_guid: uint64
+    sequence_number: int64
+    theta_cna_s: float64
+    theta_vna_s: float64
+
+
+@dataclass
+@final
+class SetDelays_Response_(IdlStruct, typename="sh_cardio_msgs::srv::dds_::SetDelays_Response_"):
+    client_guid: uint64
+    sequence_number: int64
+    success: bool
+    message: str
+
+
+POLL_S = 0.0002
+
+
+def qos(depth, reliable=True):
+    """rmw_cyclonedds: reliable keep-last, XCDR1 (plain CDR) data representation."""
+    reliability = (
+        Policy.Reliability.Reliable(max_blocking_time=100_000_000)
+        if reliable
+        else Policy.Reliability.BestEffort
+    )
+    return Qos(
+        reliability,
+        Policy.Durability.Volatile,
+        Policy.History.KeepLast(depth),
+        Policy.DataRepresentation(use_cdrv0_representation=True),
+    )
+
+
+def quantile(values, q):
+    if not values:
+        return None
+    ordered = sorted(values)
+    rank = max(1, min(len(ordered), int(-(-q * len(ordered) // 1))))
+    return ordered[rank - 1]
+
+
+def call_set_delays(participant, theta_cna_s, theta_vna_s, timeout_s):
+    request_topic = Topic(participant, "rq/set_delaysRequest", SetDelays_Request_)
+    reply_topic = Topic(participant, "rr/set_delaysReply", SetDelays_Response_)
+    writer = DataWriter(participant, request_topic, qos(10))
+    reader = DataReader(participant, reply_topic, qos(10))
+    guid = int.from_bytes(os.urandom(8), "little") >> 1
+    deadline = time.monotonic() + timeout_s
+    # Wait until the node's request reader and reply writer are matched (discovery).
+    while time.monotonic() < deadline:
+        if writer.get_matched_subscriptions() and reader.get_matched_publications():
+            break
+        time.sleep(0.05)
+    else:
+        return {"error": "set_delays server never matched"}
+    seq = 0
+    while time.monotonic() < deadline:
+        seq += 1
+        writer.write(SetDelays_Request_(guid, seq, theta_cna_s, theta_vna_s))
+        resend_at = time.monotonic() + 2.0
+        while time.monotonic() < min(resend_at, deadline):
+            for reply in reader.take(10):
+                if isinstance(reply, SetDelays_Response_) and reply.client_guid == guid and reply.sequence_number == seq:
+                    return {
+                        "success": reply.success,
+                        "message": reply.message,
+                        "sequence_number": seq,
+                    }
+            time.sleep(0.01)
+    return {"error": "no reply to set_delays"}
+
+
+def main():
+    uri = os.environ.get("CYCLONEDDS_URI", "")
+    if '<NetworkInterface address="127.0.0.1"' not in uri or "<AllowMulticast>false</AllowMulticast>" not in uri:
+        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast")
+    domain_id = int(sys.argv[1])
+    seconds = float(sys.argv[2])
+    with_service = "--no-service" not in sys.argv
+    participant = DomainParticipant(domain_id)
+    bp_reader = DataReader(participant, Topic(participant, "rt/blood_pressure", BloodPressure_), qos(100))
+    hb_reader = DataReader(participant, Topic(participant, "rt/heartbeat", Heartbeat_), qos(1000))
+
+    result = {"blood_pressure": [], "heartbeat": []}
+    latencies = []
+    offsets = []
+
+    def drain():
+        # Timing first, decoding into dicts afterwards: keep the receive path short.
+        for sample in bp_reader.take(256):
+            now_ns = time.time_ns()
+            latencies.append((now_ns - sample.sample_info.source_timestamp) / 1000.0)
+            stamp = sample.header.stamp
+            offsets.append((stamp.sec * 1_000_000_000 + stamp.nanosec - now_ns) / 1000.0)
+            result["blood_pressure"].append(sample)
+        for sample in hb_reader.take(256):
+            result["heartbeat"].append(sample)
+
+    def wait(seconds_left):
+        # Poll with a short sleep: a Cyclone WaitSet wait holds the GIL, which the Python
+        # sertype needs to deserialize incoming samples, so it would block reception. The poll
+        # interval (0.2 ms) bounds what it adds to the measured latency.
+        time.sleep(max(0.0, min(seconds_left, POLL_S)))
+
+    # Wait for the first blood-pressure sample (discovery), then listen for `seconds`.
+    start_deadline = time.monotonic() + 30.0
+    while not result["blood_pressure"] and time.monotonic() < start_deadline:
+        wait(start_deadline - time.monotonic())
+        drain()
+    listen_until = time.monotonic() + seconds
+    while time.monotonic() < listen_until:
+        wait(listen_until - time.monotonic())
+        drain()
+
+    if with_service:
+        result["set_delays"] = call_set_delays(participant, 2.5, 1.5, 20.0)
+        # Beats after the change report the new delays.
+        until = time.monotonic() + 15.0
+        while time.monotonic() < until:
+            drain()
+            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in result["heartbeat"]):
+                break
+            wait(until - time.monotonic())
+
+    result["blood_pressure"] = [
+        {"pressure_mmhg": s.pressure_mmhg, "sim_time_s": s.sim_time_s, "in_systole": s.in_systole}
+        for s in result["blood_pressure"]
+    ]
+    result["heartbeat"] = [
+        {
+            "beat_index": b.beat_index,
+            "rr_interval_s": b.rr_interval_s,
+            "systolic_mmhg": b.systolic_mmhg,
+            "diastolic_mmhg": b.diastolic_mmhg,
+            "theta_cna_s": b.theta_cna_s,
+            "theta_vna_s": b.theta_vna_s,
+        }
+        for b in result["heartbeat"]
+    ]
+    result["latency_us_p50"] = quantile(latencies, 0.5)
+    result["latency_us_p99"] = quantile(latencies, 0.99)
+    result["latency_us_max"] = max(latencies) if latencies else None
+    # Stamp (simulated time on ROS time) minus arrival: constant if sim time does not drift.
+    tenth = max(1, len(offsets) // 10)
+    result["offset_us_first_tenth_median"] = quantile(offsets[:tenth], 0.5)
+    result["offset_us_last_tenth_median"] = quantile(offsets[-tenth:], 0.5)
+    result["listen_s"] = seconds
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

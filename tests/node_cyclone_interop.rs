@@ -1,0 +1,125 @@
+//! Interoperability with an independent DDS implementation: Eclipse Cyclone DDS (the
+//! `cyclonedds` Python binding, which bundles the C library) subscribes to `rt/blood_pressure`
+//! and `rt/heartbeat` with the type names rmw_cyclonedds uses, decodes the values, and calls
+//! `set_delays` in rmw_cyclonedds' request format against the node started with
+//! `--service-mapping cyclonedds`. Everything on loopback (`CYCLONEDDS_URI` as in issue 3,
+//! `ROS_LOCALHOST_ONLY=1` for the node). Domain 90.
+
+#[path = "node_support/process.rs"]
+mod process;
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use process::{python, signal, spawn_node, stderr_of, wait_with_timeout, CYCLONEDDS_URI};
+
+const DOMAIN: u16 = 90;
+const LISTEN_S: f64 = 4.0;
+
+#[test]
+fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
+    let python = python();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/cyclone_peer.py");
+    let check = Command::new(&python)
+        .args(["-c", "import cyclonedds"])
+        .output()
+        .expect("run python");
+    assert!(
+        check.status.success(),
+        "the venv lacks cyclonedds: `{} -m pip install -r tests/requirements.txt` ({})",
+        python.display(),
+        String::from_utf8_lossy(&check.stderr)
+    );
+
+    let mut node = spawn_node(
+        DOMAIN,
+        &["--service-mapping", "cyclonedds", "--duration-s", "180"],
+    );
+    let peer = Command::new(&python)
+        .arg(script)
+        .arg(DOMAIN.to_string())
+        .arg(LISTEN_S.to_string())
+        .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the Cyclone DDS peer");
+    let mut peer = peer;
+    let status = wait_with_timeout(&mut peer, Duration::from_secs(120), "the Cyclone DDS peer");
+    let output = {
+        use std::io::Read;
+        let mut out = String::new();
+        peer.stdout
+            .take()
+            .unwrap()
+            .read_to_string(&mut out)
+            .unwrap();
+        out
+    };
+    let peer_err = stderr_of(&mut peer);
+    signal(&node, "TERM");
+    let node_status =
+        wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let node_err = stderr_of(&mut node);
+    assert!(
+        status.success(),
+        "peer failed: {peer_err}\nnode: {node_err}"
+    );
+    assert!(
+        node_status.success(),
+        "node exit {node_status:?}: {node_err}"
+    );
+
+    let result: serde_json::Value = serde_json::from_str(output.trim()).expect("peer JSON");
+    let pressures = result["blood_pressure"].as_array().expect("blood_pressure");
+    let expected = 100.0 * LISTEN_S;
+    assert!(
+        pressures.len() as f64 >= 0.7 * expected,
+        "Cyclone received {} blood_pressure samples in {LISTEN_S} s",
+        pressures.len()
+    );
+    for p in pressures {
+        let mmhg = p["pressure_mmhg"].as_f64().unwrap();
+        assert!((30.0..=220.0).contains(&mmhg), "decoded pressure {mmhg}");
+    }
+    let sim_times: Vec<f64> = pressures
+        .iter()
+        .map(|p| p["sim_time_s"].as_f64().unwrap())
+        .collect();
+    assert!(
+        sim_times.windows(2).all(|w| w[1] > w[0]),
+        "sim time increases"
+    );
+
+    let beats = result["heartbeat"].as_array().expect("heartbeat");
+    assert!(beats.len() >= 3, "{} beats", beats.len());
+    let indices: Vec<u64> = beats
+        .iter()
+        .map(|b| b["beat_index"].as_u64().unwrap())
+        .collect();
+    assert!(
+        indices.windows(2).all(|w| w[1] == w[0] + 1),
+        "beat indices {indices:?}"
+    );
+    for b in beats {
+        let rr = b["rr_interval_s"].as_f64().unwrap();
+        assert!((0.3..=2.0).contains(&rr), "RR {rr}");
+        assert!(b["systolic_mmhg"].as_f64() > b["diastolic_mmhg"].as_f64());
+    }
+
+    let reply = &result["set_delays"];
+    assert_eq!(reply["success"], serde_json::Value::Bool(true), "{reply}");
+    let message = reply["message"].as_str().unwrap();
+    assert!(message.contains("theta_cna_s = 2.5"), "{message}");
+    assert!(
+        beats
+            .iter()
+            .any(|b| (b["theta_cna_s"].as_f64().unwrap() - 2.5).abs() < 1e-9),
+        "a beat under the new delay reached Cyclone"
+    );
+    assert!(node_err.contains("shutting down"), "{node_err}");
+    eprintln!(
+        "Cyclone latency p50/p99/max: {} / {} / {} µs",
+        result["latency_us_p50"], result["latency_us_p99"], result["latency_us_max"]
+    );
+}
