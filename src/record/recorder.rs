@@ -288,10 +288,17 @@ fn finish_file(file: OpenFile) -> Result<(PathBuf, super::writer::WriterStats), 
         path: path.clone(),
         source: mcap::McapError::Io(err.into_error()),
     })?;
-    file.sync_all().map_err(|source| RecordError::Write {
-        path: path.clone(),
-        source: mcap::McapError::Io(source),
-    })?;
+    // The file is complete in the page cache now (a crash of this process loses nothing);
+    // forcing it to the device can take long on a busy disk, so it happens off the caller's
+    // path (`stop_recording` runs on the node's simulation task).
+    let sync_path = path.clone();
+    let _ = std::thread::Builder::new()
+        .name("sh_cardio-fsync".into())
+        .spawn(move || {
+            if let Err(err) = file.sync_all() {
+                log::warn!("fsync of {}: {err}", sync_path.display());
+            }
+        });
     Ok((path, stats))
 }
 
