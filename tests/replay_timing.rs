@@ -263,3 +263,39 @@ fn replay_at_rate_ten_compresses_the_timing_tenfold() {
     assert!(started.elapsed() < Duration::from_secs(30));
     check(&messages, &received, 10.0, 2.0, 5.0);
 }
+
+#[test]
+fn loop_replays_whole_passes_back_to_back_until_shutdown() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("loop.mcap");
+    let messages: Vec<Published> = sample_stream(1.0, 100.0)
+        .into_iter()
+        .filter(|m| m.topic == "/blood_pressure")
+        .collect();
+    record(&path, &messages);
+    let recording = load(&path, &["blood_pressure".to_string()]).unwrap();
+    assert_eq!(recording.channels.len(), 1, "--topics selects one channel");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let report = runtime.block_on(async {
+        let player = loopback_context(63).unwrap();
+        let options = ReplayOptions {
+            rate: 4.0,
+            loop_playback: true,
+            ..ReplayOptions::default()
+        };
+        // One pass is 1 s of recording at rate 4: 0.25 s. Stop in the middle of the third.
+        let stop = tokio::time::sleep(Duration::from_millis(625));
+        play(&player, &recording, &options, stop).await.unwrap()
+    });
+    assert_eq!(report.passes, 2, "{report:?}");
+    let n = messages.len() as u64;
+    let published = report.published["/blood_pressure"];
+    assert!(
+        published > 2 * n && published < 3 * n,
+        "{published} of {n} per pass"
+    );
+}
