@@ -734,15 +734,26 @@ pub async fn run_node(
     let logger = Logger {
         rosout: node_config.rosout.then(|| Arc::new(node.logging_handle())),
     };
+    let p = sim.params();
     logger.info(&format!(
-        "{} on domain {} ({}; discovery range {:?}), services {:?} mapping, {} Hz sensors, time_scale {}",
+        "{} on domain {} ({}; discovery range {:?}), services {:?} mapping, {} Hz sensors, \
+         time_scale {}; preset {}, theta_cna_s {} s, theta_vna_s {} s, xi_cna_s {} s, \
+         xi_vna_s {} s, noise {}, respiration {}, seed {}",
         node_name.fully_qualified_name(),
         choice.domain_id,
         choice.reason,
         choice.range,
         node_config.service_mapping,
         node_config.publish_rate_hz,
-        node_config.time_scale
+        node_config.time_scale,
+        setup.preset,
+        p.theta_cna_s,
+        p.theta_vna_s,
+        p.xi_cna_s,
+        p.xi_vna_s,
+        p.noise_mode,
+        p.respiration,
+        sim.seed()
     ));
 
     let started = Instant::now();
