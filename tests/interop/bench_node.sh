@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Benchmark of the real-time node (issue 3's performance figures). Not a test: it prints
+# numbers, it asserts nothing. Everything stays on loopback.
+#
+#   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the issue's drift figure wants 600)
+#
+# 1. Real time, default rates, a Cyclone DDS subscriber attached (tests/interop/cyclone_peer.py):
+#    CPU % of one core (/usr/bin/time and the node's own /proc/self/stat figure), publication
+#    interval jitter p50/p99/max, lateness, drift at the end, latency to Cyclone p50/p99/max,
+#    and the stamp-minus-arrival offset at the start and end of the run (constant if no drift).
+# 2. time_scale 100 for SECONDS/3 with the same subscriber: achieved factor, late ticks, dropped
+#    publications, beats received in order.
+# Needs target/release/sh_cardio (cargo build --release) and the venv (bash scripts/setup-venv.sh).
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
+PY="${SH_CARDIO_PYTHON:-$ROOT/.venv/bin/python}"
+SECONDS_RT="${1:-60}"
+DOMAIN="${BENCH_DOMAIN:-95}"
+OUT="$(mktemp -d)"
+export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+export ROS_LOCALHOST_ONLY=1 ROS_DOMAIN_ID="$DOMAIN"
+unset ROS_AUTOMATIC_DISCOVERY_RANGE
+
+run_case() { # name time_scale node_seconds listen_seconds
+  local name="$1" scale="$2" secs="$3" listen="$4"
+  /usr/bin/time -f "%U %S %e" -o "$OUT/$name.time" \
+    "$BIN" node --time-scale "$scale" --duration-s "$secs" --report "$OUT/$name.json" 2> "$OUT/$name.log" &
+  local node_pid=$!
+  sleep 1
+  "$PY" "$ROOT/tests/interop/cyclone_peer.py" "$DOMAIN" "$listen" --no-service > "$OUT/$name.peer.json"
+  wait "$node_pid"
+  "$PY" - "$OUT/$name" "$name" <<'PY'
+import json, sys
+base, name = sys.argv[1], sys.argv[2]
+r = json.load(open(base + ".json"))
+p = json.load(open(base + ".peer.json"))
+user, system, wall = map(float, open(base + ".time").read().split()[-3:])
+beats = [b["beat_index"] for b in p["heartbeat"]]
+in_order = all(b2 == b1 + 1 for b1, b2 in zip(beats, beats[1:]))
+print(f"== {name}: wall {r['wall_s']:.1f} s, simulated {r['sim_s']:.1f} s (factor {r['sim_s']/r['wall_s']:.2f})")
+print(f"   CPU /usr/bin/time: {100*(user+system)/wall:.2f} % of one core (user {user} s, sys {system} s, incl. start-up)")
+print(f"   CPU node (/proc, run only): {r['cpu_percent_of_one_core']:.2f} %")
+print(f"   interval jitter p50/p99/max: {r['interval_jitter']['p50_us']}/{r['interval_jitter']['p99_us']}/{r['interval_jitter']['max_us']} us over {r['ticks']} ticks")
+print(f"   publish lateness p50/p99/max: {r['publish_lateness']['p50_us']}/{r['publish_lateness']['p99_us']}/{r['publish_lateness']['max_us']} us")
+print(f"   late ticks {r['late_ticks']}, dropped publications {r['dropped_publications']}")
+print(f"   drift at last tick {1e3*r['drift_at_last_tick_s']:.3f} ms (max lag after a tick {1e3*r['max_lag_s']:.3f} ms)")
+print(f"   Cyclone: {len(p['blood_pressure'])} blood_pressure, {len(beats)} beats (in order: {in_order})")
+print(f"   latency to Cyclone p50/p99/max: {p['latency_us_p50']:.0f}/{p['latency_us_p99']:.0f}/{p['latency_us_max']:.0f} us")
+print(f"   stamp - arrival, first/last tenth median: {p['offset_us_first_tenth_median']:.0f}/{p['offset_us_last_tenth_median']:.0f} us")
+PY
+}
+
+echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
+run_case realtime 1 "$SECONDS_RT" "$((SECONDS_RT - 5))"
+FAST=$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))
+run_case scale100 100 "$FAST" "$((FAST - 5))"
+rm -rf "$OUT"
