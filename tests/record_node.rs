@@ -11,6 +11,7 @@ mod record_support;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use node_support::{call, collect_for, first_message, setup, wait_for, Peer, MATCH_TIMEOUT};
@@ -93,7 +94,56 @@ fn with_time_scale(mut setup: NodeSetup, scale: f64) -> NodeSetup {
     setup
 }
 
+/// Every message the node published, as handed to its sink: (topic, log_time, JSON).
+type PublishedLog = Arc<Mutex<Vec<Decoded>>>;
+
+/// The recorder's sink plus a log of what the node published through the hook.
+struct Tee {
+    recorder: McapSink,
+    topics: Vec<String>,
+    published: PublishedLog,
+}
+
+impl MessageSink for Tee {
+    fn advertise(&mut self, topics: &[sh_cardio::ros::TopicInfo]) {
+        self.topics = topics.iter().map(|t| t.topic.clone()).collect();
+        self.recorder.advertise(topics);
+    }
+    fn on_message(&mut self, message: sh_cardio::ros::PublishedMessage) {
+        use sh_cardio::ros::Outgoing;
+        let json = match &message.payload {
+            Outgoing::BloodPressure(m) => serde_json::to_value(m),
+            Outgoing::NeuralActivity(m) => serde_json::to_value(m),
+            Outgoing::Heartbeat(m) => serde_json::to_value(m),
+            Outgoing::Status(m) => serde_json::to_value(m),
+            Outgoing::Clock(m) => serde_json::to_value(m),
+        }
+        .unwrap();
+        if self.recorder.status().recording {
+            self.published.lock().unwrap().push((
+                self.topics[message.topic_index].clone(),
+                message.log_time_ns,
+                json,
+            ));
+        }
+        self.recorder.on_message(message);
+    }
+    fn status(&self) -> sh_cardio::ros::RecordingStatus {
+        self.recorder.status()
+    }
+    fn start(&mut self, path: Option<&str>) -> Result<String, String> {
+        self.recorder.start(path)
+    }
+    fn stop(&mut self) -> Result<(String, u64), String> {
+        self.recorder.stop()
+    }
+    fn finish(&mut self) {
+        self.recorder.finish()
+    }
+}
+
 struct RecordingNode {
+    published: PublishedLog,
     runtime: tokio::runtime::Runtime,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     task: Option<
@@ -110,7 +160,12 @@ impl RecordingNode {
             .build()
             .unwrap();
         let metadata = BTreeMap::from([("seed".to_string(), setup.seed.to_string())]);
-        let sink: Box<dyn MessageSink> = Box::new(McapSink::new(record, metadata));
+        let published = Arc::new(Mutex::new(Vec::new()));
+        let sink: Box<dyn MessageSink> = Box::new(Tee {
+            recorder: McapSink::new(record, metadata),
+            topics: Vec::new(),
+            published: published.clone(),
+        });
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let task = runtime.spawn(run_node(setup, Some(sink), async {
             let _ = stopped.await;
@@ -119,6 +174,7 @@ impl RecordingNode {
             runtime,
             stop: Some(stop),
             task: Some(task),
+            published,
         }
     }
 
@@ -224,6 +280,34 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
         &recorded_bp[start + 1..start + 1 + bp.len()],
         &bp[..],
         "received ≠ recorded"
+    );
+
+    // Round trip: the file holds exactly what the node published while recording — same count
+    // per topic, same values, same log times, in the same order per topic.
+    let published = node.published.lock().unwrap().clone();
+    for topic in [
+        "/blood_pressure",
+        "/neural_activity",
+        "/heartbeat",
+        "/status",
+        "/clock",
+    ] {
+        let sent: Vec<&Decoded> = published.iter().filter(|(t, _, _)| t == topic).collect();
+        let kept: Vec<&Decoded> = decoded.iter().filter(|(t, _, _)| t == topic).collect();
+        assert_eq!(
+            kept.len(),
+            sent.len(),
+            "{topic}: recorded vs published count"
+        );
+        assert!(
+            sent.iter().zip(&kept).all(|(a, b)| a == b),
+            "{topic}: recorded ≠ published"
+        );
+    }
+    assert!(
+        published.len() > 1000,
+        "{} messages published",
+        published.len()
     );
 
     python_readers_agree(&path, dir.path(), &[]);
