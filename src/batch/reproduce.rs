@@ -44,7 +44,7 @@ pub const REGULAR_NOISE_S: [f64; 4] = [0.0, 0.25, 0.5, 1.0];
 /// Noise levels of the oscillating-case panels (θ = 3 s): up to the paper's ±1.5 s.
 pub const OSCILLATING_NOISE_S: [f64; 4] = [0.0, 0.5, 1.0, 1.5];
 /// Seconds of signal shown in the time-series figures.
-pub const WINDOW_S: f64 = 30.0;
+pub const WINDOW_S: f64 = 60.0;
 /// A histogram is "near normal" when its kurtosis is within this of 3 and its skewness within
 /// this of 0.
 pub const NORMAL_TOLERANCE: f64 = 0.5;
@@ -703,16 +703,13 @@ fn claims(results: &[PresetResults]) -> Vec<ClaimRow> {
         },
     );
     row(
-        "Per-step noise \"does not cause significant change\" (vs per beat, 1.65 ± 1 s)",
-        "mean RR within 2 % and sd within a factor 2 of the per-beat run",
-        &|r| match (r.regular_noise[3].summary(), r.per_step.summary()) {
-            (Some(b), Some(s)) => verdict(
+        "Per-step noise \"does not cause significant change in solutions\" (1.65 ± 1 s)",
+        "read as: per-step and per-beat noise give similar solutions — mean RR within 2 % and sd within a factor 2 (the unperturbed sd is shown for the other reading)",
+        &|r| match (r.regular_noise[3].summary(), r.per_step.summary(), r.regular_noise[0].summary()) {
+            (Some(b), Some(s), Some(d)) => verdict(
                 format!(
-                    "mean {:.3} vs {:.3} s, sd {:.1} vs {:.1} ms",
-                    s.mean,
-                    b.mean,
-                    s.sd * 1e3,
-                    b.sd * 1e3
+                    "mean {:.3} vs {:.3} s; sd {:.1} ms per step, {:.1} ms per beat, {:.2} ms unperturbed",
+                    s.mean, b.mean, s.sd * 1e3, b.sd * 1e3, d.sd * 1e3
                 ),
                 ((s.mean - b.mean) / b.mean).abs() < 0.02 && s.sd < 2.0 * b.sd && b.sd < 2.0 * s.sd,
             ),
@@ -727,12 +724,21 @@ fn claims(results: &[PresetResults]) -> Vec<ClaimRow> {
                 format!("{:.3} s vs {:.3} s with ĉ_vNa = 10", a.mean, b.mean),
                 ((a.mean - b.mean) / a.mean).abs() < 0.02 && b.is_regular(),
             ),
-            _ => missing(&r.original_cvna_variant.failure),
+            _ => verdict(
+                format!(
+                    "with ĉ_vNa = 10 the model diverges: {}",
+                    r.original_cvna_variant
+                        .failure
+                        .as_deref()
+                        .unwrap_or("no beats")
+                ),
+                false,
+            ),
         },
     );
     row(
-        "The model stays physiological over the swept delays (the reason for ĉ_vNa = 1.0)",
-        "no run of either sweep (θ_cNa 0–4 s) diverges",
+        "The solution stays physiological over the swept delays",
+        "no run of either sweep (θ_cNa 0–4 s at θ_vNa = 1.65 and 3 s) diverges",
         &|r| {
             let failed: Vec<f64> = r
                 .sweep_165
@@ -850,6 +856,16 @@ fn report_markdown(
         let held = rows.iter().filter(|r| r.verdicts[i].holds).count();
         let _ = writeln!(md, "- **{p}**: {held} of {} claims hold.", rows.len());
     }
+    let _ = writeln!(md, "\n## Reading the table\n");
+    let _ = writeln!(
+        md,
+        "- Thresholds are stated in the criterion column; where the paper gives no number (\"≈\", \"about\"), the \
+         tolerance chosen is printed there, and a value outside it is reported as not holding.\n\
+         - `figure-fit` changes one parameter (k_vNa = 2.2) to approach the paper's figures: a fit, not a correction.\n\
+         - \"Regular\" means an RR spread below 5 ms after the transient; histogram shapes are judged by skewness, \
+         kurtosis (3 for a normal distribution) and the bimodality coefficient (skew² + 1)/kurtosis (above 5/9: \
+         double-peaked)."
+    );
     let _ = writeln!(md, "\n## Figures\n");
     for p in &spec.presets {
         let _ = writeln!(md, "### {p}\n");

@@ -60,7 +60,9 @@ pub enum ModelError {
     },
     /// A quantity left the range where the model means anything (e.g. τ_v ≤ 0, which makes the
     /// diastolic pressure grow without bound, or p ≤ 0 mmHg).
-    #[error("{quantity} = {value} left its physiological range {min} ..= {max} at t = {t_s:.3} s")]
+    #[error(
+        "{quantity} = {value:.6} left its physiological range {min} ..= {max} at t = {t_s:.3} s"
+    )]
     NonPhysiological {
         quantity: &'static str,
         value: f64,
