@@ -100,7 +100,7 @@ fn set_delays_and_set_noise_change_status_and_beats() {
 #[test]
 fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     let node = TestNode::start(setup(13));
-    let mut peer = Peer::new(&node.runtime, 13, "bad_caller");
+    let mut peer = Peer::reading_rosout(&node.runtime, 13, "bad_caller");
     let status = peer.subscribe::<SimulationStatus>("/status", 10);
     let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
     let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
@@ -218,6 +218,20 @@ fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     );
     assert_eq!(after.noise_mode, before.noise_mode);
     assert_eq!(after.seed, before.seed);
+
+    // Refusals are logged on /rosout as warnings by the node.
+    let log = wait_for(
+        &node.runtime,
+        peer.rosout(),
+        Duration::from_secs(10),
+        "a refusal on /rosout",
+        |log| {
+            log.name == "sh_cardio"
+                && log.msg.contains("refused")
+                && log.msg.contains("theta_cna_s")
+        },
+    );
+    assert_eq!(log.level, 30, "a refusal is a warning: {log:?}");
 
     // reset takes the model back to t = 0.
     let response = call(&node.runtime, &peer, &reset, ResetRequest::default());

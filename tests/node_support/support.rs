@@ -102,18 +102,44 @@ pub struct Peer {
 impl Peer {
     /// A peer node `name` on `domain_id` (loopback), with its spinner running on `runtime`.
     pub fn new(runtime: &tokio::runtime::Runtime, domain_id: u16, name: &str) -> Peer {
+        Peer::with_options(
+            runtime,
+            domain_id,
+            name,
+            NodeOptions::new().enable_rosout(false),
+        )
+    }
+
+    /// A peer that also reads `/rosout` (see [`Peer::rosout`]).
+    pub fn reading_rosout(runtime: &tokio::runtime::Runtime, domain_id: u16, name: &str) -> Peer {
+        Peer::with_options(
+            runtime,
+            domain_id,
+            name,
+            NodeOptions::new().enable_rosout(false).read_rosout(true),
+        )
+    }
+
+    fn with_options(
+        runtime: &tokio::runtime::Runtime,
+        domain_id: u16,
+        name: &str,
+        options: NodeOptions,
+    ) -> Peer {
         let context = loopback_context(domain_id).expect("loopback context");
         let mut node = context
-            .new_node(
-                NodeName::new("/", name).expect("node name"),
-                NodeOptions::new().enable_rosout(false),
-            )
+            .new_node(NodeName::new("/", name).expect("node name"), options)
             .expect("peer node");
         let spinner = node.spinner().expect("spinner");
         runtime.spawn(async move {
             let _ = spinner.spin().await;
         });
         Peer { node }
+    }
+
+    /// The `/rosout` subscription of a peer made with [`Peer::reading_rosout`].
+    pub fn rosout(&self) -> &Subscription<ros2_client::Log> {
+        self.node.rosout_subscription().expect("peer reads /rosout")
     }
 
     /// Subscribes to `topic` (relative to the root namespace unless it starts with `/`) with
