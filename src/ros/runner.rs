@@ -253,8 +253,11 @@ impl Driver {
             return;
         }
         if self.sim.failure().is_some() {
+            // The model stopped (logged once): publish no stale samples, keep `status` going,
+            // and let no backlog build up for after a `reset`.
             let steps = self.total_steps();
             self.pacer.reanchor(self.pacer.time_scale(), now, steps);
+            return;
         } else {
             let target = self.pacer.target_steps(now);
             let mut done = 0u32;
