@@ -147,12 +147,15 @@ pub struct ExportReport {
 /// Why an export failed.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
+    /// The output directory or a CSV file could not be created or written (permissions, full
+    /// disk). Not recoverable without another directory.
     #[error("cannot create {path}: {source}")]
     Create {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// The input could not be opened or is not MCAP.
     #[error("reading {path}: {source}")]
     Read {
         path: PathBuf,

@@ -12,10 +12,13 @@ use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent, ScanReport};
 /// One channel of a file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopicInfo {
+    /// Topic name as recorded (fully qualified for ROS 2 files).
     pub topic: String,
     /// Schema name (`pkg/msg/Type`), empty if the channel has no schema.
     pub type_name: String,
+    /// Message encoding (`cdr` for ROS 2).
     pub message_encoding: String,
+    /// Messages read on this channel.
     pub messages: u64,
     /// Smallest and largest log time in ns.
     pub log_time_range_ns: Option<(u64, u64)>,
@@ -26,14 +29,19 @@ pub struct TopicInfo {
 /// What a file holds.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FileInfo {
+    /// Header profile (`ros2`).
     pub profile: String,
+    /// Header library string (the writing program).
     pub library: String,
     /// Channels by id.
     pub topics: BTreeMap<u16, TopicInfo>,
+    /// Messages read, all channels.
     pub messages: u64,
+    /// Smallest and largest log time in ns, all channels.
     pub log_time_range_ns: Option<(u64, u64)>,
     /// Metadata records in file order.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// How far reading got (complete or where it stopped, damaged chunks).
     pub scan: ScanReport,
 }
 

@@ -24,8 +24,9 @@ pub struct RecoverReport {
     pub messages: u64,
     /// Messages dropped because their channel record was lost.
     pub orphan_messages: u64,
-    /// Schemas and channels written.
+    /// Schemas written.
     pub schemas: usize,
+    /// Channels written.
     pub channels: usize,
     /// Metadata records written.
     pub metadata: usize,
