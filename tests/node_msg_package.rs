@@ -1,0 +1,57 @@
+//! The interface package in `msg/` is valid for ROS 2's own parser: rosidl_adapter (what
+//! `colcon build` runs on .msg/.srv files) reads every file and finds exactly the fields this
+//! crate's parser finds — which the unit tests in `src/interfaces.rs` hold the Rust structs to.
+//! So rosidl, the `.msg` files and the Rust mirrors agree.
+
+#[path = "node_support/process.rs"]
+mod process;
+
+use std::process::Command;
+
+use sh_cardio::interfaces::definition::{parse_fields, split_service};
+
+fn our_fields(text: &str) -> Vec<Vec<String>> {
+    parse_fields(text)
+        .expect("our parser reads the file")
+        .into_iter()
+        .map(|f| vec![f.type_name, f.name])
+        .collect()
+}
+
+#[test]
+fn rosidl_reads_every_interface_file_with_the_fields_we_mirror() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/msg");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/check_msg_package.py"
+    );
+    let output = Command::new(process::python())
+        .arg(script)
+        .arg(root)
+        .output()
+        .expect("run python");
+    assert!(
+        output.status.success(),
+        "rosidl_adapter rejected the package (or is not installed: pip install -r tests/requirements.txt): {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let rosidl: std::collections::BTreeMap<String, Vec<Vec<String>>> =
+        serde_json::from_slice(&output.stdout).expect("JSON from the checker");
+
+    let mut expected = std::collections::BTreeMap::new();
+    for entry in std::fs::read_dir(format!("{root}/msg")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        expected.insert(name, our_fields(&std::fs::read_to_string(&path).unwrap()));
+    }
+    for entry in std::fs::read_dir(format!("{root}/srv")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (request, response) = split_service(&text).unwrap();
+        expected.insert(format!("{name}_Request"), our_fields(request));
+        expected.insert(format!("{name}_Response"), our_fields(response));
+    }
+    assert_eq!(rosidl.len(), 4 + 2 * 5, "4 messages and 5 services");
+    assert_eq!(rosidl, expected);
+}
