@@ -680,7 +680,7 @@ fn claims(results: &[PresetResults]) -> Vec<ClaimRow> {
         ) {
             (Some(s0), Some(s)) => verdict(
                 format!(
-                    "BC {:.2} (from {:.2}), sd {:.0} ms (from {:.0})",
+                    "BC {:.2} (from {:.2}), sd {:.0} ms (from {:.1})",
                     bimodality(&s),
                     bimodality(&s0),
                     s.sd * 1e3,
@@ -810,6 +810,11 @@ pub fn reproduce(
     Ok(rows)
 }
 
+/// Text for a Markdown table cell: `|` (as in |kurtosis − 3|) would end the cell.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
 fn report_markdown(
     spec: &ReproduceSpec,
     rows: &[ClaimRow],
@@ -840,12 +845,12 @@ fn report_markdown(
     }
     let _ = writeln!(md, "{header}\n{sep}");
     for row in rows {
-        let mut line = format!("| {} | {} |", row.claim, row.criterion);
+        let mut line = format!("| {} | {} |", cell(&row.claim), cell(&row.criterion));
         for v in &row.verdicts {
             let _ = write!(
                 line,
                 " {} — **{}** |",
-                v.value,
+                cell(&v.value),
                 if v.holds { "holds" } else { "does not hold" }
             );
         }
