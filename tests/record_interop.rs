@@ -177,6 +177,8 @@ fn the_jazzy_qos_layout_is_read_by_both_python_readers_too() {
     let info = sh_cardio::record::info::info_file(&path).unwrap();
     let qos = &info.topics.values().next().unwrap().metadata["offered_qos_profiles"];
     assert!(qos.contains("history: keep_last"), "{qos}");
+    // No `rosbag2` record, so rosbag2 ≥ Jazzy assumes its current version and reads the names.
+    assert!(info.metadata.iter().all(|(name, _)| name != "rosbag2"));
     let expected = dir.path().join("expected.json");
     std::fs::write(
         &expected,

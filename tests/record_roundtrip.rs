@@ -115,9 +115,17 @@ fn every_recorded_message_reads_back_with_the_rust_mcap_crate_in_order_and_equal
     // The run's parameters are in the file, so it says how to reproduce itself.
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    assert_eq!(summary.metadata_indexes.len(), 1);
+    let names: Vec<&str> = summary
+        .metadata_indexes
+        .iter()
+        .map(|m| m.name.as_str())
+        .collect();
+    assert_eq!(names, ["sh_cardio.run", "rosbag2"]);
+    // rosbag2 ≥ Iron reads the integer QoS layout when its record has no serialized_metadata.
+    let rosbag2 = mcap::read::metadata(&bytes, &summary.metadata_indexes[1]).unwrap();
+    assert!(!rosbag2.metadata.contains_key("serialized_metadata"));
+    assert_eq!(rosbag2.metadata["ROS_DISTRO"], "humble");
     let index = &summary.metadata_indexes[0];
-    assert_eq!(index.name, "sh_cardio.run");
     let record = mcap::read::metadata(&bytes, index).unwrap();
     assert_eq!(record.metadata["seed"], "42");
     assert_eq!(record.metadata["preset"], "printed");

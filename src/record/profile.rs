@@ -119,6 +119,17 @@ pub enum QosDurability {
     TransientLocal,
 }
 
+/// Name of the metadata record rosbag2's MCAP plugin reads for bag-level facts.
+///
+/// rosbag2 (Iron and later) decodes `offered_qos_profiles` according to the bag metadata
+/// version: integer enums below version 9, policy names from 9 (Jazzy) on. It takes the version
+/// from this record's `serialized_metadata`; a `rosbag2` record *without* that key makes it
+/// assume version 8, and with no record at all it assumes its own current version. So a file in
+/// the [`QosLayout::Humble`] layout carries a `rosbag2` record with only `ROS_DISTRO`, which
+/// Humble (whose plugin ignores the record and always reads integers) and newer rosbag2 (which
+/// then read integers too) both accept; a [`QosLayout::Jazzy`] file carries none.
+pub const ROSBAG2_METADATA_NAME: &str = "rosbag2";
+
 /// Which rosbag2 layout `offered_qos_profiles` is written in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

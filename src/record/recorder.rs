@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::profile::TopicSpec;
+use super::profile::{QosLayout, TopicSpec, ROSBAG2_METADATA_NAME};
 use super::writer::{ChannelId, Ros2Writer, WriterOptions, RUN_METADATA_NAME};
 use super::{RecordConfig, RecordError};
 
@@ -266,6 +266,15 @@ fn open_file(
     writer
         .write_metadata(RUN_METADATA_NAME, &metadata)
         .map_err(write_err)?;
+    if topics.iter().any(|t| t.qos_layout == QosLayout::Humble) {
+        // Tells rosbag2 ≥ Iron to read the integer QoS layout (see ROSBAG2_METADATA_NAME).
+        writer
+            .write_metadata(
+                ROSBAG2_METADATA_NAME,
+                &BTreeMap::from([("ROS_DISTRO".to_string(), "humble".to_string())]),
+            )
+            .map_err(write_err)?;
+    }
     // Put header, schemas, channels and metadata on disk now: a path that accepts create()
     // but not writes (a full disk, /proc) fails here, synchronously, for the caller.
     writer.flush().map_err(write_err)?;
