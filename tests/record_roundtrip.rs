@@ -121,7 +121,7 @@ fn every_recorded_message_reads_back_with_the_rust_mcap_crate_in_order_and_equal
         .map(|m| m.name.as_str())
         .collect();
     assert_eq!(names, ["sh_cardio.run", "rosbag2"]);
-    // rosbag2 ≥ Iron reads the integer QoS layout when its record has no serialized_metadata.
+    // Newer rosbag2 reads the integer QoS layout when its record has no serialized_metadata.
     let rosbag2 = mcap::read::metadata(&bytes, &summary.metadata_indexes[1]).unwrap();
     assert!(!rosbag2.metadata.contains_key("serialized_metadata"));
     assert_eq!(rosbag2.metadata["ROS_DISTRO"], "humble");

@@ -121,7 +121,7 @@ pub enum QosDurability {
 
 /// Name of the metadata record rosbag2's MCAP plugin reads for bag-level facts.
 ///
-/// rosbag2 (Iron and later) decodes `offered_qos_profiles` according to the bag metadata
+/// Newer rosbag2 (Jazzy; the current ros2/rosbag2 source) decodes `offered_qos_profiles` according to the bag metadata
 /// version: integer enums below version 9, policy names from 9 (Jazzy) on. It takes the version
 /// from this record's `serialized_metadata`; a `rosbag2` record *without* that key makes it
 /// assume version 8, and with no record at all it assumes its own current version. So a file in

@@ -267,7 +267,7 @@ fn open_file(
         .write_metadata(RUN_METADATA_NAME, &metadata)
         .map_err(write_err)?;
     if topics.iter().any(|t| t.qos_layout == QosLayout::Humble) {
-        // Tells rosbag2 ≥ Iron to read the integer QoS layout (see ROSBAG2_METADATA_NAME).
+        // Tells newer rosbag2 to read the integer QoS layout (see ROSBAG2_METADATA_NAME).
         writer
             .write_metadata(
                 ROSBAG2_METADATA_NAME,
