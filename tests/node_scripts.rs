@@ -1,6 +1,7 @@
 //! The scenario scripts in `launch_scripts/` start the node with the settings they promise
 //! (checked in the node's start-up log line), and stop by themselves with `--duration-s`.
-//! Domain 18, one script after the other.
+//! Domain 18, one script after the other; the ROS 2 launch file's command (built without a ROS
+//! installation by tests/interop/check_launch_file.py) on domain 19.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -76,5 +77,59 @@ fn each_scenario_script_runs_the_scenario_it_names() {
     assert!(
         (40.0..=60.0).contains(&simulated),
         "simulated {simulated} s"
+    );
+}
+
+#[test]
+fn the_launch_file_starts_the_node_with_its_params_file() {
+    let params = std::env::temp_dir().join(format!("sh_cardio_params_{}.yaml", std::process::id()));
+    std::fs::write(
+        &params,
+        "/**:\n  ros__parameters:\n    preset: figure-fit\n    theta_cna_s: 2.5\n    xi_cna_s: 0.5\n    noise_mode: per-step\n    respiration: true\n",
+    )
+    .unwrap();
+    let output = Command::new(process::python())
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/interop/check_launch_file.py"
+        ))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/launch_scripts/sh_cardio.launch.py"
+        ))
+        .arg(format!("binary:={}", env!("CARGO_BIN_EXE_sh_cardio")))
+        .arg(format!("params_file:={}", params.display()))
+        .arg("namespace:=lf")
+        .output()
+        .expect("run the launch-file checker");
+    let _ = std::fs::remove_file(&params);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let command: Vec<String> = serde_json::from_slice(&output.stdout).expect("command JSON");
+    let mut child = Command::new(&command[0])
+        .args(&command[1..])
+        .args(["--duration-s", "1"])
+        .env("ROS_DOMAIN_ID", "19")
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        .env("RUST_LOG", "sh_cardio=info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the launch file's command");
+    let status = process::wait_with_timeout(&mut child, Duration::from_secs(30), "launch command");
+    let stderr = process::stderr_of(&mut child);
+    assert!(status.success(), "{command:?}: {stderr}");
+    assert!(stderr.contains("/lf/sh_cardio on domain 19"), "{stderr}");
+    assert!(
+        stderr.contains("preset figure-fit, theta_cna_s 2.5 s, theta_vna_s 1.65 s, xi_cna_s 0.5 s"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("noise per-step, respiration true"),
+        "{stderr}"
     );
 }
