@@ -102,7 +102,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         let title = format!(
             "RR intervals vs {} ({}, θ_vNa = {} s, {:?} after {:.0} s)",
-            args.param,
+            axis_label(&args.param),
             config.preset,
             config.model.theta_vna_s,
             args.points,
@@ -122,8 +122,18 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// An axis label for a parameter name: `theta_cna_s` → `theta_cna (s)`.
+/// An axis label for a parameter name: `theta_cna_s` → `θ_cNa (s)`, `k_vna` → `k_vna`.
 pub fn axis_label(param: &str) -> String {
+    let symbols = [
+        ("theta_cna_s", "θ_cNa (s)"),
+        ("theta_vna_s", "θ_vNa (s)"),
+        ("theta_p_s", "θ_p (s)"),
+        ("xi_cna_s", "ξ̂_cNa (s)"),
+        ("xi_vna_s", "ξ̂_vNa (s)"),
+    ];
+    if let Some((_, label)) = symbols.iter().find(|(name, _)| *name == param) {
+        return (*label).to_owned();
+    }
     for (suffix, unit) in [("_s", "s"), ("_mmhg", "mmHg"), ("_hz", "Hz")] {
         if let Some(stem) = param.strip_suffix(suffix) {
             return format!("{stem} ({unit})");
