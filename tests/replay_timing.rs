@@ -150,30 +150,30 @@ fn expected<T: DeserializeOwned>(messages: &[Published], topic: &str) -> Vec<(T,
         .collect()
 }
 
-/// Timing errors [ms] of received messages against their recorded offsets / rate, after
-/// removing the constant offset of the first message.
-fn timing_errors_ms<T>(received: &[(T, Instant)], log_times: &[u64], rate: f64) -> Vec<f64> {
+/// Signed arrival offsets [ms]: (arrival − first arrival) − (recorded offset / rate).
+fn arrival_offsets_ms<T>(received: &[(T, Instant)], log_times: &[u64], rate: f64) -> Vec<f64> {
     let r0 = received[0].1;
     let l0 = log_times[0];
-    let mut errors: Vec<f64> = received
+    received
         .iter()
         .zip(log_times)
         .map(|((_, r), l)| {
             let got = r.duration_since(r0).as_secs_f64();
             let want = (l - l0) as f64 * 1e-9 / rate;
-            (got - want).abs() * 1e3
+            (got - want) * 1e3
         })
-        .collect();
-    errors.sort_by(f64::total_cmp);
-    errors
+        .collect()
 }
 
-/// Timing error [ms] of the last received message (relative to the first).
-fn timing_errors_last_ms<T>(received: &[(T, Instant)], log_times: &[u64], rate: f64) -> f64 {
-    let n = received.len() - 1;
-    let got = received[n].1.duration_since(received[0].1).as_secs_f64();
-    let want = (log_times[n] - log_times[0]) as f64 * 1e-9 / rate;
-    (got - want).abs() * 1e3
+/// Timing errors [ms], sorted: each arrival offset's distance from the median offset, so one
+/// late first message (a reliable handshake) does not shift every other error.
+fn timing_errors_ms(offsets: &[f64]) -> Vec<f64> {
+    let mut sorted = offsets.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let centre = percentile(&sorted, 0.5);
+    let mut errors: Vec<f64> = offsets.iter().map(|o| (o - centre).abs()).collect();
+    errors.sort_by(f64::total_cmp);
+    errors
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -212,7 +212,8 @@ fn check(messages: &[Published], received: &Received, rate: f64) {
         assert_eq!(got, want, "heartbeat message {i}");
     }
     let logs: Vec<u64> = want_bp.iter().map(|(_, l)| *l).collect();
-    let errors = timing_errors_ms(&received.pressure, &logs, rate);
+    let offsets = arrival_offsets_ms(&received.pressure, &logs, rate);
+    let errors = timing_errors_ms(&offsets);
     let (median, p95, max) = (
         percentile(&errors, 0.5),
         percentile(&errors, 0.95),
@@ -225,7 +226,9 @@ fn check(messages: &[Published], received: &Received, rate: f64) {
     );
     assert!(p95 <= p95_ms, "p95 timing error {p95:.3} ms > {p95_ms} ms");
     // No cumulative drift: the last message arrives when it is due.
-    let last = timing_errors_last_ms(&received.pressure, &logs, rate);
+    let mut sorted = offsets.clone();
+    sorted.sort_by(f64::total_cmp);
+    let last = (offsets[offsets.len() - 1] - percentile(&sorted, 0.5)).abs();
     assert!(
         last <= LAST_MS,
         "the last message is {last:.3} ms off its due time"
