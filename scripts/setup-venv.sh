@@ -12,7 +12,7 @@ fi
 .venv/bin/python -m pip install --quiet -r tests/requirements.txt
 .venv/bin/python - <<'PY'
 import importlib
-for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags"):
+for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml"):
     try:
         importlib.import_module(name)
         print(f"  {name}: ok")
