@@ -127,7 +127,7 @@ fn a_snapshot_taken_mid_recording_recovers_to_a_file_both_readers_accept_missing
     );
 
     let recovered = dir.path().join("recovered.mcap");
-    let report = recover_file(&crashed, &recovered, BadCrcPolicy::Keep).unwrap();
+    let report = recover_file(&crashed, &recovered, BadCrcPolicy::Drop).unwrap();
     assert!(report.messages > 0);
     let published = &messages[..sent];
     let kept = report.messages as usize;

@@ -502,7 +502,7 @@ fn sigkill_then_recover_keeps_all_but_the_last_second_and_both_readers_accept_it
         "a killed recording has no summary"
     );
     let recovered = dir.path().join("recovered.mcap");
-    let report = recover_file(&path, &recovered, BadCrcPolicy::Keep).unwrap();
+    let report = recover_file(&path, &recovered, BadCrcPolicy::Drop).unwrap();
     assert!(report.messages > 200, "{report}");
     let bytes = std::fs::read(&recovered).unwrap();
     let stats = mcap::Summary::read(&bytes)
@@ -571,6 +571,6 @@ fn a_disk_that_fills_up_stops_the_recorder_with_an_error_while_the_node_keeps_pu
     assert!(status.success(), "exit {status}");
     // What was flushed before the failure is recoverable.
     let report =
-        recover_file(&path, &dir.path().join("salvaged.mcap"), BadCrcPolicy::Keep).unwrap();
+        recover_file(&path, &dir.path().join("salvaged.mcap"), BadCrcPolicy::Drop).unwrap();
     assert!(report.messages > 0, "{report}");
 }

@@ -27,9 +27,10 @@ enum McapCommand {
         input: PathBuf,
         /// The repaired file to write.
         output: PathBuf,
-        /// Drop the messages of chunks whose CRC does not match (default: keep what parses).
+        /// Keep the messages of chunks whose CRC does not match, where they still parse
+        /// (default: drop such chunks, as `mcap recover` does).
         #[arg(long)]
-        drop_bad_crc: bool,
+        keep_bad_crc: bool,
     },
 }
 
@@ -43,12 +44,12 @@ pub fn run(args: McapArgs) -> anyhow::Result<()> {
         McapCommand::Recover {
             input,
             output,
-            drop_bad_crc,
+            keep_bad_crc,
         } => {
-            let policy = if drop_bad_crc {
-                BadCrcPolicy::Drop
-            } else {
+            let policy = if keep_bad_crc {
                 BadCrcPolicy::Keep
+            } else {
+                BadCrcPolicy::Drop
             };
             let report = recover::recover_file(&input, &output, policy)?;
             print_ignoring_closed_pipe(&format!("{report}wrote {}\n", output.display()))

@@ -195,7 +195,7 @@ pub fn export_csv(
     let mut cells = Vec::new();
     let wanted =
         |topic: &str| topics.is_empty() || topics.iter().any(|t| super::topic_matches(topic, t));
-    let result = scan(BufReader::new(file), BadCrcPolicy::Keep, |event| {
+    let result = scan(BufReader::new(file), BadCrcPolicy::Drop, |event| {
         match event {
             ScanEvent::Schema { id, name, .. } => {
                 schemas.insert(id, name.to_string());

@@ -55,7 +55,7 @@ pub fn info_file(path: &Path) -> Result<FileInfo, ScanError<std::convert::Infall
 pub fn info<R: Read>(input: R) -> Result<FileInfo, ScanError<std::convert::Infallible>> {
     let mut out = FileInfo::default();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    let report = scan(input, BadCrcPolicy::Keep, |event| {
+    let report = scan(input, BadCrcPolicy::Drop, |event| {
         match event {
             ScanEvent::Header(h) => {
                 out.profile = h.profile;

@@ -43,11 +43,12 @@ pub enum ScanEvent<'a> {
 /// What to do with a chunk whose CRC does not match its content.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BadCrcPolicy {
-    /// Keep the messages that parse (what `mcap recover` does; the CRC mismatch is reported).
+    /// Drop the whole chunk: its content is not what was written (what `mcap recover` does:
+    /// "Invalid chunk encountered, skipping").
     #[default]
-    Keep,
-    /// Drop the whole chunk.
     Drop,
+    /// Keep the messages that still parse (the mismatch is reported); for salvaging by hand.
+    Keep,
 }
 
 /// A chunk that could not be read completely.

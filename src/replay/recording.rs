@@ -79,7 +79,7 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
     let wanted = |topic: &str| topics.is_empty() || topics.iter().any(|t| topic_matches(topic, t));
     let report = scan(
         BufReader::with_capacity(1 << 20, file),
-        BadCrcPolicy::Keep,
+        BadCrcPolicy::Drop,
         |event| {
             match event {
                 ScanEvent::Schema { id, name, .. } => {
