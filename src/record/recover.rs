@@ -303,4 +303,42 @@ mod tests {
         .unwrap();
         assert_eq!(profile, "ros2");
     }
+
+    #[test]
+    fn a_chunk_with_a_bad_crc_is_dropped_by_default_and_kept_on_request() {
+        // Uncompressed chunks of 10 messages: a flipped payload byte breaks only the CRC.
+        let options = WriterOptions {
+            compression: crate::record::Compression::None,
+            ..WriterOptions::default()
+        };
+        let mut writer = Ros2Writer::new(Cursor::new(Vec::new()), options).unwrap();
+        let spec = TopicSpec::new("x", "pkg/msg/X", "float64 v\n", QosProfile::default());
+        let channel = writer.add_topic(&spec).unwrap();
+        for i in 0..50u64 {
+            let payload = serialize_cdr(&(1000.0 + i as f64)).unwrap();
+            writer.write(channel, i, i, &payload).unwrap();
+            if (i + 1) % 10 == 0 {
+                writer.flush().unwrap();
+            }
+        }
+        let mut bytes = writer.finish().unwrap().0.into_inner();
+        // The payload of message 25 (1025.0) appears once; corrupt its last byte.
+        let needle = 1025.0f64.to_le_bytes();
+        let at = bytes.windows(8).position(|w| w == needle).unwrap();
+        bytes[at + 7] ^= 0x01;
+
+        let mut dropped = Cursor::new(Vec::new());
+        let report = recover(Cursor::new(&bytes), &mut dropped, BadCrcPolicy::Drop).unwrap();
+        assert_eq!(report.messages, 40, "{report}");
+        assert_eq!(report.scan.chunk_problems.len(), 1);
+        assert!(
+            report.scan.chunk_problems[0].error.contains("CRC"),
+            "{report}"
+        );
+
+        let mut kept = Cursor::new(Vec::new());
+        let report = recover(Cursor::new(&bytes), &mut kept, BadCrcPolicy::Keep).unwrap();
+        assert_eq!(report.messages, 50, "{report}");
+        assert_eq!(report.scan.chunk_problems[0].messages_kept, 10);
+    }
 }
