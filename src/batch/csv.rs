@@ -29,13 +29,29 @@ fn create(path: &Path) -> Result<BufWriter<std::fs::File>, BatchError> {
     ))
 }
 
+/// Writes `header`, then one line per item via `row` (which writes the fields, no newline).
+fn write_table<T>(
+    path: &Path,
+    header: &str,
+    items: &[T],
+    row: impl Fn(&mut BufWriter<std::fs::File>, &T) -> std::io::Result<()>,
+) -> Result<(), BatchError> {
+    let mut w = create(path)?;
+    let mut write_all = || -> std::io::Result<()> {
+        writeln!(w, "{header}")?;
+        for item in items {
+            row(&mut w, item)?;
+            writeln!(w)?;
+        }
+        w.flush()
+    };
+    write_all().map_err(BatchError::io(path))
+}
+
 /// Writes one beat per line under [`BEAT_COLUMNS`].
 pub fn write_beats(path: &Path, beats: &[Beat]) -> Result<(), BatchError> {
-    let mut w = create(path)?;
-    let io = BatchError::io;
-    writeln!(w, "{BEAT_COLUMNS}").map_err(io(path))?;
-    for b in beats {
-        writeln!(
+    write_table(path, BEAT_COLUMNS, beats, |w, b| {
+        write!(
             w,
             "{},{},{},{},{},{},{},{},{},{}",
             b.index,
@@ -49,18 +65,13 @@ pub fn write_beats(path: &Path, beats: &[Beat]) -> Result<(), BatchError> {
             b.xi_cna_s,
             b.xi_vna_s
         )
-        .map_err(io(path))?;
-    }
-    w.flush().map_err(io(path))
+    })
 }
 
 /// Writes one sample per line under [`SAMPLE_COLUMNS`].
 pub fn write_samples(path: &Path, samples: &[Sample]) -> Result<(), BatchError> {
-    let mut w = create(path)?;
-    let io = BatchError::io;
-    writeln!(w, "{SAMPLE_COLUMNS}").map_err(io(path))?;
-    for s in samples {
-        writeln!(
+    write_table(path, SAMPLE_COLUMNS, samples, |w, s| {
+        write!(
             w,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t_s,
@@ -80,20 +91,14 @@ pub fn write_samples(path: &Path, samples: &[Sample]) -> Result<(), BatchError> 
             s.theta_vna_s,
             u8::from(s.in_systole)
         )
-        .map_err(io(path))?;
-    }
-    w.flush().map_err(io(path))
+    })
 }
 
 /// Writes `(param_value, rr_interval_s)` rows under [`SWEEP_COLUMNS`].
 pub fn write_sweep(path: &Path, rows: &[(f64, f64)]) -> Result<(), BatchError> {
-    let mut w = create(path)?;
-    let io = BatchError::io;
-    writeln!(w, "{SWEEP_COLUMNS}").map_err(io(path))?;
-    for (value, rr) in rows {
-        writeln!(w, "{value},{rr}").map_err(io(path))?;
-    }
-    w.flush().map_err(io(path))
+    write_table(path, SWEEP_COLUMNS, rows, |w, (value, rr)| {
+        write!(w, "{value},{rr}")
+    })
 }
 
 /// Reads one numeric column, by header name, from a CSV file with a header row (such as
