@@ -86,6 +86,8 @@ node:
   domain_id: ~               # DDS domain; ~ = ROS_DOMAIN_ID or 0
   clock: auto                # publish /clock: auto (when time_scale ≠ 1) | always | never
   rosout: true               # also log to /rosout
+  spin_wait_us: 0            # busy-wait this long before each tick, µs (0 ..= 5000; costs CPU)
+  realtime_priority: 0       # SCHED_FIFO priority 1 ..= 99 (like chrt -f); 0 = normal scheduler
 
 # The built-in MCAP recorder; see docs/RECORDING.md.
 record:

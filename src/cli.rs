@@ -45,15 +45,19 @@ enum Command {
     Export(export::ExportArgs),
 }
 
-/// Runs the parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<()> {
+/// Runs the parsed command line. `ros_tokens` are the arguments of its `--ros-args`
+/// sections, which only `node` takes.
+pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
+    if !ros_tokens.is_empty() && !matches!(cli.command, Command::Node(_)) {
+        anyhow::bail!("--ros-args is only for `sh_cardio node`");
+    }
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Histogram(args) => histogram::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
-        Command::Node(args) => node::run(args),
+        Command::Node(args) => node::run(args, ros_tokens),
         Command::Mcap(args) => mcap::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Export(args) => export::run(args),

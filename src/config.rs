@@ -38,6 +38,8 @@ pub enum Origin {
     Set(String),
     /// A command-line flag such as `--preset`.
     Flag(&'static str),
+    /// A ROS 2 argument: `-p name:=value`, or a parameter in a `--params-file` (described).
+    RosArgument(String),
 }
 
 impl fmt::Display for Origin {
@@ -47,6 +49,7 @@ impl fmt::Display for Origin {
             Origin::BuiltIn => f.write_str("built-in config/default.yaml"),
             Origin::Set(arg) => write!(f, "--set {arg}"),
             Origin::Flag(flag) => write!(f, "--{flag}"),
+            Origin::RosArgument(what) => f.write_str(what),
         }
     }
 }
@@ -110,7 +113,24 @@ impl Config {
         preset: Option<&str>,
         sets: &[String],
     ) -> Result<Config, ConfigError> {
-        let (origin, text) = match path {
+        let (origin, text) = Config::read(path)?;
+        Config::from_yaml(&text, origin, preset, sets)
+    }
+
+    /// As [`Config::load`], with overrides that each say where they came from (so that an
+    /// error blames `-p theta_cna_s:=...` rather than a `--set` the user never typed). Each
+    /// override is `key=value` text, as for `--set`.
+    pub fn load_with_origins(
+        path: Option<&Path>,
+        preset: Option<&str>,
+        overrides: &[(Origin, String)],
+    ) -> Result<Config, ConfigError> {
+        let (origin, text) = Config::read(path)?;
+        Config::from_yaml_with_origins(&text, origin, preset, overrides)
+    }
+
+    fn read(path: Option<&Path>) -> Result<(Origin, String), ConfigError> {
+        Ok(match path {
             Some(path) => {
                 let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
                     path: path.to_owned(),
@@ -119,8 +139,7 @@ impl Config {
                 (Origin::File(path.to_owned()), text)
             }
             None => (Origin::BuiltIn, DEFAULT_CONFIG_YAML.to_owned()),
-        };
-        Config::from_yaml(&text, origin, preset, sets)
+        })
     }
 
     /// As [`Config::load`], from YAML text; `origin` names it in errors.
@@ -129,6 +148,20 @@ impl Config {
         origin: Origin,
         preset: Option<&str>,
         sets: &[String],
+    ) -> Result<Config, ConfigError> {
+        let overrides: Vec<(Origin, String)> = sets
+            .iter()
+            .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
+            .collect();
+        Config::from_yaml_with_origins(text, origin, preset, &overrides)
+    }
+
+    /// As [`Config::from_yaml`], with labelled overrides (see [`Config::load_with_origins`]).
+    pub fn from_yaml_with_origins(
+        text: &str,
+        origin: Origin,
+        preset: Option<&str>,
+        overrides: &[(Origin, String)],
     ) -> Result<Config, ConfigError> {
         let file: Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
             origin: origin.clone(),
@@ -169,8 +202,8 @@ impl Config {
         file_without_preset.remove("preset");
         let mut set_by = Vec::new();
         merge(&mut tree, &file_without_preset, "", &origin, &mut set_by)?;
-        for arg in sets {
-            let set_origin = Origin::Set(arg.clone());
+        for (set_origin, arg) in overrides {
+            let set_origin = set_origin.clone();
             let (key, value) = parse_set(arg)?;
             let mut path: Vec<&str> = key.split('.').collect();
             if !SECTIONS.contains(&path[0]) {

@@ -6,8 +6,10 @@ mod cli;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let args = cli::Cli::parse();
-    match cli::run(args) {
+    // `--ros-args ... [--]` sections follow rcl's rules, not clap's: take them out first.
+    let (ordinary, ros_tokens) = sh_cardio::ros::ros_args::split_command_line(std::env::args());
+    let args = cli::Cli::parse_from(ordinary);
+    match cli::run(args, &ros_tokens) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");

@@ -1,10 +1,11 @@
 //! The ROS 2 adapter: the real-time node on ros2-client + RustDDS + tokio.
 //!
-//! The node owns one [`crate::model::Simulation`] in a single simulation task, paced by a
-//! tokio timer so that simulated time follows wall time × `time_scale` without drift; beats are
-//! published as they happen, sensor samples once per tick. Services and parameter changes
-//! become commands on a channel into that task, applied between integration steps after a
-//! check that has no side effects. DDS traffic stays on loopback unless the user opts in.
+//! The node owns one [`crate::model::Simulation`] on a simulation thread of its own, which
+//! waits for each tick with one precise timed wait so that simulated time follows wall time ×
+//! `time_scale` without drift; beats are published as they happen, sensor samples once per
+//! tick. Services and parameter changes (tokio tasks) become commands on a channel into that
+//! thread, applied between integration steps after a check that has no side effects. DDS
+//! traffic stays on loopback unless the user opts in.
 //!
 //! | module | owns |
 //! |---|---|
@@ -12,11 +13,13 @@
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
 //! | [`qos`] | each topic's QoS and why |
 //! | [`pacer`] | the drift-free wall-time → step-count mapping |
+//! | [`ros_args`] | `--ros-args`: remapping, `-p`, `--params-file`, log level |
+//! | [`realtime`] | the simulation thread's waits: tick grid, optional spin and `SCHED_FIFO` |
 //! | [`commands`] | service requests and parameter changes: checks and application to the model |
 //! | [`convert`] | model samples and beats → wire messages |
 //! | [`sink`] | the [`MessageSink`] hook for the recorder (every published message, typed) |
 //! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
-//! | [`runner`] | ROS entities, service tasks and the simulation task: [`run_node`] |
+//! | [`runner`] | ROS entities, service tasks and the simulation thread: [`run_node`] |
 
 pub mod commands;
 pub mod convert;
@@ -24,6 +27,8 @@ pub mod network;
 pub mod node_config;
 pub mod pacer;
 pub mod qos;
+pub mod realtime;
+pub mod ros_args;
 pub mod runner;
 pub mod sink;
 pub mod stats;

@@ -2,6 +2,11 @@
 
 use sh_cardio::batch::bench;
 
+use std::time::Duration;
+
+use sh_cardio::ros::realtime::{measure_wakeups, WaitPolicy};
+use sh_cardio::ros::stats::cpu_seconds;
+
 use super::model_args::progress_bar;
 
 /// Arguments of `sh_cardio bench`.
@@ -19,9 +24,74 @@ pub struct BenchArgs {
     /// Sweep worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Skip the single-instance model cases.
+    #[arg(long)]
+    skip_model: bool,
+    /// Also measure, for this many seconds, how late this machine wakes a thread that waits
+    /// the way the node's simulation thread does: the floor under the node's jitter.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    wakeup_s: f64,
+    /// Tick rate of the wake-up measurement, Hz (the node's publish_rate_hz).
+    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    wakeup_rate_hz: f64,
+    /// Busy-wait before each deadline in the wake-up measurement, µs (the node's spin_wait_us).
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    spin_wait_us: u32,
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    if args.wakeup_s < 0.0 || !args.wakeup_s.is_finite() {
+        anyhow::bail!(
+            "--wakeup-s must be a finite number ≥ 0, got {}",
+            args.wakeup_s
+        );
+    }
+    if !(1.0..=1000.0).contains(&args.wakeup_rate_hz) {
+        anyhow::bail!(
+            "--wakeup-rate-hz must be in 1 ..= 1000, got {}",
+            args.wakeup_rate_hz
+        );
+    }
+    if args.spin_wait_us > 5000 {
+        anyhow::bail!(
+            "--spin-wait-us must be in 0 ..= 5000, got {}",
+            args.spin_wait_us
+        );
+    }
+    if !args.skip_model {
+        run_model_cases(&args)?;
+    }
+    if !args.skip_sweep {
+        run_sweep(&args)?;
+    }
+    if args.wakeup_s > 0.0 {
+        let policy = WaitPolicy {
+            spin: Duration::from_micros(u64::from(args.spin_wait_us)),
+        };
+        let cpu_before = cpu_seconds();
+        let fig = measure_wakeups(
+            args.wakeup_rate_hz,
+            Duration::from_secs_f64(args.wakeup_s),
+            policy,
+        );
+        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
+        println!(
+            "wake-up lateness of a bare timed wait at {} Hz, spin {} µs, {} waits: p50 {} µs, p90 {} µs, p99 {} µs, max {} µs; CPU {}",
+            args.wakeup_rate_hz,
+            args.spin_wait_us,
+            fig.samples,
+            fig.p50_us,
+            fig.p90_us,
+            fig.p99_us,
+            fig.max_us,
+            cpu.map(|c| format!("{:.2} % of one core", 100.0 * c / args.wakeup_s))
+                .unwrap_or_else(|| "unknown".into())
+        );
+    }
+    Ok(())
+}
+
+fn run_model_cases(args: &BenchArgs) -> anyhow::Result<()> {
     println!(
         "single model instance, one thread, {:.0} simulated s per case:",
         args.duration_s
@@ -37,24 +107,26 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             fig.beats
         );
     }
-    if !args.skip_sweep {
-        let spec = bench::full_sweep_spec(args.sweep_step_s);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(args.threads.unwrap_or(0))
-            .build()?;
-        let n = spec.values()?.len();
-        let bar = progress_bar(n as u64, "values");
-        let (wall_s, simulated_s) =
-            pool.install(|| bench::measure_sweep(&spec, &|done, _| bar.set_position(done as u64)))?;
-        bar.finish_and_clear();
-        println!(
-            "full θ_cNa sweep 0..4 s step {} s ({} values × 1000 s, 500 s transient) on {} threads: {:.1} s wall ({:.0} simulated s per wall s)",
-            args.sweep_step_s,
-            n,
-            pool.current_num_threads(),
-            wall_s,
-            simulated_s / wall_s
-        );
-    }
+    Ok(())
+}
+
+fn run_sweep(args: &BenchArgs) -> anyhow::Result<()> {
+    let spec = bench::full_sweep_spec(args.sweep_step_s);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    let n = spec.values()?.len();
+    let bar = progress_bar(n as u64, "values");
+    let (wall_s, simulated_s) =
+        pool.install(|| bench::measure_sweep(&spec, &|done, _| bar.set_position(done as u64)))?;
+    bar.finish_and_clear();
+    println!(
+        "full θ_cNa sweep 0..4 s step {} s ({} values × 1000 s, 500 s transient) on {} threads: {:.1} s wall ({:.0} simulated s per wall s)",
+        args.sweep_step_s,
+        n,
+        pool.current_num_threads(),
+        wall_s,
+        simulated_s / wall_s
+    );
     Ok(())
 }

@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use sh_cardio::config::Config;
+use sh_cardio::config::{Config, Origin};
+use sh_cardio::ros::ros_args::{self, RosArgs};
 use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
 
 /// Arguments of `sh_cardio node`. Flags override the configuration file; `ROS_DOMAIN_ID`,
@@ -50,6 +51,62 @@ pub struct NodeArgs {
     // --- end recorder flags ---
 }
 
+/// The configuration in layers, each over the one before: the file (or built-in default) and
+/// `--preset`, `--set`, the flags, then the ROS arguments (`-p`, `--params-file`, `-r __node`,
+/// `-r __ns`, topic remaps, rosout switches). Every layer is validated with the file's rules,
+/// and an error names the layer that set the bad value.
+fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
+    let mut overrides: Vec<(Origin, String)> = args
+        .sets
+        .iter()
+        .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
+        .collect();
+    if let Some(scale) = args.time_scale {
+        overrides.push((
+            Origin::Flag("time-scale"),
+            format!("node.time_scale={scale}"),
+        ));
+    }
+    if let Some(rate) = args.publish_rate_hz {
+        overrides.push((
+            Origin::Flag("publish-rate-hz"),
+            format!("node.publish_rate_hz={rate}"),
+        ));
+    }
+    // Which node the params files are for: the name and namespace before the parameters.
+    let before =
+        Config::load_with_origins(args.config.as_deref(), args.preset.as_deref(), &overrides)?;
+    let name = args.name.clone().unwrap_or(before.node.name.clone());
+    let namespace = args
+        .namespace
+        .clone()
+        .unwrap_or(before.node.namespace.clone());
+    let (name, namespace) = ros.node_identity(&name, &namespace);
+    let fully_qualified = ros_args::resolve(&namespace, &name);
+    let parameters = ros_args::parameter_overrides(&ros.assignments(&fully_qualified)?)?;
+    for ignored in &parameters.ignored {
+        log::info!("ROS parameter {ignored} accepted and ignored: this node is its own clock");
+    }
+    overrides.extend(parameters.sets.iter().cloned());
+    let preset = parameters.preset.as_deref().or(args.preset.as_deref());
+
+    let mut config = Config::load_with_origins(args.config.as_deref(), preset, &overrides)?;
+    let original_name = args.name.clone().unwrap_or(config.node.name.clone());
+    config.node.name = name;
+    config.node.namespace = namespace;
+    for (from, to) in ros.name_remaps(&original_name) {
+        config.node.remap.insert(from, to);
+    }
+    if let Some(mapping) = args.service_mapping {
+        config.node.service_mapping = mapping;
+    }
+    if let Some(rosout) = ros.rosout {
+        config.node.rosout = rosout;
+    }
+    config.node.validate()?;
+    Ok(config)
+}
+
 /// Resolves when SIGINT or SIGTERM arrives, or after `duration_s`.
 async fn shutdown_signal(duration_s: Option<f64>) {
     let deadline = async {
@@ -76,27 +133,14 @@ async fn shutdown_signal(duration_s: Option<f64>) {
     }
 }
 
-pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("sh_cardio=info"))
-        .init();
-
-    let mut config = Config::load(args.config.as_deref(), args.preset.as_deref(), &args.sets)?;
-    if let Some(namespace) = args.namespace {
-        config.node.namespace = namespace;
-    }
-    if let Some(name) = args.name {
-        config.node.name = name;
-    }
-    if let Some(scale) = args.time_scale {
-        config.node.time_scale = scale;
-    }
-    if let Some(rate) = args.publish_rate_hz {
-        config.node.publish_rate_hz = rate;
-    }
-    if let Some(mapping) = args.service_mapping {
-        config.node.service_mapping = mapping;
-    }
-    config.node.validate()?;
+pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
+    let ros = RosArgs::parse(ros_tokens)?;
+    let level = ros.log_level.unwrap_or(log::LevelFilter::Info);
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or(format!("sh_cardio={level}")),
+    )
+    .init();
+    let mut config = load_config(&args, &ros)?;
 
     // --- recorder (mcap helper) --- build the sink from `config.record` / the flags above.
     if let Some(path) = args.record {
@@ -118,6 +162,16 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         preset: config.preset.to_string(),
         honour_environment: true,
     };
+    if config.node.realtime_priority > 0 {
+        // Before any thread exists, so the runtime, DDS and simulation threads inherit it.
+        match sh_cardio::ros::realtime::set_fifo_priority(config.node.realtime_priority) {
+            Ok(()) => log::info!(
+                "running under SCHED_FIFO priority {}",
+                config.node.realtime_priority
+            ),
+            Err(e) => log::warn!("node.realtime_priority not applied: {e}; running normally"),
+        }
+    }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

@@ -42,6 +42,17 @@ pub struct NodeConfig {
     pub clock: ClockMode,
     /// Also log to `/rosout` (stderr always).
     pub rosout: bool,
+    /// Busy-wait this long before each tick instead of sleeping through it, µs (0 ..= 5000).
+    /// Removes the operating system's wake-up lateness from the publication instants at a CPU
+    /// cost of about `spin_wait_us × publish_rate_hz` (1000 µs at 100 Hz ≈ 10 % of a core).
+    pub spin_wait_us: u32,
+    /// Run the node under `SCHED_FIFO` at this priority (1 ..= 99); 0 = the normal scheduler.
+    /// Like `chrt -f P sh_cardio node`; needs root, `CAP_SYS_NICE` or an `rtprio` limit, and is
+    /// applied by `sh_cardio node` at start-up (a refusal is a warning, not a failure).
+    pub realtime_priority: u8,
+    /// Topic and service remapping, `from: to` (ROS names, relative to the namespace or
+    /// absolute), like `-r from:=to` (which `sh_cardio node --ros-args` adds here).
+    pub remap: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for NodeConfig {
@@ -59,6 +70,9 @@ impl Default for NodeConfig {
             domain_id: None,
             clock: ClockMode::Auto,
             rosout: true,
+            spin_wait_us: 0,
+            realtime_priority: 0,
+            remap: Default::default(),
         }
     }
 }
@@ -195,6 +209,22 @@ impl NodeConfig {
             1.0,
             100_000.0,
         )?;
+        check_range("spin_wait_us", f64::from(self.spin_wait_us), 0.0, 5000.0)?;
+        check_range(
+            "realtime_priority",
+            f64::from(self.realtime_priority),
+            0.0,
+            99.0,
+        )?;
+        for (from, to) in &self.remap {
+            for name in [from, to] {
+                super::ros_args::check_name(name).map_err(|reason| NodeConfigError::BadName {
+                    field: "remap",
+                    value: format!("{from}: {to}"),
+                    reason,
+                })?;
+            }
+        }
         if let Some(domain) = self.domain_id {
             check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
         }
@@ -213,6 +243,19 @@ impl NodeConfig {
             value: format!("{namespace}/{}", self.name),
             reason: e.to_string(),
         })
+    }
+
+    /// The resolved name of one of the node's topics or services (`name` relative, or
+    /// absolute like `/clock`) after `remap`.
+    pub fn resolved_name(&self, name: &str) -> String {
+        let namespace = self.node_name().map(|n| n.namespace().to_string());
+        let namespace = namespace.unwrap_or_else(|_| "/".into());
+        let rules: Vec<(String, String)> = self
+            .remap
+            .iter()
+            .map(|(a, b)| (a.clone(), b.clone()))
+            .collect();
+        super::ros_args::remapped(&namespace, name, &rules)
     }
 
     /// Whether `/clock` is published at this time scale.

@@ -10,8 +10,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use futures::FutureExt;
 use ros2_client::ros2::LogLevel;
 use ros2_client::{Name, NodeOptions, ParameterValue, Publisher, Server};
-use tokio::sync::{mpsc, oneshot};
-use tokio::time::MissedTickBehavior;
+use std::sync::mpsc;
+use tokio::sync::oneshot;
 
 use crate::interfaces::{
     BloodPressure, NeuralActivity, Reset, SetDelays, SetNoise, StartRecording, StopRecording,
@@ -29,6 +29,7 @@ use super::network::{self, NetworkChoice};
 use super::node_config::{NodeConfig, NodeConfigError};
 use super::pacer::Pacer;
 use super::qos;
+use super::realtime::{self, next_on_grid, WaitPolicy, Wake};
 use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
 use super::stats::{cpu_seconds, RunReport, TickStats};
 
@@ -61,6 +62,10 @@ pub enum NodeError {
     /// The environment or the DDS participant (see [`network`]).
     #[error(transparent)]
     Network(#[from] network::NetworkError),
+    /// The simulation thread ended without handing its state back (it panicked; the panic
+    /// message is on stderr).
+    #[error("the simulation thread stopped unexpectedly")]
+    SimulationThread,
     /// ros2-client refused to create an entity (node, topic, publisher, service).
     #[error("cannot create {what}: {reason}")]
     Create {
@@ -88,6 +93,8 @@ enum Command {
     StartRecording(StartRecordingRequest, Reply<StartRecordingResponse>),
     StopRecording(Reply<StopRecordingResponse>),
     Parameter(ParameterChange),
+    /// Finish: the node is shutting down.
+    Stop,
 }
 
 thread_local! {
@@ -287,6 +294,45 @@ impl Driver {
         );
     }
 
+    /// The simulation thread's loop: wait for the next tick or status deadline, or for a
+    /// command (applied at once, between two steps), until `Stop` or every sender is gone.
+    ///
+    /// Ticks lie on the grid `start + k × period`; a tick that could not run in time is skipped
+    /// (and the next one counted late) rather than run in a burst. The status grid is offset by
+    /// half a tick so a status publication never delays a tick.
+    fn run(&mut self, commands: &mpsc::Receiver<Command>, policy: WaitPolicy) {
+        let mut period = Duration::from_secs_f64(1.0 / self.node_config.publish_rate_hz);
+        let status_period = Duration::from_secs_f64(1.0 / self.node_config.status_rate_hz);
+        let mut tick_grid = Instant::now();
+        let status_grid = tick_grid + period / 2;
+        let mut next_tick = tick_grid + period;
+        let mut next_status = status_grid + status_period;
+        loop {
+            match policy.wait(commands, next_tick.min(next_status)) {
+                Wake::Message(Command::Stop) | Wake::Disconnected => break,
+                Wake::Message(command) => {
+                    if let Some(rate) = self.apply(command) {
+                        period = Duration::from_secs_f64(1.0 / rate);
+                        tick_grid = Instant::now();
+                        next_tick = tick_grid + period;
+                        self.stats.set_period(1.0 / rate);
+                    }
+                    continue;
+                }
+                Wake::Deadline => {}
+            }
+            let now = Instant::now();
+            if now >= next_tick {
+                self.on_tick(next_tick, period);
+                next_tick = next_on_grid(tick_grid, period, Instant::now());
+            }
+            if now >= next_status {
+                self.publish_status();
+                next_status = next_on_grid(status_grid, status_period, Instant::now());
+            }
+        }
+    }
+
     fn on_model_error(&mut self, error: &ModelError) {
         if !self.failure_logged {
             self.failure_logged = true;
@@ -453,6 +499,7 @@ impl Driver {
             Command::Parameter(change) => {
                 new_rate = self.apply_parameter(change);
             }
+            Command::Stop => return None,
         }
         self.sync_parameters();
         new_rate
@@ -519,31 +566,15 @@ impl Driver {
     }
 }
 
-/// How much earlier than a tick's deadline the tokio timer is asked to wake. tokio's timer
-/// has millisecond granularity and rounds deadlines up, which alone would make every tick
-/// 0-1 ms late; waking early and sleeping the remainder precisely keeps the publication
-/// jitter in the tens of microseconds.
-fn early_wake(period: Duration) -> Duration {
-    (period / 2).min(Duration::from_micros(1500))
-}
-
-/// Sleeps the calling worker thread until `deadline` (at most [`early_wake`], < 1.5 ms).
-fn wait_until(deadline: Instant) {
-    let now = Instant::now();
-    if deadline > now {
-        std::thread::sleep(deadline - now);
-    }
-}
-
 // Names: ros2-client turns a relative name under the root namespace into `rt//name`, so
-// every topic and service is created as `<node namespace>/<name>`: the same resolution ROS 2
-// gives a relative name, spelled out.
+// every topic and service is created by its resolved absolute name (`<node namespace>/<name>`
+// after `node.remap`): the same resolution ROS 2 gives a relative name, spelled out.
 
 /// Serves one service: each request becomes a command to the simulation task, whose answer
 /// is the response.
 fn spawn_service<S, F>(
     server: Server<S::Request, S::Response>,
-    commands: mpsc::UnboundedSender<Command>,
+    commands: mpsc::Sender<Command>,
     make: F,
 ) where
     S: RosService,
@@ -590,7 +621,7 @@ pub async fn run_node(
         publish_rate_hz: node_config.publish_rate_hz,
         preset: setup.preset.clone(),
     }));
-    let (command_tx, mut command_rx) = mpsc::unbounded_channel::<Command>();
+    let (command_tx, command_rx) = mpsc::channel::<Command>();
 
     let mut options = NodeOptions::new()
         .enable_rosout(node_config.rosout)
@@ -624,21 +655,15 @@ pub async fn run_node(
 
     let topic = |node: &ros2_client::Node,
                  name: &str,
-                 absolute: bool,
                  type_name: crate::interfaces::TypeName,
                  qos: qos::TopicQos|
      -> Result<(rustdds::Topic, TopicInfo), NodeError> {
-        let ros_name = Name::new(if absolute { "/" } else { node_name.namespace() }, name)
-            .map_err(create_err(name))?;
+        let resolved = node_config.resolved_name(name);
+        let ros_name = Name::parse(&resolved).map_err(create_err(name))?;
         let profile = qos.profile(ros2_client::qos::WhenFull::DEFAULT);
         let topic = node
             .create_topic(&ros_name, type_name.message_type_name(), &profile)
             .map_err(create_err(name))?;
-        let resolved = if absolute || node_name.namespace() == "/" {
-            format!("/{name}")
-        } else {
-            format!("{}/{name}", node_name.namespace())
-        };
         Ok((
             topic,
             TopicInfo {
@@ -650,23 +675,11 @@ pub async fn run_node(
     };
     let sensor_qos = qos::sensor(&node_config);
     let heartbeat_qos = qos::heartbeat(&node_config);
-    let (bp_topic, bp_info) = topic(
-        &node,
-        "blood_pressure",
-        false,
-        BloodPressure::TYPE,
-        sensor_qos,
-    )?;
-    let (na_topic, na_info) = topic(
-        &node,
-        "neural_activity",
-        false,
-        NeuralActivity::TYPE,
-        sensor_qos,
-    )?;
-    let (hb_topic, hb_info) = topic(&node, "heartbeat", false, Heartbeat::TYPE, heartbeat_qos)?;
-    let (st_topic, st_info) = topic(&node, "status", false, SimulationStatus::TYPE, qos::STATUS)?;
-    let (clock_topic, clock_info) = topic(&node, "clock", true, Clock::TYPE, qos::CLOCK)?;
+    let (bp_topic, bp_info) = topic(&node, "blood_pressure", BloodPressure::TYPE, sensor_qos)?;
+    let (na_topic, na_info) = topic(&node, "neural_activity", NeuralActivity::TYPE, sensor_qos)?;
+    let (hb_topic, hb_info) = topic(&node, "heartbeat", Heartbeat::TYPE, heartbeat_qos)?;
+    let (st_topic, st_info) = topic(&node, "status", SimulationStatus::TYPE, qos::STATUS)?;
+    let (clock_topic, clock_info) = topic(&node, "/clock", Clock::TYPE, qos::CLOCK)?;
     let publishers = Publishers {
         blood_pressure: node
             .create_publisher(&bp_topic, Some(sensor_qos.profile(qos::SENSOR_WHEN_FULL)))
@@ -697,7 +710,7 @@ pub async fn run_node(
         ($service:ty, $name:literal) => {
             node.create_server::<<$service as RosService>::Request, <$service as RosService>::Response>(
                 mapping,
-                &Name::new(node_name.namespace(), $name).map_err(create_err($name))?,
+                &Name::parse(&node_config.resolved_name($name)).map_err(create_err($name))?,
                 &<$service>::service_type_name(),
                 qos::service(),
                 qos::service(),
@@ -731,6 +744,7 @@ pub async fn run_node(
         command_tx.clone(),
         |_: StopRecordingRequest, reply| Command::StopRecording(reply),
     );
+    let stop_tx = command_tx.clone();
     drop(command_tx);
 
     let node = Arc::new(node);
@@ -781,37 +795,30 @@ pub async fn run_node(
         dropped_publications: 0,
     };
 
-    let make_interval = |rate_hz: f64| {
-        let period = Duration::from_secs_f64(1.0 / rate_hz);
-        let early = early_wake(period);
-        let first = tokio::time::Instant::now() + period - early;
-        let mut interval = tokio::time::interval_at(first, period);
-        interval.set_missed_tick_behavior(MissedTickBehavior::Skip);
-        (interval, period)
+    let policy = WaitPolicy {
+        spin: Duration::from_micros(u64::from(node_config.spin_wait_us)),
     };
-    let (mut ticks, mut period) = make_interval(node_config.publish_rate_hz);
-    let (mut status_ticks, _) = make_interval(node_config.status_rate_hz);
+    let (done_tx, mut done_rx) = oneshot::channel::<Driver>();
+    std::thread::Builder::new()
+        .name("sh_cardio-sim".into())
+        .spawn(move || {
+            if let Err(e) = realtime::tighten_timer_slack() {
+                log::debug!("timer slack left at the default: {e}");
+            }
+            driver.run(&command_rx, policy);
+            let _ = done_tx.send(driver);
+        })
+        .map_err(create_err("the simulation thread"))?;
     let shutdown = shutdown.fuse();
     futures::pin_mut!(shutdown);
-
-    loop {
-        tokio::select! {
-            biased;
-            _ = &mut shutdown => break,
-            woken = ticks.tick() => {
-                let deadline = woken.into_std() + early_wake(period);
-                wait_until(deadline);
-                driver.on_tick(deadline, period);
-            }
-            Some(command) = command_rx.recv() => {
-                if let Some(rate) = driver.apply(command) {
-                    (ticks, period) = make_interval(rate);
-                    driver.stats.set_period(1.0 / rate);
-                }
-            }
-            _ = status_ticks.tick() => driver.publish_status(),
+    let mut driver = tokio::select! {
+        _ = &mut shutdown => {
+            let _ = stop_tx.send(Command::Stop);
+            done_rx.await
         }
+        ended = &mut done_rx => ended,
     }
+    .map_err(|_| NodeError::SimulationThread)?;
 
     let ended = Instant::now();
     let report = RunReport::new(

@@ -3,7 +3,10 @@
 # numbers, it asserts nothing. Everything stays on loopback.
 #
 #   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the issue's drift figure wants 600)
+#   NODE_ARGS="--set node.spin_wait_us=500" bash tests/interop/bench_node.sh 60   (extra node flags)
 #
+# 0. The floor: how late this machine wakes a bare thread that waits the way the node's
+#    simulation thread does (`sh_cardio bench --wakeup-s`), for SECONDS/3.
 # 1. Real time, default rates, a Cyclone DDS subscriber attached (tests/interop/cyclone_peer.py):
 #    CPU % of one core (/usr/bin/time and the node's own /proc/self/stat figure), publication
 #    interval jitter p50/p99/max, lateness, drift at the end, latency to Cyclone p50/p99/max,
@@ -22,14 +25,21 @@ export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><Networ
 export ROS_LOCALHOST_ONLY=1 ROS_DOMAIN_ID="$DOMAIN"
 unset ROS_AUTOMATIC_DISCOVERY_RANGE
 
+cpu_line() { grep '^cpu ' /proc/stat; }
+steal_percent() { # "cpu ..." lines before and after: hypervisor steal as % of all CPU time
+  echo "$1" "$2" | awk '{ for (i = 2; i <= 11; i++) { a += $i; b += $(i + 11) } print 100 * ($(20) - $(9)) / (b - a) }'
+}
+
 run_case() { # name time_scale node_seconds listen_seconds
   local name="$1" scale="$2" secs="$3" listen="$4"
+  local before; before="$(cpu_line)"
   /usr/bin/time -f "%U %S %e" -o "$OUT/$name.time" \
-    "$BIN" node --time-scale "$scale" --duration-s "$secs" --report "$OUT/$name.json" 2> "$OUT/$name.log" &
+    "$BIN" node --time-scale "$scale" --duration-s "$secs" --report "$OUT/$name.json" ${NODE_ARGS:-} 2> "$OUT/$name.log" &
   local node_pid=$!
   sleep 1
   "$PY" "$ROOT/tests/interop/cyclone_peer.py" "$DOMAIN" "$listen" --no-service > "$OUT/$name.peer.json"
   wait "$node_pid"
+  echo "== $name: hypervisor steal $(steal_percent "$before" "$(cpu_line)") % of CPU time, load $(cut -d' ' -f1-3 /proc/loadavg)"
   "$PY" - "$OUT/$name" "$name" <<'PY'
 import json, sys
 base, name = sys.argv[1], sys.argv[2]
@@ -51,7 +61,8 @@ print(f"   stamp - arrival, first/last tenth median: {p['offset_us_first_tenth_m
 PY
 }
 
-echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); node args: ${NODE_ARGS:-none}"
+"$BIN" bench --skip-model --skip-sweep --wakeup-s "$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))"
 run_case realtime 1 "$SECONDS_RT" "$((SECONDS_RT - 5))"
 FAST=$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))
 run_case scale100 100 "$FAST" "$((FAST - 5))"

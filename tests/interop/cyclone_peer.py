@@ -9,8 +9,8 @@ It does what rclpy on rmw_cyclonedds does on the wire, without any ROS installat
     cdds_request_header_t {uint64 guid; int64 seq} (the node must run with
     --service-mapping cyclonedds).
 It prints one JSON object on stdout that the Rust test (tests/node_cyclone_interop.rs) checks.
-Latency is the reception wall time minus the sample's DDS source timestamp (both this host's
-clock), in microseconds.
+Latency is the reception wall time, taken first thing in the reader's listener, minus the sample's
+DDS source timestamp (both this host's clock), in microseconds.
 
 Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--subscribe-all]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it, as issue 3 specifies).
@@ -22,7 +22,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from cyclonedds.core import Policy, Qos
+from cyclonedds.core import Listener, Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.annotations import final
@@ -93,7 +93,27 @@ class SetDelays_Response_(IdlStruct, typename="sh_cardio_msgs::srv::dds_::SetDel
     message: str
 
 
-POLL_S = 0.0002
+class Receiver(Listener):
+    """Takes samples as they arrive, on Cyclone's receive thread (a polling loop would hold the
+    GIL that the Python sertype needs, and add its poll interval to the latency). With
+    `latencies`, stamps the arrival before anything else: reception wall time minus the DDS
+    source timestamp, and header stamp minus arrival."""
+
+    def __init__(self, samples, latencies=None, offsets=None):
+        super().__init__()
+        self.samples, self.latencies, self.offsets = samples, latencies, offsets
+        self.closed = False
+
+    def on_data_available(self, reader):
+        now_ns = time.time_ns()
+        for sample in reader.take(256):
+            if self.closed:
+                return
+            if self.latencies is not None:
+                self.latencies.append((now_ns - sample.sample_info.source_timestamp) / 1000.0)
+                stamp = sample.header.stamp
+                self.offsets.append((stamp.sec * 1_000_000_000 + stamp.nanosec - now_ns) / 1000.0)
+            self.samples.append(sample)
 
 
 def qos(depth, reliable=True):
@@ -158,50 +178,36 @@ def main():
     seconds = float(sys.argv[2])
     with_service = "--no-service" not in sys.argv
     participant = DomainParticipant(domain_id)
-    bp_reader = DataReader(participant, Topic(participant, "rt/blood_pressure", BloodPressure_), qos(100))
-    hb_reader = DataReader(participant, Topic(participant, "rt/heartbeat", Heartbeat_), qos(1000))
 
     result = {"blood_pressure": [], "heartbeat": []}
     latencies = []
     offsets = []
+    bp_listener = Receiver(result["blood_pressure"], latencies, offsets)
+    hb_listener = Receiver(result["heartbeat"])
+    # Keep the readers referenced: a collected DataReader is deleted, and stops receiving.
+    readers = [
+        DataReader(participant, Topic(participant, "rt/blood_pressure", BloodPressure_), qos(100), listener=bp_listener),
+        DataReader(participant, Topic(participant, "rt/heartbeat", Heartbeat_), qos(1000), listener=hb_listener),
+    ]
 
-    def drain():
-        # Timing first, decoding into dicts afterwards: keep the receive path short.
-        for sample in bp_reader.take(256):
-            now_ns = time.time_ns()
-            latencies.append((now_ns - sample.sample_info.source_timestamp) / 1000.0)
-            stamp = sample.header.stamp
-            offsets.append((stamp.sec * 1_000_000_000 + stamp.nanosec - now_ns) / 1000.0)
-            result["blood_pressure"].append(sample)
-        for sample in hb_reader.take(256):
-            result["heartbeat"].append(sample)
-
-    def wait(seconds_left):
-        # Poll with a short sleep: a Cyclone WaitSet wait holds the GIL, which the Python
-        # sertype needs to deserialize incoming samples, so it would block reception. The poll
-        # interval (0.2 ms) bounds what it adds to the measured latency.
-        time.sleep(max(0.0, min(seconds_left, POLL_S)))
-
-    # Wait for the first blood-pressure sample (discovery), then listen for `seconds`.
+    # Wait for the first blood-pressure sample (discovery), then listen for `seconds`. The
+    # samples arrive in the listeners, on Cyclone's receive thread; this one only sleeps.
     start_deadline = time.monotonic() + 30.0
     while not result["blood_pressure"] and time.monotonic() < start_deadline:
-        wait(start_deadline - time.monotonic())
-        drain()
-    listen_until = time.monotonic() + seconds
-    while time.monotonic() < listen_until:
-        wait(listen_until - time.monotonic())
-        drain()
+        time.sleep(0.01)
+    time.sleep(seconds)
 
     if with_service:
         result["set_delays"] = call_set_delays(participant, 2.5, 1.5, 20.0)
         # Beats after the change report the new delays.
         until = time.monotonic() + 15.0
         while time.monotonic() < until:
-            drain()
-            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in result["heartbeat"]):
+            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"])):
                 break
-            wait(until - time.monotonic())
+            time.sleep(0.05)
 
+    bp_listener.closed = hb_listener.closed = True
+    del readers
     result["blood_pressure"] = [
         {"pressure_mmhg": s.pressure_mmhg, "sim_time_s": s.sim_time_s, "in_systole": s.in_systole}
         for s in result["blood_pressure"]
