@@ -1,5 +1,6 @@
 # ROS 2 parameters of the sh_cardio node (the same names `ros2 param set /sh_cardio ...` uses).
-# Read by sh_cardio.launch.py, which turns them into `--set` overrides of the node's config.
+# Read by the node itself: `sh_cardio node --ros-args --params-file sh_cardio_params.yaml`
+# (sh_cardio.launch.py passes it so).
 /**:
   ros__parameters:
     preset: printed          # printed | original-cvna | figure-fit

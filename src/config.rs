@@ -333,6 +333,9 @@ fn nest(path: &[&str], value: Value) -> Mapping {
     top
 }
 
+/// Mappings whose keys are the user's, not the schema's.
+const FREE_FORM: [&str; 1] = ["node.remap"];
+
 /// Writes `overlay` over `base`, key by key; every overlay key must exist in `base`. A null
 /// overlay value keeps the base value. Mappings merge recursively; anything else replaces,
 /// after a shallow type check (number for number, bool for bool, ...), so that errors name
@@ -370,6 +373,16 @@ fn merge(
         };
         match (slot, value) {
             (_, Value::Null) => {}
+            (Value::Mapping(inner), Value::Mapping(over))
+                if FREE_FORM.contains(&dotted.as_str()) =>
+            {
+                // A user's own keys (e.g. remap rules): entries are added, not checked against
+                // a base; their values are the typed struct's to check.
+                for (k, v) in over {
+                    inner.insert(k.clone(), v.clone());
+                }
+                set_by.push((dotted, origin.clone()));
+            }
             (Value::Mapping(inner), Value::Mapping(over)) => {
                 merge(inner, over, &format!("{dotted}."), origin, set_by)?
             }
@@ -547,6 +560,18 @@ mod tests {
             err.starts_with("--set xi_cna_s=3: key `model.xi_cna_s`"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn node_remap_takes_the_users_own_keys_and_checks_the_names() {
+        let c = load("node:\n  remap:\n    blood_pressure: abp\n", None, &[]).unwrap();
+        assert_eq!(
+            c.node.remap.get("blood_pressure").map(String::as_str),
+            Some("abp")
+        );
+        let e = load("node:\n  remap:\n    blood_pressure: 9abp\n", None, &[]).unwrap_err();
+        assert!(e.to_string().contains("remap"), "{e}");
+        assert!(e.to_string().contains("9abp"), "{e}");
     }
 
     #[test]

@@ -1,5 +1,7 @@
 //! `sh_cardio node` as its own process: it publishes under `--namespace`, names its services
-//! there, and finishes cleanly on SIGTERM and SIGINT with its run report. Domains 15 and 16.
+//! there, and finishes cleanly on SIGTERM and SIGINT with its run report; `--ros-args` renames,
+//! remaps and sets parameters the way `ros2 run`/`ros2 launch` users write them, and a bad ROS
+//! argument stops start-up with the argument named. Domains 15-17, 21 and 22.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -104,4 +106,95 @@ fn a_bad_flag_value_stops_with_a_clear_error() {
         stderr.contains("node.publish_rate_hz = 5000 is out of range: allowed 1 ..= 1000"),
         "{stderr}"
     );
+}
+
+#[test]
+fn ros_arguments_rename_remap_and_set_parameters() {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("params.yaml");
+    std::fs::write(
+        &params,
+        "/**:\n  ros__parameters:\n    theta_cna_s: 2.5\n    use_sim_time: false\n\
+         /ward/patient:\n  ros__parameters:\n    xi_cna_s: 0.4\n\
+         /elsewhere/other:\n  ros__parameters:\n    not_ours: 1\n",
+    )
+    .unwrap();
+    let mut node = process::spawn_node(
+        21,
+        &[
+            "--publish-rate-hz",
+            "50",
+            "--ros-args",
+            "-r",
+            "__node:=patient",
+            "-r",
+            "__ns:=/ward",
+            "-r",
+            "blood_pressure:=abp",
+            "--params-file",
+            params.to_str().unwrap(),
+            "-p",
+            "publish_rate_hz:=20.0",
+            "--",
+            "--time-scale",
+            "2",
+        ],
+    );
+    let mut peer = Peer::new(&runtime, 21, "ros_args_checker");
+    let bp = peer.subscribe::<BloodPressure>("/ward/abp", 100);
+    let status = peer.subscribe::<SimulationStatus>("/ward/status", 10);
+    first_message(&runtime, &bp, "/ward/abp (remapped blood_pressure)");
+    let s = first_message(&runtime, &status, "/ward/status");
+    assert_eq!(s.theta_cna_s, 2.5, "the /** section of the params file");
+    assert_eq!(s.xi_cna_s, 0.4, "the section naming /ward/patient");
+    assert_eq!(s.publish_rate_hz, 20.0, "-p wins over --publish-rate-hz");
+    assert_eq!(s.time_scale, 2.0, "flags after `--` are ordinary flags");
+    process::signal(&node, "TERM");
+    let exit =
+        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let stderr = process::stderr_of(&mut node);
+    assert!(exit.success(), "exit {exit:?}: {stderr}");
+    assert!(stderr.contains("/ward/patient on domain 21"), "{stderr}");
+    assert!(
+        stderr.contains("use_sim_time"),
+        "the ignored parameter is noted: {stderr}"
+    );
+}
+
+#[test]
+fn a_bad_ros_argument_stops_start_up_naming_it() {
+    for (args, expected) in [
+        (
+            vec!["--ros-args", "-p", "theta_cna_s:=-1.0"],
+            "-p theta_cna_s:=-1.0",
+        ),
+        (
+            vec!["--ros-args", "-p", "theta_cNa:=3.0"],
+            "unknown parameter `theta_cNa`",
+        ),
+        (
+            vec!["--ros-args", "-r", "__ns:=ward"],
+            "a namespace must be absolute",
+        ),
+        (
+            vec!["--ros-args", "--enclave", "/x"],
+            "--enclave is not supported",
+        ),
+    ] {
+        let mut node = process::spawn_node(22, &args);
+        let exit =
+            process::wait_with_timeout(&mut node, Duration::from_secs(15), "the refused node");
+        let stderr = process::stderr_of(&mut node);
+        assert!(!exit.success(), "{args:?} was accepted: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(
+            !stderr.contains("on domain"),
+            "nothing started for {args:?}: {stderr}"
+        );
+    }
 }

@@ -85,7 +85,7 @@ fn the_launch_file_starts_the_node_with_its_params_file() {
     let params = std::env::temp_dir().join(format!("sh_cardio_params_{}.yaml", std::process::id()));
     std::fs::write(
         &params,
-        "/**:\n  ros__parameters:\n    preset: figure-fit\n    theta_cna_s: 2.5\n    xi_cna_s: 0.5\n    noise_mode: per-step\n    respiration: true\n",
+        "/**:\n  ros__parameters:\n    time_scale: 1.0\n    preset: figure-fit\n    theta_cna_s: 2.5\n    xi_cna_s: 0.5\n    noise_mode: per-step\n    respiration: true\n",
     )
     .unwrap();
     let output = Command::new(process::python())
@@ -100,9 +100,9 @@ fn the_launch_file_starts_the_node_with_its_params_file() {
         .arg(format!("binary:={}", env!("CARGO_BIN_EXE_sh_cardio")))
         .arg(format!("params_file:={}", params.display()))
         .arg("namespace:=lf")
+        .arg("time_scale:=4.0")
         .output()
         .expect("run the launch-file checker");
-    let _ = std::fs::remove_file(&params);
     assert!(
         output.status.success(),
         "{}",
@@ -122,8 +122,14 @@ fn the_launch_file_starts_the_node_with_its_params_file() {
         .expect("start the launch file's command");
     let status = process::wait_with_timeout(&mut child, Duration::from_secs(30), "launch command");
     let stderr = process::stderr_of(&mut child);
+    // The node reads the params file itself (`--ros-args --params-file`).
+    let _ = std::fs::remove_file(&params);
     assert!(status.success(), "{command:?}: {stderr}");
     assert!(stderr.contains("/lf/sh_cardio on domain 19"), "{stderr}");
+    assert!(
+        stderr.contains("time_scale 4;"),
+        "the launch argument: {stderr}"
+    );
     assert!(
         stderr.contains("preset figure-fit, theta_cna_s 2.5 s, theta_vna_s 1.65 s, xi_cna_s 0.5 s"),
         "{stderr}"
