@@ -12,6 +12,7 @@
 //! | [`node_config`] | the `node:` config section ([`NodeConfig`]) and its validation |
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
 //! | [`qos`] | each topic's QoS and why |
+//! | [`parameter_services`] | the `rcl_interfaces` parameter services in the Cyclone format |
 //! | [`pacer`] | the drift-free wall-time → step-count mapping |
 //! | [`ros_args`] | `--ros-args`: remapping, `-p`, `--params-file`, log level |
 //! | [`realtime`] | the simulation thread's waits: tick grid, optional spin and `SCHED_FIFO` |
@@ -26,6 +27,7 @@ pub mod convert;
 pub mod network;
 pub mod node_config;
 pub mod pacer;
+pub mod parameter_services;
 pub mod qos;
 pub mod realtime;
 pub mod ros_args;

@@ -2,8 +2,10 @@
 //! `cyclonedds` Python binding, which bundles the C library) subscribes to `rt/blood_pressure`
 //! and `rt/heartbeat` with the type names rmw_cyclonedds uses, decodes the values, and calls
 //! `set_delays` in rmw_cyclonedds' request format against the node started with
-//! `--service-mapping cyclonedds`. Everything on loopback (`CYCLONEDDS_URI` as in issue 3,
-//! `ROS_LOCALHOST_ONLY=1` for the node). Domain 90.
+//! `--service-mapping cyclonedds`; and sets, gets and lists the node's ROS 2 parameters through
+//! the rcl_interfaces services in that format, as `ros2 param` on rmw_cyclonedds does.
+//! Everything on loopback (`CYCLONEDDS_URI` as in issue 3, `ROS_LOCALHOST_ONLY=1` for the
+//! node). Domains 90 and 91.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -121,5 +123,96 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
     eprintln!(
         "Cyclone latency p50/p99/max: {} / {} / {} µs",
         result["latency_us_p50"], result["latency_us_p99"], result["latency_us_max"]
+    );
+}
+
+#[test]
+fn a_cyclone_dds_peer_sets_gets_and_lists_parameters() {
+    let python = python();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/cyclone_peer.py");
+    let domain: u16 = 91;
+    let mut node = spawn_node(
+        domain,
+        &["--service-mapping", "cyclonedds", "--duration-s", "180"],
+    );
+    let mut peer = Command::new(&python)
+        .arg(script)
+        .arg(domain.to_string())
+        .arg("1.0")
+        .arg("--no-service")
+        .arg("--parameters")
+        .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the Cyclone DDS peer");
+    let status = wait_with_timeout(&mut peer, Duration::from_secs(120), "the Cyclone DDS peer");
+    let output = {
+        use std::io::Read;
+        let mut out = String::new();
+        peer.stdout
+            .take()
+            .unwrap()
+            .read_to_string(&mut out)
+            .unwrap();
+        out
+    };
+    let peer_err = stderr_of(&mut peer);
+    signal(&node, "TERM");
+    let node_status =
+        wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let node_err = stderr_of(&mut node);
+    assert!(
+        status.success(),
+        "peer failed: {peer_err}\nnode: {node_err}"
+    );
+    assert!(
+        node_status.success(),
+        "node exit {node_status:?}: {node_err}"
+    );
+
+    let result: serde_json::Value = serde_json::from_str(output.trim()).expect("peer JSON");
+    let p = &result["parameters"];
+    assert!(p["error"].is_null(), "{p}\nnode: {node_err}");
+    assert_eq!(p["set"][0]["successful"], true, "{p}");
+    let refused = p["refused"].as_array().expect("two results");
+    assert_eq!(refused.len(), 2, "{p}");
+    for r in refused {
+        assert_eq!(r["successful"], false, "{p}");
+    }
+    assert!(
+        refused[0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("theta_cna_s"),
+        "the refusal names the parameter: {p}"
+    );
+    assert_eq!(p["get"][0]["type"], 3, "theta_cna_s is a double: {p}");
+    assert_eq!(p["get"][0]["double_value"], 2.5, "{p}");
+    assert_eq!(p["get"][1]["type"], 0, "an unknown name is NOT_SET: {p}");
+    let listed: Vec<&str> = p["list"]
+        .as_array()
+        .expect("names")
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    for name in [
+        "theta_cna_s",
+        "theta_vna_s",
+        "xi_cna_s",
+        "noise_mode",
+        "time_scale",
+        "preset",
+    ] {
+        assert!(listed.contains(&name), "{name} not listed: {listed:?}");
+    }
+    let beats = result["heartbeat"].as_array().expect("heartbeat");
+    assert!(
+        beats.iter().any(|b| b["theta_cna_s"] == 2.5),
+        "no beat after the parameter change carries θ_cNa = 2.5 s: {beats:?}"
+    );
+    assert!(
+        node_err.contains("parameter set: theta_cna_s = 2.5 s"),
+        "{node_err}"
     );
 }

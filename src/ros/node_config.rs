@@ -50,6 +50,10 @@ pub struct NodeConfig {
     /// Like `chrt -f P sh_cardio node`; needs root, `CAP_SYS_NICE` or an `rtprio` limit, and is
     /// applied by `sh_cardio node` at start-up (a refusal is a warning, not a failure).
     pub realtime_priority: u8,
+    /// Skip writing samples of the volatile topics (`blood_pressure`, `neural_activity`,
+    /// `heartbeat`, `/clock`) while no subscriber is matched: nobody could receive them, and
+    /// RustDDS's per-sample cost is the node's largest. `false` writes every sample regardless.
+    pub skip_unsubscribed: bool,
     /// Topic and service remapping, `from: to` (ROS names, relative to the namespace or
     /// absolute), like `-r from:=to` (which `sh_cardio node --ros-args` adds here).
     pub remap: std::collections::BTreeMap<String, String>,
@@ -72,6 +76,7 @@ impl Default for NodeConfig {
             rosout: true,
             spin_wait_us: 0,
             realtime_priority: 0,
+            skip_unsubscribed: true,
             remap: Default::default(),
         }
     }

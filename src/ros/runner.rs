@@ -26,8 +26,9 @@ use crate::model::{ModelError, ParamError, Params, Simulation};
 use super::commands::{self, ParameterChange, ParameterSnapshot};
 use super::convert;
 use super::network::{self, NetworkChoice};
-use super::node_config::{NodeConfig, NodeConfigError};
+use super::node_config::{NodeConfig, NodeConfigError, ServiceMappingName};
 use super::pacer::Pacer;
+use super::parameter_services::ParameterServers;
 use super::qos;
 use super::realtime::{self, next_on_grid, WaitPolicy, Wake};
 use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
@@ -211,9 +212,11 @@ impl Driver {
         let stamp = self.stamp_ns(beat.t_s);
         let message = convert::heartbeat(beat, stamp);
         let copy = self.sink.is_some().then(|| message.clone());
-        if let Err(e) = self.publishers.heartbeat.publish(message) {
-            self.dropped_publications += 1;
-            log::warn!("heartbeat {} not published: {e:?}", beat.index);
+        if self.has_subscribers(self.publishers.heartbeat.get_subscription_count(&self.node)) {
+            if let Err(e) = self.publishers.heartbeat.publish(message) {
+                self.dropped_publications += 1;
+                log::warn!("heartbeat {} not published: {e:?}", beat.index);
+            }
         }
         if let Some(copy) = copy {
             self.emit(HEARTBEAT, stamp, Outgoing::Heartbeat(copy));
@@ -226,10 +229,18 @@ impl Driver {
         let bp = convert::blood_pressure(&sample, stamp);
         let na = convert::neural_activity(&sample, stamp);
         let copies = self.sink.is_some().then(|| (bp.clone(), na.clone()));
-        if self.publishers.blood_pressure.publish(bp).is_err() {
+        let node = Arc::clone(&self.node);
+        if self.has_subscribers(self.publishers.blood_pressure.get_subscription_count(&node))
+            && self.publishers.blood_pressure.publish(bp).is_err()
+        {
             self.dropped_publications += 1;
         }
-        if self.publishers.neural_activity.publish(na).is_err() {
+        if self.has_subscribers(
+            self.publishers
+                .neural_activity
+                .get_subscription_count(&node),
+        ) && self.publishers.neural_activity.publish(na).is_err()
+        {
             self.dropped_publications += 1;
         }
         if let Some((bp, na)) = copies {
@@ -241,11 +252,22 @@ impl Driver {
                 clock: Time::from_nanos(stamp),
             };
             let copy = self.sink.is_some().then(|| clock.clone());
-            let _ = self.publishers.clock.publish(clock);
+            if self.has_subscribers(self.publishers.clock.get_subscription_count(&self.node)) {
+                let _ = self.publishers.clock.publish(clock);
+            }
             if let Some(copy) = copy {
                 self.emit(CLOCK, stamp, Outgoing::Clock(copy));
             }
         }
+    }
+
+    /// Whether to hand a sample of a volatile topic to DDS. These topics keep no history for
+    /// late joiners, so a sample written while no subscriber is matched reaches nobody; not
+    /// writing it saves RustDDS's per-sample work (about 0.3-0.7 % of a core per 100 Hz topic
+    /// here). The recorder gets every message regardless (`emit`). `status` is transient-local
+    /// and always written.
+    fn has_subscribers(&self, count: usize) -> bool {
+        !self.node_config.skip_unsubscribed || count > 0
     }
 
     /// One timer tick: advance the model to the wall-clock target, publishing each beat as it
@@ -625,7 +647,9 @@ pub async fn run_node(
 
     let mut options = NodeOptions::new()
         .enable_rosout(node_config.rosout)
-        .start_parameter_services(true);
+        // ros2-client's own parameter services speak the Enhanced format only; for Cyclone
+        // peers the node serves them itself (see `parameter_services`).
+        .start_parameter_services(node_config.service_mapping == ServiceMappingName::Fastdds);
     for (name, value) in snapshot.lock().expect("snapshot lock").declarations() {
         options = options.declare_parameter(name, value);
     }
@@ -723,6 +747,13 @@ pub async fn run_node(
     let reset_server = server!(Reset, "reset");
     let start_recording_server = server!(StartRecording, "start_recording");
     let stop_recording_server = server!(StopRecording, "stop_recording");
+    let parameter_servers = match node_config.service_mapping {
+        ServiceMappingName::Fastdds => None,
+        ServiceMappingName::Cyclonedds => Some(
+            ParameterServers::create(&mut node, mapping)
+                .map_err(create_err("parameter services"))?,
+        ),
+    };
 
     let spinner = node.spinner().map_err(create_err("the node spinner"))?;
     tokio::spawn(async move {
@@ -748,6 +779,9 @@ pub async fn run_node(
     drop(command_tx);
 
     let node = Arc::new(node);
+    if let Some(servers) = parameter_servers {
+        servers.spawn(Arc::clone(&node));
+    }
     let logger = Logger {
         rosout: node_config.rosout.then(|| Arc::new(node.logging_handle())),
     };

@@ -12,7 +12,11 @@ It prints one JSON object on stdout that the Rust test (tests/node_cyclone_inter
 Latency is the reception wall time, taken first thing in the reader's listener, minus the sample's
 DDS source timestamp (both this host's clock), in microseconds.
 
-Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--subscribe-all]
+With --parameters it also calls the node's rcl_interfaces parameter services as `ros2 param`
+on rmw_cyclonedds does (rq/sh_cardio/set_parametersRequest, get_parameters, list_parameters),
+in the same request format.
+
+Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it, as issue 3 specifies).
 """
 
@@ -26,7 +30,7 @@ from cyclonedds.core import Listener, Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.annotations import final
-from cyclonedds.idl.types import float64, int32, int64, uint32, uint64
+from cyclonedds.idl.types import float64, int32, int64, sequence, uint8, uint32, uint64
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -91,6 +95,159 @@ class SetDelays_Response_(IdlStruct, typename="sh_cardio_msgs::srv::dds_::SetDel
     sequence_number: int64
     success: bool
     message: str
+
+
+# rcl_interfaces, as rosidl generates them for DDS.
+@dataclass
+@final
+class ParameterValue_(IdlStruct, typename="rcl_interfaces::msg::dds_::ParameterValue_"):
+    type: uint8
+    bool_value: bool
+    integer_value: int64
+    double_value: float64
+    string_value: str
+    byte_array_value: sequence[uint8]
+    bool_array_value: sequence[bool]
+    integer_array_value: sequence[int64]
+    double_array_value: sequence[float64]
+    string_array_value: sequence[str]
+
+
+def double_value(x):
+    return ParameterValue_(3, False, 0, x, "", [], [], [], [], [])
+
+
+def integer_value(x):
+    return ParameterValue_(2, False, x, 0.0, "", [], [], [], [], [])
+
+
+@dataclass
+@final
+class Parameter_(IdlStruct, typename="rcl_interfaces::msg::dds_::Parameter_"):
+    name: str
+    value: ParameterValue_
+
+
+@dataclass
+@final
+class SetParametersResult_(IdlStruct, typename="rcl_interfaces::msg::dds_::SetParametersResult_"):
+    successful: bool
+    reason: str
+
+
+@dataclass
+@final
+class SetParameters_Request_(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Request_"):
+    client_guid: uint64
+    sequence_number: int64
+    parameters: sequence[Parameter_]
+
+
+@dataclass
+@final
+class SetParameters_Response_(IdlStruct, typename="rcl_interfaces::srv::dds_::SetParameters_Response_"):
+    client_guid: uint64
+    sequence_number: int64
+    results: sequence[SetParametersResult_]
+
+
+@dataclass
+@final
+class GetParameters_Request_(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Request_"):
+    client_guid: uint64
+    sequence_number: int64
+    names: sequence[str]
+
+
+@dataclass
+@final
+class GetParameters_Response_(IdlStruct, typename="rcl_interfaces::srv::dds_::GetParameters_Response_"):
+    client_guid: uint64
+    sequence_number: int64
+    values: sequence[ParameterValue_]
+
+
+@dataclass
+@final
+class ListParametersResult_(IdlStruct, typename="rcl_interfaces::msg::dds_::ListParametersResult_"):
+    names: sequence[str]
+    prefixes: sequence[str]
+
+
+@dataclass
+@final
+class ListParameters_Request_(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Request_"):
+    client_guid: uint64
+    sequence_number: int64
+    prefixes: sequence[str]
+    depth: uint64
+
+
+@dataclass
+@final
+class ListParameters_Response_(IdlStruct, typename="rcl_interfaces::srv::dds_::ListParameters_Response_"):
+    client_guid: uint64
+    sequence_number: int64
+    result: ListParametersResult_
+
+
+def call_parameters(participant, node, timeout_s):
+    """`ros2 param set/get/list` against the node, in rmw_cyclonedds' request format."""
+    def client(service, request_type, response_type):
+        return Client(participant, f"{node}/{service}", request_type, response_type)
+
+    out = {}
+    setter = client("set_parameters", SetParameters_Request_, SetParameters_Response_)
+    getter = client("get_parameters", GetParameters_Request_, GetParameters_Response_)
+    lister = client("list_parameters", ListParameters_Request_, ListParameters_Response_)
+    deadline = time.monotonic() + timeout_s
+    for c in (setter, getter, lister):
+        if not c.wait_matched(deadline):
+            return {"error": f"{c.service} never matched"}
+    reply = setter.call(deadline, [Parameter_("theta_cna_s", double_value(2.5))])
+    out["set"] = [{"successful": r.successful, "reason": r.reason} for r in reply.results] if reply else None
+    reply = setter.call(
+        deadline,
+        [Parameter_("theta_cna_s", double_value(-1.0)), Parameter_("xi_cna_s", integer_value(1))],
+    )
+    out["refused"] = [{"successful": r.successful, "reason": r.reason} for r in reply.results] if reply else None
+    # The set action applies on the simulation thread; give it a moment, then read back.
+    time.sleep(0.5)
+    reply = getter.call(deadline, ["theta_cna_s", "no_such_parameter"])
+    out["get"] = [{"type": v.type, "double_value": v.double_value} for v in reply.values] if reply else None
+    reply = lister.call(deadline, [], 0)
+    out["list"] = sorted(reply.result.names) if reply else None
+    return out
+
+
+class Client:
+    """A request/reply pair in rmw_cyclonedds' format: every sample starts with
+    cdds_request_header_t {uint64 client guid; int64 sequence number}."""
+
+    def __init__(self, participant, service, request_type, response_type):
+        self.service = service
+        self.writer = DataWriter(participant, Topic(participant, f"rq/{service}Request", request_type), qos(10))
+        self.reader = DataReader(participant, Topic(participant, f"rr/{service}Reply", response_type), qos(10))
+        self.request_type = request_type
+        self.guid = int.from_bytes(os.urandom(8), "little") >> 1
+        self.seq = 0
+
+    def wait_matched(self, deadline):
+        while time.monotonic() < deadline:
+            if self.writer.get_matched_subscriptions() and self.reader.get_matched_publications():
+                return True
+            time.sleep(0.05)
+        return False
+
+    def call(self, deadline, *fields):
+        self.seq += 1
+        self.writer.write(self.request_type(self.guid, self.seq, *fields))
+        while time.monotonic() < deadline:
+            for reply in self.reader.take(10):
+                if getattr(reply, "client_guid", None) == self.guid and reply.sequence_number == self.seq:
+                    return reply
+            time.sleep(0.01)
+        return None
 
 
 class Receiver(Listener):
@@ -177,6 +334,7 @@ def main():
     domain_id = int(sys.argv[1])
     seconds = float(sys.argv[2])
     with_service = "--no-service" not in sys.argv
+    with_parameters = "--parameters" in sys.argv
     participant = DomainParticipant(domain_id)
 
     result = {"blood_pressure": [], "heartbeat": []}
@@ -200,6 +358,15 @@ def main():
     if with_service:
         result["set_delays"] = call_set_delays(participant, 2.5, 1.5, 20.0)
         # Beats after the change report the new delays.
+        until = time.monotonic() + 15.0
+        while time.monotonic() < until:
+            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"])):
+                break
+            time.sleep(0.05)
+
+    if with_parameters:
+        result["parameters"] = call_parameters(participant, "sh_cardio", 20.0)
+        # The model runs with the new θ_cNa: the next beats carry it.
         until = time.monotonic() + 15.0
         while time.monotonic() < until:
             if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"])):
