@@ -4,6 +4,7 @@
 #
 #   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the issue's drift figure wants 600)
 #   NODE_ARGS="--set node.spin_wait_us=500" bash tests/interop/bench_node.sh 60   (extra node flags)
+#   PEER_ARGS=--subscribe-all bash tests/interop/bench_node.sh 60   (subscribe to neural_activity too)
 #
 # 0. The floor: how late this machine wakes a bare thread that waits the way the node's
 #    simulation thread does (`sh_cardio bench --wakeup-s`), for SECONDS/3.
@@ -37,7 +38,7 @@ run_case() { # name time_scale node_seconds listen_seconds
     "$BIN" node --time-scale "$scale" --duration-s "$secs" --report "$OUT/$name.json" ${NODE_ARGS:-} 2> "$OUT/$name.log" &
   local node_pid=$!
   sleep 1
-  "$PY" "$ROOT/tests/interop/cyclone_peer.py" "$DOMAIN" "$listen" --no-service > "$OUT/$name.peer.json"
+  "$PY" "$ROOT/tests/interop/cyclone_peer.py" "$DOMAIN" "$listen" --no-service ${PEER_ARGS:-} > "$OUT/$name.peer.json"
   wait "$node_pid"
   echo "== $name: hypervisor steal $(steal_percent "$before" "$(cpu_line)") % of CPU time, load $(cut -d' ' -f1-3 /proc/loadavg)"
   "$PY" - "$OUT/$name" "$name" <<'PY'
@@ -55,13 +56,13 @@ print(f"   interval jitter p50/p99/max: {r['interval_jitter']['p50_us']}/{r['int
 print(f"   publish lateness p50/p99/max: {r['publish_lateness']['p50_us']}/{r['publish_lateness']['p99_us']}/{r['publish_lateness']['max_us']} us")
 print(f"   late ticks {r['late_ticks']}, dropped publications {r['dropped_publications']}")
 print(f"   drift at last tick {1e3*r['drift_at_last_tick_s']:.3f} ms (max lag after a tick {1e3*r['max_lag_s']:.3f} ms)")
-print(f"   Cyclone: {len(p['blood_pressure'])} blood_pressure, {len(beats)} beats (in order: {in_order})")
+print(f"   Cyclone: {len(p['blood_pressure'])} blood_pressure, {p['neural_activity_count']} neural_activity, {len(beats)} beats (in order: {in_order})")
 print(f"   latency to Cyclone p50/p99/max: {p['latency_us_p50']:.0f}/{p['latency_us_p99']:.0f}/{p['latency_us_max']:.0f} us")
 print(f"   stamp - arrival, first/last tenth median: {p['offset_us_first_tenth_median']:.0f}/{p['offset_us_last_tenth_median']:.0f} us")
 PY
 }
 
-echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); node args: ${NODE_ARGS:-none}"
+echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); node args: ${NODE_ARGS:-none}; peer args: ${PEER_ARGS:-none}"
 "$BIN" bench --skip-model --skip-sweep --wakeup-s "$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))"
 run_case realtime 1 "$SECONDS_RT" "$((SECONDS_RT - 5))"
 FAST=$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))

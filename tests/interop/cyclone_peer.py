@@ -16,7 +16,10 @@ With --parameters it also calls the node's rcl_interfaces parameter services as 
 on rmw_cyclonedds does (rq/sh_cardio/set_parametersRequest, get_parameters, list_parameters),
 in the same request format.
 
-Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters]
+With --subscribe-all it also takes rt/neural_activity (counted only), so every 100 Hz topic
+has a subscriber (for the CPU benchmark).
+
+Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters] [--subscribe-all]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it, as issue 3 specifies).
 """
 
@@ -58,6 +61,22 @@ class BloodPressure_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::BloodPressu
     dp_dt_mmhg_per_s: float64
     tau_v_s: float64
     in_systole: bool
+    sim_time_s: float64
+
+
+@dataclass
+@final
+class NeuralActivity_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::NeuralActivity_"):
+    header: Header_
+    baroreceptor_activity: float64
+    sympathetic_activity: float64
+    parasympathetic_activity: float64
+    sympathetic_activity_delayed_cardiac: float64
+    sympathetic_activity_delayed_vascular: float64
+    parasympathetic_activity_delayed: float64
+    c_cna: float64
+    c_vna: float64
+    sinus_phase: float64
     sim_time_s: float64
 
 
@@ -335,6 +354,7 @@ def main():
     seconds = float(sys.argv[2])
     with_service = "--no-service" not in sys.argv
     with_parameters = "--parameters" in sys.argv
+    subscribe_all = "--subscribe-all" in sys.argv
     participant = DomainParticipant(domain_id)
 
     result = {"blood_pressure": [], "heartbeat": []}
@@ -347,6 +367,12 @@ def main():
         DataReader(participant, Topic(participant, "rt/blood_pressure", BloodPressure_), qos(100), listener=bp_listener),
         DataReader(participant, Topic(participant, "rt/heartbeat", Heartbeat_), qos(1000), listener=hb_listener),
     ]
+    neural = []
+    if subscribe_all:
+        na_listener = Receiver(neural)
+        readers.append(
+            DataReader(participant, Topic(participant, "rt/neural_activity", NeuralActivity_), qos(100), listener=na_listener)
+        )
 
     # Wait for the first blood-pressure sample (discovery), then listen for `seconds`. The
     # samples arrive in the listeners, on Cyclone's receive thread; this one only sleeps.
@@ -398,6 +424,7 @@ def main():
     result["offset_us_first_tenth_median"] = quantile(offsets[:tenth], 0.5)
     result["offset_us_last_tenth_median"] = quantile(offsets[-tenth:], 0.5)
     result["listen_s"] = seconds
+    result["neural_activity_count"] = len(neural)
     print(json.dumps(result))
 
 
