@@ -18,8 +18,10 @@ use process::{python, signal, spawn_node, stderr_of, wait_with_timeout, CYCLONED
 const DOMAIN: u16 = 90;
 const LISTEN_S: f64 = 4.0;
 
-#[test]
-fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
+/// Starts the node (Cyclone service mapping) on `domain`, runs the Cyclone peer against it for
+/// `listen_s` with `peer_args`, stops the node with SIGTERM, and returns the peer's JSON and
+/// the node's stderr. Both processes must exit successfully.
+fn run_against_node(domain: u16, listen_s: f64, peer_args: &[&str]) -> (serde_json::Value, String) {
     let python = python();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/cyclone_peer.py");
     let check = Command::new(&python)
@@ -32,21 +34,20 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
         python.display(),
         String::from_utf8_lossy(&check.stderr)
     );
-
     let mut node = spawn_node(
-        DOMAIN,
+        domain,
         &["--service-mapping", "cyclonedds", "--duration-s", "180"],
     );
-    let peer = Command::new(&python)
+    let mut peer = Command::new(&python)
         .arg(script)
-        .arg(DOMAIN.to_string())
-        .arg(LISTEN_S.to_string())
+        .arg(domain.to_string())
+        .arg(listen_s.to_string())
+        .args(peer_args)
         .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("start the Cyclone DDS peer");
-    let mut peer = peer;
     let status = wait_with_timeout(&mut peer, Duration::from_secs(120), "the Cyclone DDS peer");
     let output = {
         use std::io::Read;
@@ -71,8 +72,13 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
         node_status.success(),
         "node exit {node_status:?}: {node_err}"
     );
+    let result = serde_json::from_str(output.trim()).expect("peer JSON");
+    (result, node_err)
+}
 
-    let result: serde_json::Value = serde_json::from_str(output.trim()).expect("peer JSON");
+#[test]
+fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
+    let (result, node_err) = run_against_node(DOMAIN, LISTEN_S, &[]);
     let pressures = result["blood_pressure"].as_array().expect("blood_pressure");
     let expected = 100.0 * LISTEN_S;
     assert!(
@@ -128,50 +134,7 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
 
 #[test]
 fn a_cyclone_dds_peer_sets_gets_and_lists_parameters() {
-    let python = python();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/cyclone_peer.py");
-    let domain: u16 = 91;
-    let mut node = spawn_node(
-        domain,
-        &["--service-mapping", "cyclonedds", "--duration-s", "180"],
-    );
-    let mut peer = Command::new(&python)
-        .arg(script)
-        .arg(domain.to_string())
-        .arg("1.0")
-        .arg("--no-service")
-        .arg("--parameters")
-        .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the Cyclone DDS peer");
-    let status = wait_with_timeout(&mut peer, Duration::from_secs(120), "the Cyclone DDS peer");
-    let output = {
-        use std::io::Read;
-        let mut out = String::new();
-        peer.stdout
-            .take()
-            .unwrap()
-            .read_to_string(&mut out)
-            .unwrap();
-        out
-    };
-    let peer_err = stderr_of(&mut peer);
-    signal(&node, "TERM");
-    let node_status =
-        wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
-    let node_err = stderr_of(&mut node);
-    assert!(
-        status.success(),
-        "peer failed: {peer_err}\nnode: {node_err}"
-    );
-    assert!(
-        node_status.success(),
-        "node exit {node_status:?}: {node_err}"
-    );
-
-    let result: serde_json::Value = serde_json::from_str(output.trim()).expect("peer JSON");
+    let (result, node_err) = run_against_node(91, 1.0, &["--no-service", "--parameters"]);
     let p = &result["parameters"];
     assert!(p["error"].is_null(), "{p}\nnode: {node_err}");
     assert_eq!(p["set"][0]["successful"], true, "{p}");
