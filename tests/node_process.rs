@@ -161,6 +161,10 @@ fn ros_arguments_rename_remap_and_set_parameters() {
     assert!(exit.success(), "exit {exit:?}: {stderr}");
     assert!(stderr.contains("/ward/patient on domain 21"), "{stderr}");
     assert!(
+        stderr.contains("remapped: blood_pressure → /ward/abp"),
+        "{stderr}"
+    );
+    assert!(
         stderr.contains("use_sim_time"),
         "the ignored parameter is noted: {stderr}"
     );

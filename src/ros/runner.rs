@@ -807,6 +807,14 @@ pub async fn run_node(
         sim.seed()
     ));
 
+    if !node_config.remap.is_empty() {
+        let rules: Vec<String> = node_config
+            .remap
+            .keys()
+            .map(|from| format!("{from} → {}", node_config.resolved_name(from)))
+            .collect();
+        logger.info(&format!("remapped: {}", rules.join(", ")));
+    }
     let started = Instant::now();
     let cpu_start = cpu_seconds();
     let mut driver = Driver {
