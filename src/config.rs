@@ -54,6 +54,13 @@ impl fmt::Display for Origin {
     }
 }
 
+/// `--set` arguments as labelled overrides (see [`Config::load_with_origins`]).
+pub fn labelled_sets(sets: &[String]) -> Vec<(Origin, String)> {
+    sets.iter()
+        .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
+        .collect()
+}
+
 /// Why a configuration could not be loaded. Nothing has started when this is returned.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -113,8 +120,7 @@ impl Config {
         preset: Option<&str>,
         sets: &[String],
     ) -> Result<Config, ConfigError> {
-        let (origin, text) = Config::read(path)?;
-        Config::from_yaml(&text, origin, preset, sets)
+        Config::load_with_origins(path, preset, &labelled_sets(sets))
     }
 
     /// As [`Config::load`], with overrides that each say where they came from (so that an
@@ -149,11 +155,7 @@ impl Config {
         preset: Option<&str>,
         sets: &[String],
     ) -> Result<Config, ConfigError> {
-        let overrides: Vec<(Origin, String)> = sets
-            .iter()
-            .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
-            .collect();
-        Config::from_yaml_with_origins(text, origin, preset, &overrides)
+        Config::from_yaml_with_origins(text, origin, preset, &labelled_sets(sets))
     }
 
     /// As [`Config::from_yaml`], with labelled overrides (see [`Config::load_with_origins`]).

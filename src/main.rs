@@ -7,7 +7,11 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     // `--ros-args ... [--]` sections follow rcl's rules, not clap's: take them out first.
-    let (ordinary, ros_tokens) = sh_cardio::ros::ros_args::split_command_line(std::env::args());
+    let (ordinary, ros) = sh_cardio::ros::ros_args::split_command_line(std::env::args_os());
+    let ros_tokens: Vec<String> = ros
+        .iter()
+        .map(|t| t.to_string_lossy().into_owned())
+        .collect();
     let args = cli::Cli::parse_from(ordinary);
     match cli::run(args, &ros_tokens) {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use sh_cardio::config::{Config, Origin};
+use sh_cardio::config::{labelled_sets, Config, Origin};
 use sh_cardio::ros::ros_args::{self, RosArgs};
 use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
 
@@ -56,11 +56,7 @@ pub struct NodeArgs {
 /// `-r __ns`, topic remaps, rosout switches). Every layer is validated with the file's rules,
 /// and an error names the layer that set the bad value.
 fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
-    let mut overrides: Vec<(Origin, String)> = args
-        .sets
-        .iter()
-        .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
-        .collect();
+    let mut overrides = labelled_sets(&args.sets);
     if let Some(scale) = args.time_scale {
         overrides.push((
             Origin::Flag("time-scale"),

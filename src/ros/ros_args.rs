@@ -129,18 +129,23 @@ pub struct RosArgs {
 /// Splits a command line into its ordinary arguments and the tokens of its `--ros-args`
 /// sections (rcl's rule: a section runs from `--ros-args` to a lone `--` or the end; there may
 /// be several).
-pub fn split_command_line<I: IntoIterator<Item = String>>(args: I) -> (Vec<String>, Vec<String>) {
+pub fn split_command_line<I, T>(args: I) -> (Vec<T>, Vec<T>)
+where
+    I: IntoIterator<Item = T>,
+    T: AsRef<std::ffi::OsStr>,
+{
     let mut ordinary = Vec::new();
     let mut ros = Vec::new();
     let mut in_ros = false;
     for arg in args {
+        let text = arg.as_ref();
         if in_ros {
-            if arg == "--" {
+            if text == "--" {
                 in_ros = false;
-            } else if arg != "--ros-args" {
+            } else if text != "--ros-args" {
                 ros.push(arg);
             }
-        } else if arg == "--ros-args" {
+        } else if text == "--ros-args" {
             in_ros = true;
         } else {
             ordinary.push(arg);

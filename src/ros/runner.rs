@@ -212,7 +212,7 @@ impl Driver {
         let stamp = self.stamp_ns(beat.t_s);
         let message = convert::heartbeat(beat, stamp);
         let copy = self.sink.is_some().then(|| message.clone());
-        if self.has_subscribers(self.publishers.heartbeat.get_subscription_count(&self.node)) {
+        if self.wanted(&self.publishers.heartbeat) {
             if let Err(e) = self.publishers.heartbeat.publish(message) {
                 self.dropped_publications += 1;
                 log::warn!("heartbeat {} not published: {e:?}", beat.index);
@@ -229,17 +229,13 @@ impl Driver {
         let bp = convert::blood_pressure(&sample, stamp);
         let na = convert::neural_activity(&sample, stamp);
         let copies = self.sink.is_some().then(|| (bp.clone(), na.clone()));
-        let node = Arc::clone(&self.node);
-        if self.has_subscribers(self.publishers.blood_pressure.get_subscription_count(&node))
+        if self.wanted(&self.publishers.blood_pressure)
             && self.publishers.blood_pressure.publish(bp).is_err()
         {
             self.dropped_publications += 1;
         }
-        if self.has_subscribers(
-            self.publishers
-                .neural_activity
-                .get_subscription_count(&node),
-        ) && self.publishers.neural_activity.publish(na).is_err()
+        if self.wanted(&self.publishers.neural_activity)
+            && self.publishers.neural_activity.publish(na).is_err()
         {
             self.dropped_publications += 1;
         }
@@ -252,7 +248,7 @@ impl Driver {
                 clock: Time::from_nanos(stamp),
             };
             let copy = self.sink.is_some().then(|| clock.clone());
-            if self.has_subscribers(self.publishers.clock.get_subscription_count(&self.node)) {
+            if self.wanted(&self.publishers.clock) {
                 let _ = self.publishers.clock.publish(clock);
             }
             if let Some(copy) = copy {
@@ -266,8 +262,8 @@ impl Driver {
     /// writing it saves RustDDS's per-sample work (about 0.3-0.7 % of a core per 100 Hz topic
     /// here). The recorder gets every message regardless (`emit`). `status` is transient-local
     /// and always written.
-    fn has_subscribers(&self, count: usize) -> bool {
-        !self.node_config.skip_unsubscribed || count > 0
+    fn wanted<M: serde::Serialize>(&self, publisher: &Publisher<M>) -> bool {
+        !self.node_config.skip_unsubscribed || publisher.get_subscription_count(&self.node) > 0
     }
 
     /// One timer tick: advance the model to the wall-clock target, publishing each beat as it
@@ -319,8 +315,9 @@ impl Driver {
     /// The simulation thread's loop: wait for the next tick or status deadline, or for a
     /// command (applied at once, between two steps), until `Stop` or every sender is gone.
     ///
-    /// Ticks lie on the grid `start + k × period`; a tick that could not run in time is skipped
-    /// (and the next one counted late) rather than run in a burst. The status grid is offset by
+    /// Ticks lie on the grid `start + k × period`. A tick that runs a period or more late is
+    /// counted (`late_ticks`) and catches the model up by itself; the grid points it overran are
+    /// skipped rather than run in a burst. The status grid is offset by
     /// half a tick so a status publication never delays a tick.
     fn run(&mut self, commands: &mpsc::Receiver<Command>, policy: WaitPolicy) {
         let mut period = Duration::from_secs_f64(1.0 / self.node_config.publish_rate_hz);
