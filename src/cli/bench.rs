@@ -4,6 +4,7 @@ use sh_cardio::batch::bench;
 
 use std::time::Duration;
 
+use sh_cardio::ros::node_config::{MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ};
 use sh_cardio::ros::realtime::{measure_wakeups, WaitPolicy};
 use sh_cardio::ros::stats::cpu_seconds;
 
@@ -46,15 +47,15 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             args.wakeup_s
         );
     }
-    if !(1.0..=1000.0).contains(&args.wakeup_rate_hz) {
+    if !(MIN_PUBLISH_RATE_HZ..=MAX_PUBLISH_RATE_HZ).contains(&args.wakeup_rate_hz) {
         anyhow::bail!(
-            "--wakeup-rate-hz must be in 1 ..= 1000, got {}",
+            "--wakeup-rate-hz must be in {MIN_PUBLISH_RATE_HZ} ..= {MAX_PUBLISH_RATE_HZ}, got {}",
             args.wakeup_rate_hz
         );
     }
-    if args.spin_wait_us > 5000 {
+    if args.spin_wait_us > MAX_SPIN_WAIT_US {
         anyhow::bail!(
-            "--spin-wait-us must be in 0 ..= 5000, got {}",
+            "--spin-wait-us must be in 0 ..= {MAX_SPIN_WAIT_US}, got {}",
             args.spin_wait_us
         );
     }

@@ -7,6 +7,8 @@ use serde::{Deserialize, Serialize};
 pub const MAX_PUBLISH_RATE_HZ: f64 = 1000.0;
 /// Lowest sensor-topic rate accepted, Hz.
 pub const MIN_PUBLISH_RATE_HZ: f64 = 1.0;
+/// Longest accepted busy-wait before a tick, µs (half a period at 100 Hz).
+pub const MAX_SPIN_WAIT_US: u32 = 5000;
 /// Largest accepted ratio of simulated to wall time. One core does ≈ 5,000 simulated seconds per
 /// CPU second, so 1000 leaves headroom for publishing.
 pub const MAX_TIME_SCALE: f64 = 1000.0;
@@ -214,7 +216,12 @@ impl NodeConfig {
             1.0,
             100_000.0,
         )?;
-        check_range("spin_wait_us", f64::from(self.spin_wait_us), 0.0, 5000.0)?;
+        check_range(
+            "spin_wait_us",
+            f64::from(self.spin_wait_us),
+            0.0,
+            f64::from(MAX_SPIN_WAIT_US),
+        )?;
         check_range(
             "realtime_priority",
             f64::from(self.realtime_priority),

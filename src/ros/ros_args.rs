@@ -196,7 +196,11 @@ impl RosArgs {
                         None => rule.clone(),
                     };
                     out.log_level = Some(parse_level(&level).ok_or_else(|| {
-                        bad_level(&rule, "expected debug, info, warn, error or fatal")
+                        bad(
+                            "--log-level",
+                            &rule,
+                            "expected debug, info, warn, error or fatal",
+                        )
                     })?);
                 }
                 "--enable-rosout-logs" => out.rosout = Some(true),
@@ -309,10 +313,6 @@ fn bad(flag: &'static str, rule: &str, reason: &str) -> RosArgsError {
         rule: rule.to_string(),
         reason: reason.to_string(),
     }
-}
-
-fn bad_level(rule: &str, reason: &str) -> RosArgsError {
-    bad("--log-level", rule, reason)
 }
 
 fn parse_level(level: &str) -> Option<log::LevelFilter> {

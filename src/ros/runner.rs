@@ -518,6 +518,7 @@ impl Driver {
             Command::Parameter(change) => {
                 new_rate = self.apply_parameter(change);
             }
+            // `run` ends the loop on `Stop` before it gets here.
             Command::Stop => return None,
         }
         self.sync_parameters();

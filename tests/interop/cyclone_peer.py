@@ -259,13 +259,17 @@ class Client:
         return False
 
     def call(self, deadline, *fields):
-        self.seq += 1
-        self.writer.write(self.request_type(self.guid, self.seq, *fields))
+        """Sends the request (again, with a new sequence number, every 2 s without a reply)
+        until its reply arrives or `deadline` passes; None then."""
         while time.monotonic() < deadline:
-            for reply in self.reader.take(10):
-                if getattr(reply, "client_guid", None) == self.guid and reply.sequence_number == self.seq:
-                    return reply
-            time.sleep(0.01)
+            self.seq += 1
+            self.writer.write(self.request_type(self.guid, self.seq, *fields))
+            resend_at = time.monotonic() + 2.0
+            while time.monotonic() < min(resend_at, deadline):
+                for reply in self.reader.take(10):
+                    if getattr(reply, "client_guid", None) == self.guid and reply.sequence_number == self.seq:
+                        return reply
+                time.sleep(0.01)
         return None
 
 
@@ -316,34 +320,14 @@ def quantile(values, q):
 
 
 def call_set_delays(participant, theta_cna_s, theta_vna_s, timeout_s):
-    request_topic = Topic(participant, "rq/set_delaysRequest", SetDelays_Request_)
-    reply_topic = Topic(participant, "rr/set_delaysReply", SetDelays_Response_)
-    writer = DataWriter(participant, request_topic, qos(10))
-    reader = DataReader(participant, reply_topic, qos(10))
-    guid = int.from_bytes(os.urandom(8), "little") >> 1
+    client = Client(participant, "set_delays", SetDelays_Request_, SetDelays_Response_)
     deadline = time.monotonic() + timeout_s
-    # Wait until the node's request reader and reply writer are matched (discovery).
-    while time.monotonic() < deadline:
-        if writer.get_matched_subscriptions() and reader.get_matched_publications():
-            break
-        time.sleep(0.05)
-    else:
+    if not client.wait_matched(deadline):
         return {"error": "set_delays server never matched"}
-    seq = 0
-    while time.monotonic() < deadline:
-        seq += 1
-        writer.write(SetDelays_Request_(guid, seq, theta_cna_s, theta_vna_s))
-        resend_at = time.monotonic() + 2.0
-        while time.monotonic() < min(resend_at, deadline):
-            for reply in reader.take(10):
-                if isinstance(reply, SetDelays_Response_) and reply.client_guid == guid and reply.sequence_number == seq:
-                    return {
-                        "success": reply.success,
-                        "message": reply.message,
-                        "sequence_number": seq,
-                    }
-            time.sleep(0.01)
-    return {"error": "no reply to set_delays"}
+    reply = client.call(deadline, theta_cna_s, theta_vna_s)
+    if reply is None:
+        return {"error": "no reply to set_delays"}
+    return {"success": reply.success, "message": reply.message, "sequence_number": client.seq}
 
 
 def main():
