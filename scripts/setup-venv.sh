@@ -1,16 +1,26 @@
 #!/usr/bin/env bash
-# Creates the Python virtual environment the interoperability tests use (.venv at the repository
-# root): Eclipse Cyclone DDS's Python binding and the independent MCAP readers, at the versions
-# pinned in tests/requirements.txt. Needs python3 (≥ 3.10) with venv and a package index.
+# Creates the Python virtual environment of the Cyclone DDS and MCAP interoperability tests:
+# Eclipse Cyclone DDS's Python binding, the independent MCAP readers, ROS 2's .msg parser and
+# PyYAML, at the versions pinned in tests/requirements.txt.
+#
+#   bash scripts/setup-venv.sh [DIR]     (DIR defaults to .venv at the repository root)
+#
+# The tests call it themselves on first use (tests/sandbox/mod.rs, into target/tmp/test-env/),
+# so running it by hand is only needed to use the peers outside the tests. Needs python3
+# (>= 3.10, or $PYTHON) with venv and a package index.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python="${PYTHON:-python3}"
-if [ ! -x .venv/bin/python ]; then
-  "$python" -m venv .venv
+dir="${1:-.venv}"
+started=$SECONDS
+if [ ! -x "$dir/bin/python" ]; then
+  echo "[$((SECONDS - started)) s] python -m venv $dir ($("$python" --version 2>&1))"
+  "$python" -m venv "$dir"
 fi
-.venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet -r tests/requirements.txt
-.venv/bin/python - <<'PY'
+echo "[$((SECONDS - started)) s] pip install -r tests/requirements.txt"
+"$dir/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
+"$dir/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
+"$dir/bin/python" - <<'PY'
 import importlib
 for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml"):
     try:
@@ -20,4 +30,4 @@ for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "ya
         print(f"  {name}: MISSING ({exc})")
         raise SystemExit(1)
 PY
-echo "venv ready: $(pwd)/.venv"
+echo "[$((SECONDS - started)) s] venv ready: $dir"

@@ -9,6 +9,8 @@
 
 #[path = "node_support/process.rs"]
 mod process;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::process::{Command, Stdio};
 use std::time::Duration;

@@ -2,6 +2,8 @@
 //! gain, which MODEL.md says diverges), the node says so on `/rosout`, stops publishing
 //! samples, keeps `status` going, and `reset` starts it again. Domain 20.
 
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 

@@ -3,6 +3,8 @@
 //! carry the reason. ros2-client serves parameters with the Enhanced (Fast DDS) mapping only.
 //! Domain 14.
 
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 

@@ -5,6 +5,8 @@
 
 #[path = "node_support/process.rs"]
 mod process;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 

@@ -2,6 +2,8 @@
 //! running model (seen in `status` and in the beats), bad requests are refused with a message
 //! naming field, value and range while publishing goes on untouched. Domains 12 and 13.
 
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 

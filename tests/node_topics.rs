@@ -1,6 +1,8 @@
 //! The node's topics over real DDS (loopback): every topic arrives, at its rate, with
 //! physiological values; every beat arrives, in order. Domains 10 and 11.
 
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 

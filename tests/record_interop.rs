@@ -3,6 +3,8 @@
 //! every value must equal what was published. Also after a crash snapshot + `recover`.
 
 mod record_support;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};

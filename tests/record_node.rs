@@ -7,6 +7,8 @@
 #[path = "node_support/support.rs"]
 mod node_support;
 mod record_support;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

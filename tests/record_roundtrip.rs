@@ -2,6 +2,8 @@
 //! the file, read with the Rust `mcap` crate, message for message; rotation, drops and refusals.
 
 mod record_support;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -4,6 +4,8 @@
 //! a subscriber receives exactly the written messages.
 
 mod record_support;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;

@@ -3,6 +3,8 @@
 //! recorded stamps. Each test has its own ROS_DOMAIN_ID (60-69).
 
 mod record_support;
+#[path = "sandbox/mod.rs"]
+mod sandbox;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -1,4 +1,5 @@
-//! Running `sh_cardio node` as a separate process for the integration tests: loopback only
+//! Running `sh_cardio node` as a separate process for the integration tests: inside the test
+//! process's private network namespace (see `tests/sandbox`), loopback only as well
 //! (`ROS_LOCALHOST_ONLY=1`, no `ROS_AUTOMATIC_DISCOVERY_RANGE`), its own domain, stopped by a
 //! signal, every wait bounded.
 
@@ -13,6 +14,7 @@ pub const CYCLONEDDS_URI: &str = r#"<CycloneDDS><Domain Id="any"><General><Inter
 
 /// `sh_cardio node ARGS` on `domain_id`, stdout/stderr captured.
 pub fn spawn_node(domain_id: u16, args: &[&str]) -> Child {
+    crate::sandbox::confine();
     Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
         .arg("node")
         .args(args)
@@ -62,18 +64,7 @@ pub fn stderr_of(child: &mut Child) -> String {
     text
 }
 
-/// The Python interpreter of the test venv: `SH_CARDIO_PYTHON`, else `.venv/bin/python` in the
-/// repository. Fails the test with instructions when it is missing.
+/// The interpreter of the Cyclone DDS / MCAP test venv, created on first use.
 pub fn python() -> PathBuf {
-    let path = std::env::var_os("SH_CARDIO_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
-    assert!(
-        path.exists(),
-        "no Python venv at {} — create it with `bash scripts/setup-venv.sh` (or `python3 -m venv .venv && \
-         .venv/bin/pip install -r tests/requirements.txt`), or point SH_CARDIO_PYTHON at an interpreter \
-         that has the packages of tests/requirements.txt",
-        path.display()
-    );
-    path
+    crate::sandbox::python_env().python.clone()
 }

@@ -1,5 +1,6 @@
 //! Shared by the `tests/node_*.rs` integration tests: an in-process node on its own DDS domain
-//! (loopback only, environment ignored) and a second, independent ros2-client `Context` that
+//! (in the test process's private network namespace, see `tests/sandbox`; loopback only as well,
+//! environment ignored) and a second, independent ros2-client `Context` that
 //! subscribes and calls services, as a separate ROS 2 process would. RustDDS never matches a
 //! reader and a writer of the same participant, hence the second context. Every wait has a
 //! timeout.
@@ -48,6 +49,7 @@ pub fn setup(domain_id: u16) -> NodeSetup {
 impl TestNode {
     /// Starts the node of `setup` with a memory sink.
     pub fn start(setup: NodeSetup) -> TestNode {
+        crate::sandbox::confine();
         let _ = env_logger::builder().is_test(true).try_init();
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
@@ -126,6 +128,7 @@ impl Peer {
         name: &str,
         options: NodeOptions,
     ) -> Peer {
+        crate::sandbox::confine();
         let context = loopback_context(domain_id).expect("loopback context");
         let mut node = context
             .new_node(NodeName::new("/", name).expect("node name"), options)

@@ -10,19 +10,10 @@ use sh_cardio::interfaces::{
 };
 use sh_cardio::record::{QosProfile, TopicSpec};
 
-/// The venv interpreter with `mcap`, `mcap-ros2-support` and `rosbags` (tests/requirements.txt).
+/// The venv interpreter with `mcap`, `mcap-ros2-support` and `rosbags` (tests/requirements.txt),
+/// created on first use.
 pub fn python() -> PathBuf {
-    let path = std::env::var_os("SH_CARDIO_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
-    assert!(
-        path.exists(),
-        "python with the MCAP readers not found at {} — create it with \
-         `python3 -m venv .venv && .venv/bin/pip install -r tests/requirements.txt` \
-         (or `bash scripts/setup-venv.sh`), or point SH_CARDIO_PYTHON at one",
-        path.display()
-    );
-    path
+    crate::sandbox::python_env().python.clone()
 }
 
 /// The interop checker script.
