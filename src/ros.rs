@@ -10,6 +10,7 @@
 //! | module | owns |
 //! |---|---|
 //! | [`node_config`] | the `node:` config section ([`NodeConfig`]) and its validation |
+//! | [`dds_threads`] | the participant's RustDDS threads, and the watch that stops a deaf node |
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
 //! | [`qos`] | each topic's QoS and why |
 //! | [`parameter_services`] | the `rcl_interfaces` parameter services in the Cyclone format |
@@ -24,6 +25,7 @@
 
 pub mod commands;
 pub mod convert;
+pub mod dds_threads;
 pub mod network;
 pub mod node_config;
 pub mod pacer;

@@ -103,7 +103,9 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
     Ok(config)
 }
 
-/// Resolves when SIGINT or SIGTERM arrives, or after `duration_s`.
+/// Resolves when SIGINT, SIGTERM or SIGHUP arrives, or after `duration_s`. SIGHUP (the
+/// terminal closing, `nohup`-less ssh logout) stops the node as SIGTERM does, so a recording
+/// is finished rather than cut.
 async fn shutdown_signal(duration_s: Option<f64>) {
     let deadline = async {
         match duration_s {
@@ -111,21 +113,28 @@ async fn shutdown_signal(duration_s: Option<f64>) {
             None => std::future::pending().await,
         }
     };
-    let terminate = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut signal) => {
-                signal.recv().await;
-            }
-            Err(e) => {
-                log::warn!("cannot listen for SIGTERM: {e}");
-                std::future::pending::<()>().await;
-            }
-        }
-    };
     tokio::select! {
         _ = tokio::signal::ctrl_c() => log::info!("SIGINT received"),
-        _ = terminate => log::info!("SIGTERM received"),
+        _ = unix_signal(tokio::signal::unix::SignalKind::terminate(), "SIGTERM") => {
+            log::info!("SIGTERM received")
+        }
+        _ = unix_signal(tokio::signal::unix::SignalKind::hangup(), "SIGHUP") => {
+            log::info!("SIGHUP received")
+        }
         _ = deadline => log::info!("--duration-s elapsed"),
+    }
+}
+
+/// Resolves when `kind` arrives; never if it cannot be listened for (with a warning).
+async fn unix_signal(kind: tokio::signal::unix::SignalKind, name: &str) {
+    match tokio::signal::unix::signal(kind) {
+        Ok(mut signal) => {
+            signal.recv().await;
+        }
+        Err(e) => {
+            log::warn!("cannot listen for {name}: {e}");
+            std::future::pending::<()>().await;
+        }
     }
 }
 

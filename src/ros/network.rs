@@ -11,6 +11,7 @@
 
 use std::net::Ipv4Addr;
 
+use super::dds_threads::{self, DdsThreads};
 use super::node_config::{NetworkRange, NodeConfig};
 
 /// Environment variables this module reads (for docs and tests).
@@ -121,13 +122,21 @@ pub fn build_participant(
 
 /// A ros2-client context on a participant built by [`build_participant`].
 pub fn build_context(choice: &NetworkChoice) -> Result<ros2_client::Context, NetworkError> {
-    let participant = build_participant(choice)?;
-    ros2_client::Context::from_domain_participant(participant).map_err(|e| {
+    build_watched_context(choice).map(|(context, _)| context)
+}
+
+/// [`build_context`], with the participant's threads for [`super::dds_threads::watch`].
+pub fn build_watched_context(
+    choice: &NetworkChoice,
+) -> Result<(ros2_client::Context, DdsThreads), NetworkError> {
+    let (participant, threads) = dds_threads::spawned_by(|| build_participant(choice));
+    let context = ros2_client::Context::from_domain_participant(participant?).map_err(|e| {
         NetworkError::Participant {
             domain_id: choice.domain_id,
             reason: e.to_string(),
         }
-    })
+    })?;
+    Ok((context, threads))
 }
 
 /// A loopback-only context on `domain_id`, ignoring the environment (for tests and tools

@@ -25,6 +25,7 @@ use crate::model::{ModelError, ParamError, Params, Simulation};
 
 use super::commands::{self, ParameterChange, ParameterSnapshot};
 use super::convert;
+use super::dds_threads;
 use super::network::{self, NetworkChoice};
 use super::node_config::{NodeConfig, NodeConfigError, ServiceMappingName};
 use super::pacer::Pacer;
@@ -67,6 +68,11 @@ pub enum NodeError {
     /// message is on stderr).
     #[error("the simulation thread stopped unexpectedly")]
     SimulationThread,
+    /// The DDS participant's threads ended while the node ran (see [`dds_threads`]): it could
+    /// no longer publish or be discovered, so it stopped. Any recording was finished first.
+    /// Restart the node.
+    #[error(transparent)]
+    DdsThreadsDied(#[from] dds_threads::DdsThreadsDied),
     /// ros2-client refused to create an entity (node, topic, publisher, service).
     #[error("cannot create {what}: {reason}")]
     Create {
@@ -633,7 +639,7 @@ pub async fn run_node(
     let choice: NetworkChoice = network::choose_network(&node_config, |k| {
         honour.then(|| std::env::var(k).ok()).flatten()
     })?;
-    let context = network::build_context(&choice)?;
+    let (context, dds_threads) = network::build_watched_context(&choice)?;
 
     let snapshot = Arc::new(Mutex::new(ParameterSnapshot {
         params: sim.params().clone(),
@@ -851,8 +857,17 @@ pub async fn run_node(
         .map_err(create_err("the simulation thread"))?;
     let shutdown = shutdown.fuse();
     futures::pin_mut!(shutdown);
+    let watch = dds_threads::watch(dds_threads, dds_threads::WATCH_PERIOD).fuse();
+    futures::pin_mut!(watch);
+    let mut deaf = None;
     let mut driver = tokio::select! {
         _ = &mut shutdown => {
+            let _ = stop_tx.send(Command::Stop);
+            done_rx.await
+        }
+        died = &mut watch => {
+            logger.error(&died.to_string());
+            deaf = Some(died);
             let _ = stop_tx.send(Command::Stop);
             done_rx.await
         }
@@ -876,5 +891,8 @@ pub async fn run_node(
     if let Some(sink) = driver.sink.as_mut() {
         sink.finish();
     }
-    Ok(report)
+    match deaf {
+        Some(died) => Err(NodeError::DdsThreadsDied(died)),
+        None => Ok(report),
+    }
 }
