@@ -101,3 +101,6 @@ record:
   flush_interval_s: 0.5      # flush at least this often, s (bounds loss on a crash)
   chunk_size_bytes: 262144   # MCAP chunk size before compression, bytes
   compression: zstd          # zstd | lz4 | none
+  directory: .               # start_recording paths are resolved in (and kept inside) this directory
+  confine_service_paths: true  # false: start_recording may write anywhere (trusted domains only)
+  overwrite: false           # true: replace an existing file atomically; false: refuse it

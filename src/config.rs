@@ -20,6 +20,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_yaml::{Mapping, Value};
 
+pub mod yaml_input;
+
 use crate::model::{ParamError, Params, Preset};
 use crate::record::RecordConfig;
 use crate::ros::NodeConfig;
@@ -64,11 +66,13 @@ pub fn labelled_sets(sets: &[String]) -> Vec<(Origin, String)> {
 /// Why a configuration could not be loaded. Nothing has started when this is returned.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
+    /// The file could not be read, or was refused before parsing (too large, not text,
+    /// nested too deep: see [`yaml_input`]).
+    #[error("{path}: {source}")]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        #[source]
+        source: yaml_input::YamlInputError,
     },
     /// Not valid YAML (the reason carries line and column).
     #[error("{origin}: not valid YAML: {reason}")]
@@ -138,10 +142,11 @@ impl Config {
     fn read(path: Option<&Path>) -> Result<(Origin, String), ConfigError> {
         Ok(match path {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-                    path: path.to_owned(),
-                    source,
-                })?;
+                let text =
+                    yaml_input::read_yaml_file(path).map_err(|source| ConfigError::Read {
+                        path: path.to_owned(),
+                        source,
+                    })?;
                 (Origin::File(path.to_owned()), text)
             }
             None => (Origin::BuiltIn, DEFAULT_CONFIG_YAML.to_owned()),
@@ -165,6 +170,12 @@ impl Config {
         preset: Option<&str>,
         overrides: &[(Origin, String)],
     ) -> Result<Config, ConfigError> {
+        yaml_input::check_nesting(text, yaml_input::MAX_NESTING).map_err(|e| {
+            ConfigError::Syntax {
+                origin: origin.clone(),
+                reason: e.to_string(),
+            }
+        })?;
         let file: Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
             origin: origin.clone(),
             reason: e.to_string(),
@@ -319,6 +330,11 @@ fn parse_set(arg: &str) -> Result<(&str, Value), ConfigError> {
         .split_once('=')
         .filter(|(k, _)| !k.trim().is_empty())
         .ok_or_else(|| ConfigError::BadSet { arg: arg.into() })?;
+    yaml_input::check_nesting(raw, yaml_input::MAX_NESTING).map_err(|e| ConfigError::BadValue {
+        origin: Origin::Set(arg.into()),
+        key: key.trim().into(),
+        reason: e.to_string(),
+    })?;
     let value = serde_yaml::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_owned()));
     Ok((key.trim(), value))
 }

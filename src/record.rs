@@ -12,6 +12,7 @@
 //! |---|---|
 //! | [`profile`] | what makes a file a ROS 2 MCAP: topic specs, QoS YAML, library string, CDR framing |
 //! | [`writer`] | [`writer::Ros2Writer`], a sans-thread writer generic over `W: Write + Seek` |
+//! | [`output`] | where a recording may be written: service paths confined, existing files never replaced by accident |
 //! | [`recorder`] | [`recorder::Recorder`]: the writer thread behind a bounded queue, timed flushes, rotation, failure state |
 //! | [`scan`] | a linear, truncation-tolerant reader of MCAP records (the base of `info`, `recover`, `export`, `replay`) |
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
@@ -25,6 +26,7 @@
 
 pub mod export;
 pub mod info;
+pub mod output;
 pub mod profile;
 pub mod recorder;
 pub mod recover;
@@ -82,6 +84,26 @@ pub struct RecordConfig {
     /// Layout of the `offered_qos_profiles` channel metadata: `humble` (rmw enum integers, read
     /// by every rosbag2 and by rosbags) or `jazzy` (policy names, rosbag2 metadata version 9).
     pub qos_layout: QosLayout,
+    /// The directory `start_recording` paths are resolved in and confined to (any peer on the
+    /// domain may call the service). Default: the working directory.
+    pub directory: PathBuf,
+    /// Whether `start_recording` paths must stay inside [`Self::directory`]. Turn off only on a
+    /// domain whose every participant you trust.
+    pub confine_service_paths: bool,
+    /// Replace an existing file at the recording path, atomically (written beside it, renamed
+    /// over it when finished). Off: an existing file or symlink is refused.
+    pub overwrite: bool,
+}
+
+/// Upper bounds of the recorder's sizes and counts, each with its reason.
+pub mod limits {
+    /// Queue slots [messages]: the queue is allocated up front, and at the node's ≈ 400
+    /// messages per second at 100 Hz this holds 40 minutes of backlog (≈ 0.3 GB at most).
+    pub const MAX_QUEUE_DEPTH: usize = 1 << 20;
+    /// Chunk size [bytes]: a chunk is built in memory before it is compressed and written.
+    pub const MAX_CHUNK_SIZE_BYTES: u64 = 64 * 1024 * 1024;
+    /// Entries in `record.topics`: the node publishes five topics.
+    pub const MAX_TOPICS: usize = 64;
 }
 
 impl Default for RecordConfig {
@@ -96,6 +118,9 @@ impl Default for RecordConfig {
             chunk_size_bytes: 256 * 1024,
             compression: Compression::Zstd,
             qos_layout: QosLayout::Humble,
+            directory: PathBuf::from("."),
+            confine_service_paths: true,
+            overwrite: false,
         }
     }
 }
@@ -103,11 +128,18 @@ impl Default for RecordConfig {
 impl RecordConfig {
     /// Checks the values without side effects; the error names the field, value and range.
     pub fn check(&self) -> Result<(), RecordError> {
-        if self.queue_depth == 0 {
+        if !(1..=limits::MAX_QUEUE_DEPTH).contains(&self.queue_depth) {
             return Err(RecordError::InvalidConfig {
                 field: "record.queue_depth",
                 value: self.queue_depth.to_string(),
-                expected: "at least 1",
+                expected: "1 ..= 1048576 messages (the queue is allocated up front)",
+            });
+        }
+        if self.topics.len() > limits::MAX_TOPICS {
+            return Err(RecordError::InvalidConfig {
+                field: "record.topics",
+                value: format!("{} entries", self.topics.len()),
+                expected: "at most 64 entries (the node publishes five topics)",
             });
         }
         if !(self.flush_interval_s.is_finite()
@@ -127,11 +159,11 @@ impl RecordConfig {
                 expected: "0 (no limit) or a positive number of seconds",
             });
         }
-        if self.chunk_size_bytes == 0 {
+        if !(1..=limits::MAX_CHUNK_SIZE_BYTES).contains(&self.chunk_size_bytes) {
             return Err(RecordError::InvalidConfig {
                 field: "record.chunk_size_bytes",
                 value: self.chunk_size_bytes.to_string(),
-                expected: "at least 1",
+                expected: "1 ..= 67108864 bytes (a chunk is built in memory)",
             });
         }
         Ok(())
@@ -186,6 +218,10 @@ pub enum RecordError {
         #[source]
         source: mcap::McapError,
     },
+    /// The path was refused before anything was created (it exists, or a `start_recording`
+    /// path leaves the recording directory). Nothing was written; ask again with another path.
+    #[error(transparent)]
+    PathRefused(#[from] output::PathRefusal),
     /// A message names a topic that was not registered with the recorder.
     #[error("topic {topic} is not registered with the recorder (registered: {registered})")]
     UnknownTopic { topic: String, registered: String },

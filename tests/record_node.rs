@@ -318,7 +318,12 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
 #[test]
 fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count() {
     let dir = tempfile::tempdir().unwrap();
-    let mut node = RecordingNode::start(setup(71), RecordConfig::default());
+    let record = RecordConfig {
+        directory: dir.path().to_path_buf(),
+        confine_service_paths: false,
+        ..RecordConfig::default()
+    };
+    let mut node = RecordingNode::start(setup(71), record);
     let mut peer = Peer::new(&node.runtime, 71, "record_client");
     let mapping = ros2_client::ServiceMapping::Enhanced;
     let start = peer.client::<StartRecording>("/start_recording", mapping);
@@ -380,6 +385,86 @@ fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count
         "{} messages in 2 s",
         stopped.message_count
     );
+    node.stop();
+}
+
+#[test]
+fn start_recording_never_destroys_a_file_and_stays_in_the_recording_directory() {
+    let outer = tempfile::tempdir().unwrap();
+    let dir = outer.path().join("recordings");
+    std::fs::create_dir_all(dir.join("day1")).unwrap();
+    let precious = outer.path().join("notes.txt");
+    std::fs::write(&precious, b"not a recording").unwrap();
+    std::fs::write(dir.join("old.mcap"), b"an earlier recording").unwrap();
+    std::os::unix::fs::symlink(&precious, dir.join("link.mcap")).unwrap();
+    let record = RecordConfig {
+        directory: dir.clone(),
+        ..RecordConfig::default()
+    };
+    let mut node = RecordingNode::start(setup(72), record);
+    let mut peer = Peer::new(&node.runtime, 72, "hostile_record_client");
+    let mapping = ros2_client::ServiceMapping::Enhanced;
+    let start = peer.client::<StartRecording>("/start_recording", mapping);
+    let stop = peer.client::<StopRecording>("/stop_recording", mapping);
+    let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
+    let ask = |path: &str| {
+        call(
+            &node.runtime,
+            &peer,
+            &start,
+            StartRecordingRequest { path: path.into() },
+        )
+    };
+
+    for (path, why) in [
+        ("old.mcap", "already exists"),
+        ("link.mcap", "already exists"),
+        ("../escape.mcap", "`..` is not allowed"),
+        ("day1/../../escape.mcap", "`..` is not allowed"),
+        (
+            "/tmp/sh_cardio_outside.mcap",
+            "outside the recording directory",
+        ),
+        (
+            precious.to_str().unwrap(),
+            "outside the recording directory",
+        ),
+    ] {
+        let reply = ask(path);
+        assert!(!reply.success, "{path} must be refused");
+        assert!(reply.message.contains(why), "{path}: {}", reply.message);
+    }
+    assert_eq!(std::fs::read(&precious).unwrap(), b"not a recording");
+    assert_eq!(
+        std::fs::read(dir.join("old.mcap")).unwrap(),
+        b"an earlier recording"
+    );
+    assert!(!outer.path().join("escape.mcap").exists());
+    assert!(!Path::new("/tmp/sh_cardio_outside.mcap").exists());
+
+    let first = ask("day1/run.mcap");
+    assert!(first.success, "{}", first.message);
+    let again = ask("day1/other.mcap");
+    assert!(!again.success && again.message.contains("already recording"));
+    // A refused request is answered to its caller; the healthy recording shows no error.
+    let status = wait_for(
+        &node.runtime,
+        &status_sub,
+        MATCH_TIMEOUT,
+        "status while recording",
+        |s| s.recording,
+    );
+    assert_eq!(status.recording_error, "", "the recording is healthy");
+    std::thread::sleep(Duration::from_millis(500));
+    let stopped = call(&node.runtime, &peer, &stop, StopRecordingRequest::default());
+    assert!(stopped.success, "{}", stopped.message);
+    let recorded = std::fs::read(dir.join("day1/run.mcap")).unwrap();
+    assert!(mcap::Summary::read(&recorded).unwrap().is_some());
+
+    // Reusing the name is refused and leaves the first recording whole.
+    let reuse = ask("day1/run.mcap");
+    assert!(!reuse.success && reuse.message.contains("already exists"));
+    assert_eq!(std::fs::read(dir.join("day1/run.mcap")).unwrap(), recorded);
     node.stop();
 }
 

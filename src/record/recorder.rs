@@ -20,6 +20,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use super::output::{self, OutputFile, Requester};
 use super::profile::{QosLayout, TopicSpec, ROSBAG2_METADATA_NAME};
 use super::writer::{ChannelId, Ros2Writer, WriterOptions, RUN_METADATA_NAME};
 use super::{RecordConfig, RecordError};
@@ -159,6 +160,8 @@ pub struct RecorderOptions {
     pub max_bag_size_bytes: u64,
     /// 0: no limit.
     pub max_bag_duration_ns: u64,
+    /// Replace existing files atomically instead of refusing them (see [`output`]).
+    pub overwrite: bool,
 }
 
 impl RecorderOptions {
@@ -174,6 +177,7 @@ impl RecorderOptions {
             flush_interval: Duration::from_secs_f64(config.flush_interval_s),
             max_bag_size_bytes: config.max_bag_size_bytes,
             max_bag_duration_ns: (config.max_bag_duration_s * 1e9) as u64,
+            overwrite: config.overwrite,
         })
     }
 }
@@ -228,6 +232,9 @@ impl Seek for SizedFile {
 
 /// One open output file with its topics registered.
 struct OpenFile {
+    /// Where the file goes when finished (see [`OutputFile`]).
+    output: OutputFile,
+    /// The file being written now: `output.path`, or its temporary name in overwrite mode.
     path: PathBuf,
     writer: FileWriter,
     channels: Vec<ChannelId>,
@@ -241,11 +248,10 @@ fn open_file(
     metadata: &BTreeMap<String, String>,
     options: &WriterOptions,
     split_index: u32,
+    overwrite: bool,
 ) -> Result<OpenFile, RecordError> {
-    let file = File::create(path).map_err(|source| RecordError::Create {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let (file, output) = output::create(path, overwrite)?;
+    let path = &output.writing().to_path_buf();
     let len = Arc::new(AtomicU64::new(0));
     let sink = SizedFile {
         inner: BufWriter::with_capacity(64 * 1024, file),
@@ -280,6 +286,7 @@ fn open_file(
     writer.flush().map_err(write_err)?;
     Ok(OpenFile {
         path: path.to_path_buf(),
+        output,
         writer,
         channels,
         len,
@@ -288,7 +295,12 @@ fn open_file(
 }
 
 fn finish_file(file: OpenFile) -> Result<(PathBuf, super::writer::WriterStats), RecordError> {
-    let OpenFile { path, writer, .. } = file;
+    let OpenFile {
+        path,
+        output,
+        writer,
+        ..
+    } = file;
     let (sink, stats) = writer.finish().map_err(|source| RecordError::Write {
         path: path.clone(),
         source,
@@ -297,6 +309,16 @@ fn finish_file(file: OpenFile) -> Result<(PathBuf, super::writer::WriterStats), 
         path: path.clone(),
         source: mcap::McapError::Io(err.into_error()),
     })?;
+    if output.temporary.is_some() {
+        // Overwrite mode: the old file is replaced only by a complete new one that is on the
+        // device, so a crash at any point leaves one or the other whole.
+        let replace = file.sync_all().and_then(|()| output.commit());
+        replace.map_err(|err| RecordError::Write {
+            path: path.clone(),
+            source: mcap::McapError::Io(err),
+        })?;
+        return Ok((output.path, stats));
+    }
     // The file is complete in the page cache now (a crash of this process loses nothing);
     // forcing it to the device can take long on a busy disk, so it happens off the caller's
     // path (`stop_recording` runs on the node's simulation task).
@@ -327,7 +349,14 @@ impl Recorder {
         metadata: BTreeMap<String, String>,
         options: RecorderOptions,
     ) -> Result<Self, RecordError> {
-        let first = open_file(path, &topics, &metadata, &options.writer, 0)?;
+        let first = open_file(
+            path,
+            &topics,
+            &metadata,
+            &options.writer,
+            0,
+            options.overwrite,
+        )?;
         let (tx, rx) = mpsc::sync_channel(options.queue_depth);
         let shared = Arc::new(Shared {
             active: AtomicBool::new(true),
@@ -538,7 +567,14 @@ fn rotate(
 ) -> Result<OpenFile, RecordError> {
     absorb(summary, finish_file(file)?);
     let path = rotated_path(base, split_index);
-    let next = open_file(&path, topics, metadata, &options.writer, split_index)?;
+    let next = open_file(
+        &path,
+        topics,
+        metadata,
+        &options.writer,
+        split_index,
+        options.overwrite,
+    )?;
     log::info!("recording continues in {}", path.display());
     *shared.path.lock().expect("poisoned") = path;
     Ok(next)
@@ -573,11 +609,13 @@ impl RecordingControl {
         }
     }
 
-    /// Starts recording to `path` (or `record.path` when `None`).
-    pub fn start(&self, path: Option<&Path>) -> Result<PathBuf, RecordError> {
-        let path = match path.or(self.config.path.as_deref()) {
-            Some(path) => path.to_path_buf(),
-            None => {
+    /// Starts recording to `requested` (a `start_recording` path, confined to
+    /// `record.directory`: see [`output`]), or to the operator's `record.path` when `None`.
+    pub fn start(&self, requested: Option<&Path>) -> Result<PathBuf, RecordError> {
+        let (requested, requester) = match (requested, self.config.path.as_deref()) {
+            (Some(path), _) => (path, Requester::Service),
+            (None, Some(path)) => (path, Requester::Operator),
+            (None, None) => {
                 return Err(RecordError::InvalidConfig {
                     field: "path",
                     value: String::new(),
@@ -585,6 +623,12 @@ impl RecordingControl {
                 })
             }
         };
+        let path = output::resolve(
+            requested,
+            requester,
+            &self.config.directory,
+            self.config.confine_service_paths,
+        )?;
         let mut slot = self.recorder.lock().expect("poisoned");
         if let Some(current) = slot.as_ref() {
             if current.handle.status().state == RecorderState::Recording {

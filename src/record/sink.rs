@@ -10,7 +10,7 @@ use crate::ros::{MessageSink, PublishedMessage, RecordingStatus, TopicInfo};
 
 use super::profile::{QosDurability, QosProfile, QosReliability, TopicSpec};
 use super::recorder::{RecorderState, RecordingControl};
-use super::RecordConfig;
+use super::{RecordConfig, RecordError};
 
 /// The recorder behind the node's sink hook.
 pub struct McapSink {
@@ -110,6 +110,18 @@ impl MessageSink for McapSink {
                 },
             ));
         }
+        for entry in &self.config.topics {
+            if !topics
+                .iter()
+                .any(|info| super::topic_matches(&info.topic, entry))
+            {
+                log::warn!(
+                    "recorder: record.topics entry `{entry}` names none of the node's topics ({}); \
+                     it records nothing",
+                    self.topics.join(", ")
+                );
+            }
+        }
         let control = RecordingControl::new(specs, self.metadata.clone(), self.config.clone());
         if self.config.path.is_some() {
             if let Err(err) = control.start(None) {
@@ -150,7 +162,10 @@ impl MessageSink for McapSink {
                 out.error = err;
             }
         }
-        if out.error.is_empty() {
+        // A start that failed is worth showing until a recording runs again; a refused
+        // request (already recording, path refused) was answered to its caller and is not
+        // the recorder's state.
+        if out.error.is_empty() && !out.recording {
             if let Some(err) = &self.start_error {
                 out.error = err.clone();
             }
@@ -171,6 +186,10 @@ impl MessageSink for McapSink {
             Ok(path) => {
                 self.start_error = None;
                 Ok(path.display().to_string())
+            }
+            Err(err @ (RecordError::AlreadyRecording { .. } | RecordError::PathRefused(_))) => {
+                log::warn!("recorder: start_recording refused: {err}");
+                Err(err.to_string())
             }
             Err(err) => {
                 log::error!("recorder: {err}; the node keeps publishing without recording");

@@ -179,6 +179,11 @@ impl RosArgs {
                             "node-prefixed parameters are not supported",
                         ));
                     }
+                    crate::config::yaml_input::check_nesting(
+                        raw,
+                        crate::config::yaml_input::MAX_NESTING,
+                    )
+                    .map_err(|e| bad("-p", &rule, &e.to_string()))?;
                     let value = serde_yaml::from_str(raw)
                         .map_err(|e| bad("-p", &rule, &format!("not a YAML value: {e}")))?;
                     out.parameters.push(ParameterAssignment {
@@ -426,7 +431,7 @@ fn read_params_file(
         path: path.to_owned(),
         reason,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let text = crate::config::yaml_input::read_yaml_file(path).map_err(|e| fail(e.to_string()))?;
     let document: Value =
         serde_yaml::from_str(&text).map_err(|e| fail(format!("not valid YAML: {e}")))?;
     let Value::Mapping(sections) = document else {
