@@ -14,9 +14,36 @@
 #    and the stamp-minus-arrival offset at the start and end of the run (constant if no drift).
 # 2. time_scale 100 for SECONDS/3 with the same subscriber: achieved factor, late ticks, dropped
 #    publications, beats received in order.
+# 3. Real time with an rclpy subscriber on Fast DDS (tests/interop/rclpy_peer.py latency) for
+#    SECONDS: receive time (rmw's reception timestamp) - header.stamp p50/p99/max, the transport
+#    alone (receive - source timestamp), and what the Python callback sees. Needs the ROS 2
+#    environment of scripts/setup-ros2-env.sh: ROS2_ENV=DIR, else target/tmp/ros2-bench (made
+#    on first use, ~1.5 min, before the namespace below). RCLPY=0 skips this case.
 # Needs target/release/sh_cardio (cargo build --release) and the venv (bash scripts/setup-venv.sh).
+#
+# Every DDS process of the benchmark runs in a private network namespace with loopback only:
+# as root the script re-runs itself under `unshare -n` (no DDS packet can leave the machine);
+# otherwise it says so and relies on the loopback settings below.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+if [ "${RCLPY:-1}" != 0 ] && [ -z "${ROS2_ENV:-}" ]; then
+  ROS2_ENV="$ROOT/target/tmp/ros2-bench"
+  if [ ! -e "$ROS2_ENV/.ready" ]; then # needs the package index: outside the namespace
+    echo "making the ROS 2 environment in $ROS2_ENV (scripts/setup-ros2-env.sh)"
+    rm -rf "$ROS2_ENV"
+    bash "$ROOT/scripts/setup-ros2-env.sh" "$ROS2_ENV" > "$ROOT/target/tmp/ros2-bench.log" 2>&1 \
+      || { tail -n 40 "$ROOT/target/tmp/ros2-bench.log"; exit 1; }
+    touch "$ROS2_ENV/.ready"
+  fi
+fi
+export ROS2_ENV="${ROS2_ENV:-}"
+if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
+  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
+    export BENCH_IN_NAMESPACE=1
+    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$@"
+  fi
+  echo "note: not root (or no unshare/ip): no private network namespace; DDS kept on loopback by settings only"
+fi
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
 PY="${SH_CARDIO_PYTHON:-$ROOT/.venv/bin/python}"
 SECONDS_RT="${1:-60}"
@@ -62,9 +89,39 @@ print(f"   stamp - arrival, first/last tenth median: {p['offset_us_first_tenth_m
 PY
 }
 
+rclpy_case() { # seconds: the node at real time, an rclpy (Fast DDS) subscriber on blood_pressure
+  local secs="$1" before; before="$(cpu_line)"
+  "$BIN" node --duration-s "$((secs + 15))" ${NODE_ARGS:-} 2> "$OUT/rclpy.log" &
+  local node_pid=$!
+  (
+    set +u # colcon's setup.bash reads unset variables
+    # shellcheck disable=SC1091
+    source "$ROS2_ENV/ws/install/setup.bash"
+    env -u ROS_LOCALHOST_ONLY RMW_IMPLEMENTATION=rmw_fastrtps_cpp ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
+      "$ROS2_ENV/venv/bin/python" "$ROOT/tests/interop/rclpy_peer.py" latency --seconds "$secs" > "$OUT/rclpy.peer.json"
+  )
+  kill -TERM "$node_pid"
+  wait "$node_pid" || true
+  echo "== rclpy: hypervisor steal $(steal_percent "$before" "$(cpu_line)") % of CPU time, load $(cut -d' ' -f1-3 /proc/loadavg)"
+  "$ROS2_ENV/venv/bin/python" - "$OUT/rclpy.peer.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+def fig(name):
+    s = p[name]
+    return f"{s['p50']:.0f}/{s['p99']:.0f}/{s['max']:.0f} us" if s["count"] else "none"
+print(f"== rclpy (Fast DDS, {p['rmw']}): {p['count']} blood_pressure samples in {p['seconds']:.1f} s ({p['rate_hz']:.1f} Hz)")
+print(f"   latency to rclpy, receive - header.stamp p50/p99/max: {fig('receive_minus_stamp_us')}")
+print(f"   transport, receive - source timestamp p50/p99/max: {fig('receive_minus_source_us')}")
+print(f"   Python callback - header.stamp p50/p99/max: {fig('callback_minus_stamp_us')}")
+PY
+}
+
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); node args: ${NODE_ARGS:-none}; peer args: ${PEER_ARGS:-none}"
 "$BIN" bench --skip-model --skip-sweep --wakeup-s "$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))"
 run_case realtime 1 "$SECONDS_RT" "$((SECONDS_RT - 5))"
 FAST=$((SECONDS_RT / 3 > 10 ? SECONDS_RT / 3 : 10))
 run_case scale100 100 "$FAST" "$((FAST - 5))"
+if [ "${RCLPY:-1}" != 0 ]; then
+  rclpy_case "$SECONDS_RT"
+fi
 rm -rf "$OUT"
