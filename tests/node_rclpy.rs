@@ -355,7 +355,13 @@ fn rclpy_calls_every_service_and_every_refusal_leaves_the_model_alone() {
         .join(format!("rclpy-services-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("record dir");
     let dir_arg = dir.to_string_lossy().into_owned();
-    let (r, node_err) = run_peer(122, &[], &["services", "--record-dir", &dir_arg]);
+    // start_recording paths are confined to record.directory: point it at the test's directory.
+    let directory = format!("record.directory={dir_arg}");
+    let (r, node_err) = run_peer(
+        122,
+        &["--set", &directory],
+        &["services", "--record-dir", &dir_arg],
+    );
     assert_eq!(r["ready"], true, "{r}");
     let mut defects = Defects::default();
 
