@@ -335,7 +335,13 @@ fn parse_set(arg: &str) -> Result<(&str, Value), ConfigError> {
         key: key.trim().into(),
         reason: e.to_string(),
     })?;
-    let value = serde_yaml::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_owned()));
+    // `key=` sets the empty string (refused where a name or number is needed), not YAML's
+    // null, which would silently keep the old value; `key=~` keeps it explicitly.
+    let value = if raw.trim().is_empty() {
+        Value::String(String::new())
+    } else {
+        serde_yaml::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_owned()))
+    };
     Ok((key.trim(), value))
 }
 

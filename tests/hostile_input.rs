@@ -170,3 +170,17 @@ fn overwrite_replaces_an_existing_recording_with_a_complete_one() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
+
+#[test]
+fn an_empty_node_name_from_set_is_refused_like_the_flag() {
+    let refusal = run_node(&["--set", "node.name="]);
+    assert_refused(&refusal, &["node.name", "not a valid ROS 2 name"]);
+}
+
+#[test]
+fn remapping_two_topics_or_two_services_onto_one_name_is_refused() {
+    let topics = run_node(&["--ros-args", "-r", "blood_pressure:=heartbeat", "--"]);
+    assert_refused(&topics, &["topics `blood_pressure` and `heartbeat`"]);
+    let services = run_node(&["--ros-args", "-r", "set_delays:=reset", "--"]);
+    assert_refused(&services, &["services `set_delays` and `reset`"]);
+}

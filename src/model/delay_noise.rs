@@ -50,9 +50,23 @@ impl FromStr for NoiseMode {
         match s {
             "per-beat" => Ok(NoiseMode::PerBeat),
             "per-step" => Ok(NoiseMode::PerStep),
-            _ => Err(ParamError::UnknownNoiseMode { name: s.to_owned() }),
+            _ => Err(ParamError::UnknownNoiseMode {
+                name: echo_excerpt(s),
+            }),
         }
     }
+}
+
+/// `text` as it may be echoed back in an error: a name from a peer can be any length, and the
+/// error travels to the service reply, stderr and `/rosout`. Longer than 40 characters, it is
+/// cut with its length stated.
+fn echo_excerpt(text: &str) -> String {
+    const MAX_CHARS: usize = 40;
+    if text.chars().count() <= MAX_CHARS {
+        return text.to_owned();
+    }
+    let head: String = text.chars().take(MAX_CHARS).collect();
+    format!("{head}… ({} bytes)", text.len())
 }
 
 /// The seeded source of delay noise.
@@ -109,6 +123,16 @@ impl DelayNoise {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_unknown_mode_is_echoed_cut_to_forty_characters() {
+        let long = "x".repeat(10_000);
+        let err = long.parse::<NoiseMode>().unwrap_err().to_string();
+        assert!(err.len() < 200, "{} bytes echoed", err.len());
+        assert!(err.contains("(10000 bytes)"), "{err}");
+        let short = "sometimes".parse::<NoiseMode>().unwrap_err().to_string();
+        assert!(short.contains("`sometimes`"), "{short}");
+    }
 
     #[test]
     fn draws_stay_within_the_amplitude_and_fill_it() {

@@ -178,7 +178,38 @@ pub enum NodeConfigError {
         /// What ros2-client said.
         reason: String,
     },
+    /// Remapping puts two of the node's topics (or two services) on one name, which would
+    /// carry two types or two request layouts there.
+    #[error("node.remap: {kind}s `{first}` and `{second}` would both be `{resolved}`")]
+    NameClash {
+        /// `topic` or `service`.
+        kind: &'static str,
+        /// The names before remapping.
+        first: &'static str,
+        /// See `first`.
+        second: &'static str,
+        /// The one name both resolve to.
+        resolved: String,
+    },
 }
+
+/// The node's topics, as named before remapping (what `remap` rules and `record.topics` name).
+pub const TOPIC_NAMES: [&str; 5] = [
+    "blood_pressure",
+    "neural_activity",
+    "heartbeat",
+    "status",
+    "/clock",
+];
+
+/// The node's own services, as named before remapping.
+pub const SERVICE_NAMES: [&str; 5] = [
+    "set_delays",
+    "set_noise",
+    "reset",
+    "start_recording",
+    "stop_recording",
+];
 
 /// Checks one number against an inclusive range (NaN fails).
 pub fn check_range(
@@ -240,7 +271,29 @@ impl NodeConfig {
         if let Some(domain) = self.domain_id {
             check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
         }
-        self.node_name().map(|_| ())
+        self.node_name()?;
+        self.check_distinct("topic", &TOPIC_NAMES)?;
+        self.check_distinct("service", &SERVICE_NAMES)
+    }
+
+    /// Fails when two of `names` resolve to the same name after remapping.
+    fn check_distinct(
+        &self,
+        kind: &'static str,
+        names: &[&'static str],
+    ) -> Result<(), NodeConfigError> {
+        let resolved: Vec<String> = names.iter().map(|n| self.resolved_name(n)).collect();
+        for (i, a) in resolved.iter().enumerate() {
+            if let Some(j) = resolved[i + 1..].iter().position(|b| b == a) {
+                return Err(NodeConfigError::NameClash {
+                    kind,
+                    first: names[i],
+                    second: names[i + 1 + j],
+                    resolved: a.clone(),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The ros2-client node name.
@@ -283,6 +336,29 @@ impl NodeConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_remap_that_puts_two_topics_or_two_services_on_one_name_is_refused() {
+        for (from, to, kind) in [
+            ("blood_pressure", "heartbeat", "topic"),
+            ("set_delays", "reset", "service"),
+        ] {
+            let config = NodeConfig {
+                remap: [(from.to_string(), to.to_string())].into(),
+                ..NodeConfig::default()
+            };
+            let err = config.validate().unwrap_err();
+            assert!(
+                matches!(&err, NodeConfigError::NameClash { kind: k, .. } if *k == kind),
+                "{err}"
+            );
+        }
+        let fine = NodeConfig {
+            remap: [("blood_pressure".to_string(), "abp".to_string())].into(),
+            ..NodeConfig::default()
+        };
+        fine.validate().unwrap();
+    }
 
     #[test]
     fn the_default_config_is_valid_and_loopback_only() {
