@@ -19,7 +19,8 @@
 #    alone (receive - source timestamp), and what the Python callback sees. Needs the ROS 2
 #    environment of scripts/setup-ros2-env.sh: ROS2_ENV=DIR, else target/tmp/ros2-bench (made
 #    on first use, ~1.5 min, before the namespace below). RCLPY=0 skips this case.
-# Needs target/release/sh_cardio (cargo build --release) and the venv (bash scripts/setup-venv.sh).
+# Needs target/release/sh_cardio (cargo build --release). The Cyclone DDS venv is made on first
+# use in target/tmp/py-bench (scripts/setup-venv.sh), or give one with SH_CARDIO_PYTHON=.../python.
 #
 # Every DDS process of the benchmark runs in a private network namespace with loopback only:
 # as root the script re-runs itself under `unshare -n` (no DDS packet can leave the machine);
@@ -36,6 +37,17 @@ if [ "${RCLPY:-1}" != 0 ] && [ -z "${ROS2_ENV:-}" ]; then
     touch "$ROS2_ENV/.ready"
   fi
 fi
+if [ -z "${SH_CARDIO_PYTHON:-}" ]; then # the Cyclone DDS venv, also made before the namespace
+  PY_ENV="$ROOT/target/tmp/py-bench"
+  if [ ! -e "$PY_ENV/.ready" ]; then
+    echo "making the Cyclone DDS venv in $PY_ENV (scripts/setup-venv.sh)"
+    mkdir -p "$ROOT/target/tmp"
+    bash "$ROOT/scripts/setup-venv.sh" "$PY_ENV" > "$ROOT/target/tmp/py-bench.log" 2>&1 \
+      || { tail -n 40 "$ROOT/target/tmp/py-bench.log"; exit 1; }
+    touch "$PY_ENV/.ready"
+  fi
+  export SH_CARDIO_PYTHON="$PY_ENV/bin/python"
+fi
 export ROS2_ENV="${ROS2_ENV:-}"
 if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
   if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
@@ -45,7 +57,7 @@ if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
   echo "note: not root (or no unshare/ip): no private network namespace; DDS kept on loopback by settings only"
 fi
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
-PY="${SH_CARDIO_PYTHON:-$ROOT/.venv/bin/python}"
+PY="$SH_CARDIO_PYTHON"
 SECONDS_RT="${1:-60}"
 DOMAIN="${BENCH_DOMAIN:-95}"
 OUT="$(mktemp -d)"
