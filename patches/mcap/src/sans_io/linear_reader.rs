@@ -737,6 +737,12 @@ impl LinearReader {
                             let len = u64::from_le_bytes(opcode_len_buf[1..].try_into().unwrap());
                             let len = check!(check_len(len, self.options.record_length_limit)
                                 .ok_or(McapError::RecordTooLarge { opcode, len }));
+                            // sh_cardio patch: a record cannot extend past its chunk. Checked
+                            // before `consume!`, which would otherwise ask for (and a caller
+                            // allocate) whatever a corrupt length says, or overflow on it.
+                            if !record_fits(len, state.compressed_remaining) {
+                                return Some(Err(McapError::UnexpectedEoc));
+                            }
                             let opcode_len_data = consume!(OPCODE_LEN_SIZE + len);
                             let data = &opcode_len_data[OPCODE_LEN_SIZE..];
                             if let Some(hasher) = state.uncompressed_data_hasher.as_mut() {
@@ -776,6 +782,15 @@ impl LinearReader {
                             let len = u64::from_le_bytes(len_buf);
                             let len = check!(check_len(len, self.options.record_length_limit)
                                 .ok_or(McapError::RecordTooLarge { opcode, len }));
+                            // sh_cardio patch: a record cannot extend past the chunk's declared
+                            // uncompressed size (what is buffered plus what is still to come).
+                            // A corrupt stream decompresses to garbage lengths; without this the
+                            // output buffer was sized to one before a byte of it was checked.
+                            let available = (self.decompressed_content.len() as u64)
+                                .saturating_add(state.uncompressed_remaining);
+                            if !record_fits(len, available) {
+                                return Some(Err(McapError::UnexpectedEoc));
+                            }
                             let _ = decompress!(OPCODE_LEN_SIZE + len, state, decompressor);
                             self.decompressed_content.mark_read(OPCODE_LEN_SIZE);
                             let data = self.decompressed_content.consume(len);
@@ -899,6 +914,24 @@ fn get_decompressor(
 /// Compressed bytes to request when a decompressor's `next_read_size()` is 0.
 const DEFAULT_COMPRESSED_READ_SIZE: usize = 64 * 1024;
 
+/// sh_cardio patch: the smallest step by which decompressed output space grows.
+const OUTPUT_GROWTH_MIN: usize = 64 * 1024;
+
+/// sh_cardio patch: how much output space to add to a buffer holding `buffered` bytes: as much
+/// again (so a large record costs a logarithmic number of resizes), at least
+/// [`OUTPUT_GROWTH_MIN`].
+fn output_growth(buffered: usize) -> usize {
+    buffered.max(OUTPUT_GROWTH_MIN)
+}
+
+/// sh_cardio patch: whether a record of `len` body bytes, plus its opcode and length, fits in
+/// the `available` bytes left in its chunk.
+fn record_fits(len: usize, available: u64) -> bool {
+    (len as u64)
+        .checked_add(OPCODE_LEN_SIZE as u64)
+        .is_some_and(|total| total <= available)
+}
+
 // decompresses up to `n` bytes from `src_buf` into `dest_buf`. Repeatedly calls `decompress` until
 // either the input is exhausted or enough data has been written. Returns None if all required
 // data has been decompressed, or Some(need) if more bytes need to be read from the input.
@@ -919,7 +952,12 @@ fn decompress_inner(
     if additional == 0 {
         return Ok(None);
     }
-    dest_buf.reserve_exact(additional);
+    // sh_cardio patch: the output buffer grows as output is produced, at most doubling what it
+    // holds (from OUTPUT_GROWTH_MIN), instead of being sized to `n` up front. `n` comes from a
+    // length inside the chunk and the chunk's declared uncompressed size, neither of which the
+    // compressed bytes have vouched for yet; sized up front, one flipped byte asked for
+    // exabytes and aborted the process. Now memory follows what the decompressor really wrote.
+    dest_buf.reserve_exact(additional.min(output_growth(dest_buf.len())));
     let max_buffered = record_length_limit.unwrap_or(usize::MAX);
     loop {
         let remaining = clamp_to_usize(*compressed_remaining);
@@ -931,10 +969,14 @@ fn decompress_inner(
         if need > have {
             return Ok(Some(need - have));
         }
-        let dst = dest_buf.unwritten_mut();
-        if dst.is_empty() {
-            return Ok(None);
+        if dest_buf.unwritten().is_empty() {
+            let missing = n.saturating_sub(dest_buf.len());
+            if missing == 0 {
+                return Ok(None);
+            }
+            dest_buf.reserve_exact(missing.min(output_growth(dest_buf.len())));
         }
+        let dst = dest_buf.unwritten_mut();
         if *uncompressed_remaining == 0 {
             return Err(McapError::UnexpectedEoc);
         }
