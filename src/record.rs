@@ -17,6 +17,7 @@
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
 //! | [`info`] | `sh_cardio mcap info`: topics, counts, time range |
 //! | [`export`] | `sh_cardio export --csv`: one CSV per topic from the typed message mirrors |
+//! | [`output`] | output files that appear only when complete, and the file-identity test against the input |
 //! | [`sink`] | [`sink::McapSink`], the recorder behind the node's `MessageSink` hook and recording services |
 //!
 //! Recording never blocks the simulation: the caller hands a serialized message to
@@ -25,6 +26,7 @@
 
 pub mod export;
 pub mod info;
+pub mod output;
 pub mod profile;
 pub mod recorder;
 pub mod recover;

@@ -458,6 +458,19 @@ fn judge(case: &Case, outcome: &Outcome) -> Vec<String> {
     failures
 }
 
+/// A scratch directory, in memory where the machine has `/dev/shm`: `recover` and `export`
+/// fsync what they write before moving it into place, and hundreds of fsyncs on a shared disk
+/// would make this test slow for no gain (durability is not what it checks).
+fn scratch_dir() -> tempfile::TempDir {
+    let shm = Path::new("/dev/shm");
+    if shm.is_dir() {
+        if let Ok(dir) = tempfile::tempdir_in(shm) {
+            return dir;
+        }
+    }
+    tempfile::tempdir().unwrap()
+}
+
 /// Runs `f` on its own thread; a panic or a call that outlives [`WATCHDOG`] is an error.
 fn guarded<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, String> {
     let (tx, rx) = mpsc::channel();
@@ -496,7 +509,7 @@ fn every_damaged_recording_is_read_without_a_crash_and_keeps_its_intact_chunks()
         );
     }
     let cases = all_cases(&fixtures);
-    let root = tempfile::tempdir().unwrap();
+    let root = scratch_dir();
     let mut failures = Vec::new();
     let mut by_fixture: BTreeMap<&str, usize> = BTreeMap::new();
     for (i, case) in cases.iter().enumerate() {
@@ -664,7 +677,7 @@ fn the_binary_exits_with_0_or_1_on_damaged_recordings_and_never_by_a_signal() {
         }
         chosen
     };
-    let root = tempfile::tempdir().unwrap();
+    let root = scratch_dir();
     let mut failures = Vec::new();
     let mut tally: BTreeMap<String, usize> = BTreeMap::new();
     for (i, case) in chosen.iter().enumerate() {

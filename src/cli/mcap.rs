@@ -51,7 +51,9 @@ pub fn run(args: McapArgs) -> anyhow::Result<()> {
             } else {
                 BadCrcPolicy::Drop
             };
-            let report = recover::recover_file(&input, &output, policy)?;
+            let report = recover::recover_file(&input, &output, policy).with_context(|| {
+                format!("recovering {} into {}", input.display(), output.display())
+            })?;
             print_ignoring_closed_pipe(&format!("{report}wrote {}\n", output.display()))
         }
     }

@@ -4,14 +4,21 @@
 //! chosen by the channel's schema name; a message becomes columns by flattening its serde
 //! form (`header.stamp.sec`, `pressure_mmhg`, …). Topics whose type has no mirror are skipped
 //! and reported, not guessed at.
+//!
+//! The CSV files appear only when the whole export succeeded: each is written under a
+//! temporary name beside its final one ([`super::output::AtomicFile`]) and all are moved into
+//! place at the end, so a failed export leaves no partial CSV and keeps the files an earlier
+//! export wrote. A CSV path that is the input itself (by device and inode) is refused.
 
 use std::collections::BTreeMap;
+use std::convert::Infallible;
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use serde_yaml::Value;
 
+use super::output::{same_file, AtomicFile, FileIdentity};
 use super::profile::{deserialize_cdr, PayloadError};
 use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent};
 
@@ -144,30 +151,88 @@ pub struct ExportReport {
     pub decode_errors: BTreeMap<String, (u64, String)>,
 }
 
-/// Why an export failed.
+/// Why an export failed. Whatever the variant, no CSV file of this export was left behind.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
-    /// The output directory or a CSV file could not be created or written (permissions, full
-    /// disk). Not recoverable without another directory.
-    #[error("cannot create {path}: {source}")]
+    /// The output directory or a CSV file could not be created (permissions, read-only file
+    /// system). Not recoverable without another directory.
+    #[error("cannot create {path}")]
     Create {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// Writing a CSV file failed (full disk, I/O error).
+    #[error("writing {path} failed")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A CSV file would replace the input (the input is that file, by device and inode).
+    #[error(
+        "the output {} is the input {} (device {}, inode {})",
+        output.display(), input.display(), identity.device, identity.inode
+    )]
+    SameFile {
+        input: PathBuf,
+        output: PathBuf,
+        identity: FileIdentity,
+    },
     /// The input could not be opened or is not MCAP.
-    #[error("reading {path}: {source}")]
+    #[error("reading {path}")]
     Read {
         path: PathBuf,
         #[source]
-        source: ScanError<std::io::Error>,
+        source: ScanError<Infallible>,
     },
 }
 
 struct Sheet {
-    out: BufWriter<File>,
+    out: BufWriter<AtomicFile>,
+    path: PathBuf,
     columns: Vec<String>,
     rows: u64,
+}
+
+impl Sheet {
+    /// Starts `path` with its header line; the file appears there on [`Self::commit`].
+    fn create(path: PathBuf, columns: Vec<String>) -> Result<Self, ExportError> {
+        let file = AtomicFile::create(&path).map_err(|source| ExportError::Create {
+            path: path.clone(),
+            source,
+        })?;
+        let mut sheet = Sheet {
+            out: BufWriter::new(file),
+            path,
+            columns,
+            rows: 0,
+        };
+        let header: String = sheet.columns.iter().map(|c| format!(",{c}")).collect();
+        let line = format!("log_time_ns,publish_time_ns{header}\n");
+        sheet.write(line.as_bytes())?;
+        Ok(sheet)
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<(), ExportError> {
+        self.out
+            .write_all(bytes)
+            .map_err(|source| ExportError::Write {
+                path: self.path.clone(),
+                source,
+            })
+    }
+
+    /// Flushes what is buffered; the file is complete but not yet in place.
+    fn finish(self) -> Result<(PathBuf, AtomicFile), ExportError> {
+        match self.out.into_inner() {
+            Ok(file) => Ok((self.path, file)),
+            Err(err) => Err(ExportError::Write {
+                path: self.path,
+                source: err.into_error(),
+            }),
+        }
+    }
 }
 
 /// Writes `dir/<topic>.csv` for every topic of `input` (or of `topics`, if not empty) whose
@@ -179,20 +244,41 @@ pub fn export_csv(
     topics: &[String],
     decoders: &Decoders,
 ) -> Result<ExportReport, ExportError> {
+    let read_error = |source| ExportError::Read {
+        path: input.to_path_buf(),
+        source: ScanError::Io(source),
+    };
+    let file = File::open(input).map_err(read_error)?;
+    let identity = FileIdentity::of(&file.metadata().map_err(read_error)?);
+    let created_dir = !dir.exists();
     std::fs::create_dir_all(dir).map_err(|source| ExportError::Create {
         path: dir.to_path_buf(),
         source,
     })?;
-    let file = File::open(input).map_err(|source| ExportError::Read {
-        path: input.to_path_buf(),
-        source: ScanError::Io(source),
-    })?;
+    let result = export_into(file, identity, input, dir, topics, decoders);
+    if result.is_err() && created_dir {
+        // Only succeeds if the directory is still empty: nothing of ours is in it.
+        let _ = std::fs::remove_dir(dir);
+    }
+    result
+}
+
+/// [`export_csv`] once the input is open and `dir` exists.
+fn export_into(
+    file: File,
+    identity: FileIdentity,
+    input: &Path,
+    dir: &Path,
+    topics: &[String],
+    decoders: &Decoders,
+) -> Result<ExportReport, ExportError> {
     let mut report = ExportReport::default();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     // channel id → (topic, decoder)
     let mut channels: BTreeMap<u16, (String, Option<DecodeFn>)> = BTreeMap::new();
     let mut sheets: BTreeMap<u16, Sheet> = BTreeMap::new();
     let mut cells = Vec::new();
+    let mut row = String::new();
     let wanted =
         |topic: &str| topics.is_empty() || topics.iter().any(|t| super::topic_matches(topic, t));
     let result = scan(BufReader::new(file), BadCrcPolicy::Drop, |event| {
@@ -234,55 +320,62 @@ pub fn export_csv(
                     std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
                     std::collections::btree_map::Entry::Vacant(e) => {
                         let path = dir.join(csv_name(topic));
-                        let file = File::create(&path)?;
-                        let mut out = BufWriter::new(file);
-                        let columns: Vec<String> = cells.iter().map(|(k, _)| k.clone()).collect();
-                        write!(out, "log_time_ns,publish_time_ns")?;
-                        for c in &columns {
-                            write!(out, ",{c}")?;
+                        let same =
+                            same_file(identity, &path).map_err(|source| ExportError::Create {
+                                path: path.clone(),
+                                source,
+                            })?;
+                        if same {
+                            return Err(ExportError::SameFile {
+                                input: input.to_path_buf(),
+                                output: path,
+                                identity,
+                            });
                         }
-                        writeln!(out)?;
-                        report.files.insert(topic.clone(), (path, 0));
-                        e.insert(Sheet {
-                            out,
-                            columns,
-                            rows: 0,
-                        })
+                        let columns: Vec<String> = cells.iter().map(|(k, _)| k.clone()).collect();
+                        report.files.insert(topic.clone(), (path.clone(), 0));
+                        e.insert(Sheet::create(path, columns)?)
                     }
                 };
-                write!(sheet.out, "{},{}", header.log_time, header.publish_time)?;
                 let by_name: BTreeMap<&str, &str> = cells
                     .iter()
                     .map(|(k, v)| (k.as_str(), v.as_str()))
                     .collect();
+                row.clear();
+                row.push_str(&format!("{},{}", header.log_time, header.publish_time));
                 for c in &sheet.columns {
-                    write!(
-                        sheet.out,
-                        ",{}",
-                        by_name.get(c.as_str()).copied().unwrap_or("")
-                    )?;
+                    row.push(',');
+                    row.push_str(by_name.get(c.as_str()).copied().unwrap_or(""));
                 }
-                writeln!(sheet.out)?;
+                row.push('\n');
+                sheet.write(row.as_bytes())?;
                 sheet.rows += 1;
             }
             _ => {}
         }
-        Ok::<(), std::io::Error>(())
+        Ok::<(), ExportError>(())
     });
-    result.map_err(|source| ExportError::Read {
-        path: input.to_path_buf(),
-        source,
-    })?;
-    for (id, mut sheet) in sheets {
-        sheet.out.flush().map_err(|source| ExportError::Create {
-            path: dir.to_path_buf(),
+    result.map_err(|err| match err.into_visit() {
+        Ok(visit) => visit,
+        Err(source) => ExportError::Read {
+            path: input.to_path_buf(),
             source,
-        })?;
+        },
+    })?;
+    // Every file is written out before the first one is moved into place, so a full disk
+    // cannot leave half of the export behind.
+    let mut finished = Vec::with_capacity(sheets.len());
+    for (id, sheet) in sheets {
         if let Some((topic, _)) = channels.get(&id) {
             if let Some(entry) = report.files.get_mut(topic) {
                 entry.1 = sheet.rows;
             }
         }
+        finished.push(sheet.finish()?);
+    }
+    for (path, file) in finished {
+        file.commit()
+            .map_err(|source| ExportError::Write { path, source })?;
     }
     Ok(report)
 }

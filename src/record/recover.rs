@@ -4,8 +4,14 @@
 //! chunk with a bad CRC or broken compression cost only what they must), and every schema,
 //! channel, metadata record and complete message is written again with the ids it had, into a
 //! fresh file with chunk and message indexes, statistics and a summary section.
+//!
+//! The output is written beside its final name and moved there only when complete
+//! ([`super::output::AtomicFile`]): a failed recovery leaves nothing behind and never truncates
+//! an existing file. An output that is the input under another name (a hard link, a symlink) is
+//! refused by file identity before anything is created.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::convert::Infallible;
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Seek, Write};
 use std::path::{Path, PathBuf};
@@ -13,6 +19,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{McapError, WriteOptions, Writer};
 
+use super::output::{same_file, AtomicFile, FileIdentity};
 use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent, ScanReport};
 
 /// What a recovery kept and what it met.
@@ -63,57 +70,96 @@ impl std::fmt::Display for RecoverReport {
     }
 }
 
-/// Why a recovery failed.
+/// Why a recovery failed. Whatever the variant, nothing was left at the output path (an
+/// existing file there keeps its content). Not recoverable by retrying as is.
 #[derive(Debug, thiserror::Error)]
 pub enum RecoverError {
     /// The input could not be opened.
-    #[error("cannot open {path}: {source}")]
+    #[error("cannot open {path}")]
     Open {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    /// The output could not be created.
-    #[error("cannot create {path}: {source}")]
+    /// The output (its temporary file beside the final name) could not be created: missing
+    /// directory, permissions, read-only file system.
+    #[error("cannot create {path}")]
     Create {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    /// Input and output are the same file (recovery would destroy the input).
-    #[error("input and output are the same file: {0}")]
-    SameFile(PathBuf),
-    /// The input is not MCAP or could not be read.
-    #[error("reading the input: {0}")]
-    Read(#[from] ScanError<McapError>),
-    /// Writing the output failed.
-    #[error("writing the output: {0}")]
-    Write(McapError),
+    /// Input and output are the same file, by device and inode (the same path, a hard link, a
+    /// symlink): recovering would replace the only copy of the input.
+    #[error(
+        "input {} and output {} are the same file (device {}, inode {})",
+        input.display(), output.display(), identity.device, identity.inode
+    )]
+    SameFile {
+        input: PathBuf,
+        output: PathBuf,
+        identity: FileIdentity,
+    },
+    /// The input is not MCAP, holds no readable record, or could not be read.
+    #[error(transparent)]
+    Read(ScanError<Infallible>),
+    /// Writing the output failed (full disk, I/O error, a device like `/dev/full`).
+    #[error("writing the output failed")]
+    Write(#[source] McapError),
+    /// The finished output could not be moved onto its name.
+    #[error("cannot move the finished output onto {path}")]
+    Commit {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
-/// Recovers `input` into `output`, file paths version.
+impl From<ScanError<McapError>> for RecoverError {
+    /// The visitor's errors are the writer's: they are about the output, not the input.
+    fn from(err: ScanError<McapError>) -> Self {
+        match err.into_visit() {
+            Ok(write) => RecoverError::Write(write),
+            Err(read) => RecoverError::Read(read),
+        }
+    }
+}
+
+/// Recovers `input` into `output`, file paths version: refuses an output that is the input,
+/// and writes the output under a temporary name, moved onto `output` only on success.
 pub fn recover_file(
     input: &Path,
     output: &Path,
     policy: BadCrcPolicy,
 ) -> Result<RecoverReport, RecoverError> {
-    if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize()) {
-        if a == b {
-            return Err(RecoverError::SameFile(a));
-        }
-    }
-    let reader = File::open(input).map_err(|source| RecoverError::Open {
+    let open_error = |source| RecoverError::Open {
         path: input.to_path_buf(),
         source,
-    })?;
-    let writer = File::create(output).map_err(|source| RecoverError::Create {
+    };
+    let reader = File::open(input).map_err(open_error)?;
+    let identity = FileIdentity::of(&reader.metadata().map_err(open_error)?);
+    let create_error = |source| RecoverError::Create {
         path: output.to_path_buf(),
         source,
-    })?;
-    let mut out = BufWriter::new(writer);
-    let report = recover(BufReader::with_capacity(1 << 20, reader), &mut out, policy)?;
-    out.flush()
-        .map_err(|e| RecoverError::Write(McapError::Io(e)))?;
+    };
+    if same_file(identity, output).map_err(create_error)? {
+        return Err(RecoverError::SameFile {
+            input: input.to_path_buf(),
+            output: output.to_path_buf(),
+            identity,
+        });
+    }
+    let mut out = AtomicFile::create(output).map_err(create_error)?;
+    let report = {
+        let mut sink = BufWriter::new(out.file_mut());
+        let report = recover(BufReader::with_capacity(1 << 20, reader), &mut sink, policy)?;
+        sink.flush()
+            .map_err(|e| RecoverError::Write(McapError::Io(e)))?;
+        report
+    };
+    let path = out.target().to_path_buf();
+    out.commit()
+        .map_err(|source| RecoverError::Commit { path, source })?;
     Ok(report)
 }
 
@@ -201,9 +247,12 @@ pub fn recover<R: Read, W: Write + Seek>(
     report.scan = scan_report;
     report.schemas = schemas.len();
     report.channels = channels.len();
-    if let Some(mut w) = writer {
-        w.finish().map_err(RecoverError::Write)?;
-    }
+    // The scan delivers at least one record or fails, so the writer exists.
+    let mut writer = writer.ok_or(RecoverError::Read(ScanError::NoRecord {
+        offset: mcap::MAGIC.len() as u64,
+        reason: "no record to recover".into(),
+    }))?;
+    writer.finish().map_err(RecoverError::Write)?;
     Ok(report)
 }
 
@@ -332,7 +381,10 @@ mod tests {
         assert_eq!(report.messages, 40, "{report}");
         assert_eq!(report.scan.chunk_problems.len(), 1);
         assert!(
-            report.scan.chunk_problems[0].error.contains("CRC"),
+            matches!(
+                report.scan.chunk_problems[0].error,
+                crate::record::scan::ChunkError::BadCrc { .. }
+            ),
             "{report}"
         );
 

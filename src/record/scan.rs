@@ -2,7 +2,15 @@
 //! record by record (mcap's sans-io [`LinearReader`] fed from any `Read`), opens each chunk on
 //! its own so one damaged chunk costs only its own messages, and treats a truncated tail as the
 //! end of the file instead of an error. `info`, `recover`, `export` and `replay` are built on it.
+//!
+//! Nothing a file declares is trusted with memory: top-level records are read in pieces of at
+//! most [`MAX_READ`] (a length field can ask for more than the file holds, not make us allocate
+//! it), and a chunk's declared uncompressed size is checked against
+//! [`MAX_CHUNK_UNCOMPRESSED_BYTES`] and against what its compressed bytes can possibly expand to
+//! ([`max_expansion`]) before the chunk is handed to a decompressor, which then gets that size as
+//! its record length limit.
 
+use std::convert::Infallible;
 use std::io::Read;
 
 use mcap::records::{op, Channel, Header, MessageHeader, Metadata, Record};
@@ -15,6 +23,30 @@ const MAX_READ: usize = 1 << 20;
 
 /// Largest record accepted (16 GiB): anything longer is a placeholder or garbage.
 const MAX_RECORD_LEN: usize = 1 << 34;
+
+/// Largest uncompressed chunk accepted: 1 GiB. Writers close a chunk at a target size of
+/// KiB to a few MiB (this recorder 256 KiB, rosbag2's MCAP plugin 768 KiB, the `mcap` CLI
+/// 4 MiB), or just past one message bigger than that; a larger declared size is damage, and
+/// accepting it would let one header field decide how much memory a reader may take.
+pub const MAX_CHUNK_UNCOMPRESSED_BYTES: u64 = 1 << 30;
+
+/// The most uncompressed bytes one compressed byte can stand for in a chunk with this
+/// `compression`, by the format's own limits; `None` for a compression this reader does not
+/// decode (such a chunk fails in the decompressor lookup, before any allocation).
+///
+/// - `""` (uncompressed): the records are the chunk's bytes, so the sizes are equal.
+/// - `lz4`: a sequence's match length grows by 255 per extra length byte, so no block expands
+///   more than 255-fold.
+/// - `zstd`: the densest block is an RLE block, 4 bytes (3-byte block header, the byte) for at
+///   most 128 KiB of output, a 32768-fold expansion.
+pub fn max_expansion(compression: &str) -> Option<u64> {
+    match compression {
+        "" => Some(1),
+        "lz4" => Some(255),
+        "zstd" => Some(32_768),
+        _ => None,
+    }
+}
 
 /// One data-section record, as the visitor sees it. Records inside chunks are reported exactly
 /// like records outside them.
@@ -51,13 +83,49 @@ pub enum BadCrcPolicy {
     Keep,
 }
 
+/// Why a chunk could not be read completely. Never fatal to a scan: the chunk's messages that
+/// were read before the damage are kept (all of them dropped for [`Self::BadCrc`] under
+/// [`BadCrcPolicy::Drop`]), and reading goes on with the next record.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ChunkError {
+    /// The chunk's header fields do not parse or contradict the record's length.
+    #[error("chunk header is damaged: {reason}")]
+    BadHeader { reason: String },
+    /// The declared uncompressed size is more than [`MAX_CHUNK_UNCOMPRESSED_BYTES`], or more
+    /// than `compressed_size` bytes of this compression can expand to ([`max_expansion`]);
+    /// the chunk is not decompressed at all.
+    #[error(
+        "chunk declares {uncompressed_size} uncompressed bytes for {compressed_size} bytes of \
+         {compression:?} compression: more than the {limit} accepted"
+    )]
+    ImplausibleSize {
+        compression: String,
+        uncompressed_size: u64,
+        compressed_size: u64,
+        /// The bound it broke: the smaller of the absolute and the expansion limit.
+        limit: u64,
+    },
+    /// The records do not match the chunk's CRC (its content is not what was written).
+    #[error("chunk CRC mismatch: saved {saved:08X}, calculated {calculated:08X}")]
+    BadCrc { saved: u32, calculated: u32 },
+    /// A record runs past the end of the chunk (cut short, or a damaged length).
+    #[error("chunk ends in the middle of a record")]
+    Truncated,
+    /// A record inside the chunk does not parse.
+    #[error("bad record inside chunk: {reason}")]
+    BadRecord { reason: String },
+    /// The compressed data is broken, or the compression is one this reader cannot decode.
+    #[error("chunk cannot be decompressed: {reason}")]
+    Undecodable { reason: String },
+}
+
 /// A chunk that could not be read completely.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChunkProblem {
     /// Offset of the chunk record in the file.
     pub offset: u64,
     /// What went wrong.
-    pub error: String,
+    pub error: ChunkError,
     /// Messages of this chunk that were kept anyway.
     pub messages_kept: u64,
 }
@@ -86,9 +154,26 @@ pub enum ScanError<E: std::error::Error + 'static> {
     /// Reading the input failed.
     #[error("reading the input failed: {0}")]
     Io(#[from] std::io::Error),
+    /// Not a single record could be read (the file ends inside its header, or garbage follows
+    /// the magic): there is nothing to show or recover.
+    #[error("no record could be read: at byte {offset}, {reason}")]
+    NoRecord { offset: u64, reason: String },
     /// The visitor refused an event.
     #[error(transparent)]
     Visit(E),
+}
+
+impl<E: std::error::Error + 'static> ScanError<E> {
+    /// Separates the visitor's own error (`Ok`, e.g. writing the output failed) from the errors
+    /// of reading the input (`Err`).
+    pub fn into_visit(self) -> Result<E, ScanError<Infallible>> {
+        match self {
+            ScanError::Visit(e) => Ok(e),
+            ScanError::NotMcap => Err(ScanError::NotMcap),
+            ScanError::Io(e) => Err(ScanError::Io(e)),
+            ScanError::NoRecord { offset, reason } => Err(ScanError::NoRecord { offset, reason }),
+        }
+    }
 }
 
 /// Reads `input` from the start and calls `visit` for each data-section record, in file order.
@@ -125,6 +210,16 @@ where
                 {
                     return Err(ScanError::NotMcap);
                 }
+                if !any_record {
+                    let reason = match err {
+                        McapError::UnexpectedEof => format!(
+                            "the file ends after {bytes_in} bytes, inside its first record \
+                             (the header)"
+                        ),
+                        other => describe_stop(&other),
+                    };
+                    return Err(ScanError::NoRecord { offset, reason });
+                }
                 report.stopped = Some((offset, describe_stop(&err)));
                 break;
             }
@@ -151,6 +246,12 @@ where
                 }
                 let record = match mcap::parse_record(opcode, data) {
                     Ok(record) => record,
+                    Err(err) if record_offset == mcap::MAGIC.len() as u64 => {
+                        return Err(ScanError::NoRecord {
+                            offset: record_offset,
+                            reason: format!("the first record does not parse: {err}"),
+                        });
+                    }
                     Err(err) => {
                         report.stopped = Some((record_offset, format!("bad record: {err}")));
                         break;
@@ -170,6 +271,9 @@ where
 fn describe_stop(err: &McapError) -> String {
     match err {
         McapError::UnexpectedEof => "file ends in the middle of a record (truncated)".into(),
+        McapError::RecordTooLarge { opcode, len } if *opcode != op::CHUNK => {
+            format!("record (opcode {opcode:#04x}) declares {len} bytes: damaged length field")
+        }
         McapError::RecordTooLarge { opcode, .. } if *opcode == op::CHUNK => {
             "chunk the writer never closed (placeholder length: the writer stopped mid-chunk)"
                 .into()
@@ -236,56 +340,12 @@ where
     E: std::error::Error + 'static,
     F: FnMut(ScanEvent<'_>) -> Result<(), E>,
 {
-    let mut inner = LinearReader::new_with_options(
-        LinearReaderOptions::default()
-            .with_skip_start_magic(true)
-            .with_skip_end_magic(true)
-            .with_validate_chunk_crcs(true),
-    );
-    let mut framed = Vec::with_capacity(9 + data.len());
-    framed.push(op::CHUNK);
-    framed.extend_from_slice(&(data.len() as u64).to_le_bytes());
-    framed.extend_from_slice(data);
-    let mut fed = false;
-    let mut records: Vec<Record<'static>> = Vec::new();
-    let mut problem: Option<String> = None;
-    while let Some(event) = inner.next_event() {
-        match event {
-            Ok(LinearReadEvent::ReadRequest(need)) => {
-                if fed {
-                    inner.notify_read(0);
-                } else {
-                    let _ = need;
-                    let buf = inner.insert(framed.len());
-                    buf[..framed.len()].copy_from_slice(&framed);
-                    inner.notify_read(framed.len());
-                    fed = true;
-                }
-            }
-            Ok(LinearReadEvent::Record { opcode, data }) => {
-                match mcap::parse_record(opcode, data) {
-                    Ok(record) => records.push(record.into_owned()),
-                    Err(err) => {
-                        problem = Some(format!("bad record inside chunk: {err}"));
-                        break;
-                    }
-                }
-            }
-            Err(err) => {
-                problem = Some(match err {
-                    McapError::UnexpectedEof | McapError::UnexpectedEoc => {
-                        "chunk ends in the middle of a record".into()
-                    }
-                    other => other.to_string(),
-                });
-                break;
-            }
-        }
-    }
-    let crc_failed = problem
-        .as_deref()
-        .is_some_and(|p| p.starts_with("Chunk CRC failed"));
-    if crc_failed && policy == BadCrcPolicy::Drop {
+    let (records, problem) = match check_chunk_header(data) {
+        Ok(uncompressed_size) => read_chunk_records(data, uncompressed_size),
+        Err(problem) => (Vec::new(), Some(problem)),
+    };
+    let mut records = records;
+    if matches!(problem, Some(ChunkError::BadCrc { .. })) && policy == BadCrcPolicy::Drop {
         records.retain(|r| !matches!(r, Record::Message { .. }));
     }
     let kept = records
@@ -303,6 +363,111 @@ where
         deliver(record, report, visit)?;
     }
     Ok(())
+}
+
+/// Parses a chunk's header and bounds its declared uncompressed size (see
+/// [`MAX_CHUNK_UNCOMPRESSED_BYTES`], [`max_expansion`]) before anything is decompressed.
+fn check_chunk_header(data: &[u8]) -> Result<u64, ChunkError> {
+    let header = match mcap::parse_record(op::CHUNK, data) {
+        Ok(Record::Chunk { header, .. }) => header,
+        Ok(_) => unreachable!("a chunk opcode parses as a chunk"),
+        Err(err) => {
+            return Err(ChunkError::BadHeader {
+                reason: err.to_string(),
+            })
+        }
+    };
+    let Some(expansion) = max_expansion(&header.compression) else {
+        return Err(ChunkError::Undecodable {
+            reason: format!("unsupported compression {:?}", header.compression),
+        });
+    };
+    let limit = header
+        .compressed_size
+        .saturating_mul(expansion)
+        .min(MAX_CHUNK_UNCOMPRESSED_BYTES);
+    let plausible = if header.compression.is_empty() {
+        header.uncompressed_size == header.compressed_size
+    } else {
+        header.uncompressed_size <= limit
+    };
+    if !plausible {
+        return Err(ChunkError::ImplausibleSize {
+            compression: header.compression,
+            uncompressed_size: header.uncompressed_size,
+            compressed_size: header.compressed_size,
+            limit,
+        });
+    }
+    Ok(header.uncompressed_size)
+}
+
+/// Reads the records of a chunk whose header passed [`check_chunk_header`], with a fresh
+/// reader whose record length limit is the chunk's size: no record inside can claim more.
+/// Returns what was read before any damage, and the damage.
+fn read_chunk_records(
+    data: &[u8],
+    uncompressed_size: u64,
+) -> (Vec<Record<'static>>, Option<ChunkError>) {
+    // Also bounds the header and any padding, which are part of the (real) record bytes.
+    let limit = usize::try_from(uncompressed_size)
+        .unwrap_or(usize::MAX)
+        .max(data.len());
+    let mut inner = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(limit),
+    );
+    let mut fed = false;
+    let mut records: Vec<Record<'static>> = Vec::new();
+    while let Some(event) = inner.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(_)) => {
+                if fed {
+                    inner.notify_read(0);
+                } else {
+                    // The chunk record again, framed as the reader expects it.
+                    let length = 9 + data.len();
+                    let buf = inner.insert(length);
+                    buf[0] = op::CHUNK;
+                    buf[1..9].copy_from_slice(&(data.len() as u64).to_le_bytes());
+                    buf[9..length].copy_from_slice(data);
+                    inner.notify_read(length);
+                    fed = true;
+                }
+            }
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                match mcap::parse_record(opcode, data) {
+                    Ok(record) => records.push(record.into_owned()),
+                    Err(err) => {
+                        let reason = err.to_string();
+                        return (records, Some(ChunkError::BadRecord { reason }));
+                    }
+                }
+            }
+            Err(err) => return (records, Some(chunk_error(err))),
+        }
+    }
+    (records, None)
+}
+
+fn chunk_error(err: McapError) -> ChunkError {
+    match err {
+        McapError::BadChunkCrc { saved, calculated } => ChunkError::BadCrc { saved, calculated },
+        McapError::UnexpectedEof | McapError::UnexpectedEoc | McapError::RecordTooLarge { .. } => {
+            ChunkError::Truncated
+        }
+        McapError::BadChunkLength { .. } | McapError::ChunkTooLarge(_) | McapError::Parse(_) => {
+            ChunkError::BadHeader {
+                reason: err.to_string(),
+            }
+        }
+        other => ChunkError::Undecodable {
+            reason: other.to_string(),
+        },
+    }
 }
 
 #[cfg(test)]
@@ -374,7 +539,21 @@ mod tests {
         let bytes = sample_file(100, 10, false);
         let (full, _) = count(&bytes);
         assert_eq!(full.messages, 100);
+        // Magic, then the header record: opcode, length, body.
+        let header_len = u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
+        let header_end = 8 + 9 + header_len;
         for cut in (20..bytes.len()).step_by(37) {
+            if cut < header_end {
+                let err = scan(Cursor::new(&bytes[..cut]), BadCrcPolicy::Keep, |_| {
+                    Ok::<(), std::io::Error>(())
+                })
+                .unwrap_err();
+                assert!(
+                    matches!(err, ScanError::NoRecord { .. }),
+                    "cut at {cut}: {err}"
+                );
+                continue;
+            }
             let (report, values) = count(&bytes[..cut]);
             assert!(!report.data_end_seen);
             // Values are a prefix in whole chunks of ten.
@@ -402,6 +581,78 @@ mod tests {
         assert_eq!(report.chunk_problems.len(), 1, "{report:?}");
         assert_eq!(values.len(), 90);
         assert!(report.data_end_seen);
+    }
+
+    /// Offset of the first chunk record's `uncompressed_size` field, and the chunk's
+    /// compressed size.
+    fn first_chunk_sizes(bytes: &[u8]) -> (usize, u64) {
+        let mut at = 8;
+        while bytes[at] != op::CHUNK {
+            at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        }
+        let field = at + 9 + 16;
+        let compression_len =
+            u32::from_le_bytes(bytes[field + 12..field + 16].try_into().unwrap()) as usize;
+        let compressed_at = field + 16 + compression_len;
+        let compressed =
+            u64::from_le_bytes(bytes[compressed_at..compressed_at + 8].try_into().unwrap());
+        (field, compressed)
+    }
+
+    #[test]
+    fn a_chunk_declaring_more_than_its_bytes_can_hold_is_refused_before_decompression() {
+        let intact = sample_file(100, 10, true);
+        let (field, compressed) = first_chunk_sizes(&intact);
+        for declared in [
+            u64::MAX,
+            MAX_CHUNK_UNCOMPRESSED_BYTES + 1,
+            compressed * 32_768 + 1,
+        ] {
+            let mut bytes = intact.clone();
+            bytes[field..field + 8].copy_from_slice(&declared.to_le_bytes());
+            let (report, values) = count(&bytes);
+            assert_eq!(report.chunk_problems.len(), 1, "{declared}: {report:?}");
+            let problem = &report.chunk_problems[0];
+            assert!(
+                matches!(
+                    &problem.error,
+                    ChunkError::ImplausibleSize { uncompressed_size, compressed_size, limit, .. }
+                        if *uncompressed_size == declared
+                            && *compressed_size == compressed
+                            && *limit == (compressed * 32_768).min(MAX_CHUNK_UNCOMPRESSED_BYTES)
+                ),
+                "{problem:?}"
+            );
+            // Only the first chunk's ten messages are lost.
+            assert_eq!(values, (10..100).map(|i| i as f64).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn an_uncompressed_chunk_must_declare_its_own_size() {
+        let options = WriterOptions {
+            compression: crate::record::Compression::None,
+            chunk_size_bytes: 1 << 20,
+        };
+        let mut writer = Ros2Writer::new(Cursor::new(Vec::new()), options).unwrap();
+        let spec = TopicSpec::new("x", "pkg/msg/X", "float64 v\n", QosProfile::default());
+        let channel = writer.add_topic(&spec).unwrap();
+        for i in 0..20u64 {
+            let payload = serialize_cdr(&(i as f64)).unwrap();
+            writer.write(channel, i, i, &payload).unwrap();
+        }
+        let mut bytes = writer.finish().unwrap().0.into_inner();
+        let (field, compressed) = first_chunk_sizes(&bytes);
+        bytes[field..field + 8].copy_from_slice(&(compressed + 1).to_le_bytes());
+        let (report, values) = count(&bytes);
+        assert!(values.is_empty());
+        assert!(
+            matches!(
+                report.chunk_problems[0].error,
+                ChunkError::ImplausibleSize { .. }
+            ),
+            "{report:?}"
+        );
     }
 
     #[test]
