@@ -18,12 +18,12 @@ mod record_support;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Cursor;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
 use mcap::records::op;
@@ -79,12 +79,17 @@ struct ChunkSpan {
     messages_through: u64,
 }
 
+/// A message as written: log time, publish time, payload. What a reader may hand back for a
+/// damaged file under the default CRC policy: these, or nothing, never something else.
+type Original = (u64, u64, Vec<u8>);
+
 /// A real recording and the layout of its chunks.
 struct Fixture {
     name: &'static str,
     bytes: Vec<u8>,
     chunks: Vec<ChunkSpan>,
     messages: u64,
+    originals: Arc<BTreeSet<Original>>,
 }
 
 impl Fixture {
@@ -151,6 +156,12 @@ fn fixture(name: &'static str, compression: Compression) -> Fixture {
         bytes,
         chunks,
         messages: stream.len() as u64,
+        originals: Arc::new(
+            stream
+                .iter()
+                .map(|m| (m.log_time_ns, m.publish_time_ns, m.payload.clone()))
+                .collect(),
+        ),
     }
 }
 
@@ -251,6 +262,8 @@ struct Case {
     bytes: Vec<u8>,
     /// Messages of the chunks before the damage.
     must_keep: u64,
+    /// Every message of the intact file.
+    originals: Arc<BTreeSet<Original>>,
 }
 
 fn case(f: &Fixture, label: String, damage: Damage) -> Case {
@@ -259,6 +272,7 @@ fn case(f: &Fixture, label: String, damage: Damage) -> Case {
         label: format!("{} {label} {damage:?}", f.name),
         bytes: damage.apply(&f.bytes),
         must_keep: f.intact_before(damage.first_offset()),
+        originals: f.originals.clone(),
     }
 }
 
@@ -366,9 +380,14 @@ struct Outcome {
     problems: Vec<String>,
 }
 
-/// Messages in a recovered file, which must be a valid, indexed MCAP; `None` with a problem
-/// noted when it is not.
-fn check_recovered(path: &Path, expected: u64, problems: &mut Vec<String>) {
+/// Checks that a recovered file is a valid, indexed MCAP holding `expected` messages, each of
+/// them one of `originals` when given (the default policy never passes on altered messages).
+fn check_recovered(
+    path: &Path,
+    expected: u64,
+    originals: Option<&BTreeSet<Original>>,
+    problems: &mut Vec<String>,
+) {
     let bytes = std::fs::read(path).unwrap();
     let summary = match mcap::Summary::read(&bytes) {
         Ok(Some(summary)) => summary,
@@ -383,6 +402,17 @@ fn check_recovered(path: &Path, expected: u64, problems: &mut Vec<String>) {
         problems.push(format!(
             "recovered file: report says {expected} messages, statistics {stats:?}, stream {streamed:?}"
         ));
+    }
+    if let (Some(originals), Ok(stream)) = (originals, mcap::MessageStream::new(&bytes)) {
+        let altered = stream
+            .filter_map(Result::ok)
+            .filter(|m| {
+                !originals.contains(&(m.log_time, m.publish_time, m.data.clone().into_owned()))
+            })
+            .count();
+        if altered > 0 {
+            problems.push(format!("recovered file holds {altered} altered messages"));
+        }
     }
 }
 
@@ -402,7 +432,8 @@ fn run_library_tools(case: &Case, dir: &Path) -> Outcome {
         let output = dir.join(format!("recovered-{slot}.mcap"));
         match recover::recover_file(&input, &output, policy) {
             Ok(report) => {
-                check_recovered(&output, report.messages, &mut problems);
+                let originals = (policy == BadCrcPolicy::Drop).then_some(&*case.originals);
+                check_recovered(&output, report.messages, originals, &mut problems);
                 recovered[slot] = Some(report.messages);
             }
             Err(_) => {
@@ -416,9 +447,22 @@ fn run_library_tools(case: &Case, dir: &Path) -> Outcome {
     let csv = dir.join("csv");
     let _ = export_csv(&input, &csv, &[], &Decoders::project());
 
-    let replay_messages = sh_cardio::replay::load(&input, &[])
-        .ok()
-        .map(|r| r.messages.len() as u64);
+    let replay = sh_cardio::replay::load(&input, &[]).ok();
+    if let Some(recording) = &replay {
+        let altered = recording
+            .messages
+            .iter()
+            .filter(|m| {
+                !case
+                    .originals
+                    .contains(&(m.log_time_ns, m.publish_time_ns, m.payload.clone()))
+            })
+            .count();
+        if altered > 0 {
+            problems.push(format!("replay loaded {altered} altered messages"));
+        }
+    }
+    let replay_messages = replay.map(|r| r.messages.len() as u64);
 
     Outcome {
         info_messages,
@@ -471,6 +515,16 @@ fn scratch_dir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
 
+/// With `SH_CARDIO_FAULTS_KEEP=DIR`, a failing case's damaged file is saved as
+/// `DIR/case-N.mcap`, to run the tools on it by hand.
+fn keep_for_inspection(index: usize, case: &Case) {
+    if let Some(dir) = std::env::var_os("SH_CARDIO_FAULTS_KEEP") {
+        let dir = PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(format!("case-{index}.mcap")), &case.bytes).unwrap();
+    }
+}
+
 /// Runs `f` on its own thread; a panic or a call that outlives [`WATCHDOG`] is an error.
 fn guarded<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, String> {
     let (tx, rx) = mpsc::channel();
@@ -520,12 +574,17 @@ fn every_damaged_recording_is_read_without_a_crash_and_keeps_its_intact_chunks()
         let dir_for_worker = dir.clone();
         match guarded(move || run_library_tools(&owned, &dir_for_worker)) {
             Ok(outcome) => {
-                for failure in judge(case, &outcome) {
-                    failures.push(format!("{}: {failure}", case.label));
+                let found = judge(case, &outcome);
+                if !found.is_empty() {
+                    keep_for_inspection(i, case);
+                }
+                for failure in found {
+                    failures.push(format!("case-{i} {}: {failure}", case.label));
                 }
             }
             Err(crash) => {
-                failures.push(format!("{}: {crash}", case.label));
+                keep_for_inspection(i, case);
+                failures.push(format!("case-{i} {}: {crash}", case.label));
                 if crash.starts_with("no answer") {
                     break;
                 }

@@ -27,8 +27,9 @@ enum McapCommand {
         input: PathBuf,
         /// The repaired file to write.
         output: PathBuf,
-        /// Keep the messages of chunks whose CRC does not match, where they still parse
-        /// (default: drop such chunks, as `mcap recover` does).
+        /// Keep the messages of damaged chunks (CRC mismatch, broken compression) where they
+        /// still parse; they may be altered (default: drop such chunks' messages, as `mcap
+        /// recover` does).
         #[arg(long)]
         keep_bad_crc: bool,
     },

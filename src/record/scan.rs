@@ -72,20 +72,26 @@ pub enum ScanEvent<'a> {
     Metadata(Metadata),
 }
 
-/// What to do with a chunk whose CRC does not match its content.
+/// What to do with the messages of a chunk whose content could not be verified against its
+/// CRC: a CRC mismatch, or damage that stopped reading before the CRC could be checked (broken
+/// compression, a record running past the chunk).
+///
+/// Such messages may be altered: an lz4 or zstd decoder can turn out garbage for a while before
+/// it notices the damage, and a damaged record length makes a message of the bytes of others.
+/// Schemas, channels and metadata of the chunk are kept either way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BadCrcPolicy {
-    /// Drop the whole chunk: its content is not what was written (what `mcap recover` does:
-    /// "Invalid chunk encountered, skipping").
+    /// Drop the chunk's messages: nothing passed on is other than what was written (what
+    /// `mcap recover` does: "Invalid chunk encountered, skipping").
     #[default]
     Drop,
-    /// Keep the messages that still parse (the mismatch is reported); for salvaging by hand.
+    /// Keep the messages that still parse (the damage is reported); for salvaging by hand.
     Keep,
 }
 
-/// Why a chunk could not be read completely. Never fatal to a scan: the chunk's messages that
-/// were read before the damage are kept (all of them dropped for [`Self::BadCrc`] under
-/// [`BadCrcPolicy::Drop`]), and reading goes on with the next record.
+/// Why a chunk could not be read completely. Never fatal to a scan: reading goes on with the
+/// next record, and the chunk's messages read before the damage are kept or dropped as the
+/// [`BadCrcPolicy`] says.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ChunkError {
     /// The chunk's header fields do not parse or contradict the record's length.
@@ -345,7 +351,7 @@ where
         Err(problem) => (Vec::new(), Some(problem)),
     };
     let mut records = records;
-    if matches!(problem, Some(ChunkError::BadCrc { .. })) && policy == BadCrcPolicy::Drop {
+    if problem.is_some() && policy == BadCrcPolicy::Drop {
         records.retain(|r| !matches!(r, Record::Message { .. }));
     }
     let kept = records
