@@ -102,7 +102,8 @@ pub enum ChunkError {
     /// the chunk is not decompressed at all.
     #[error(
         "chunk declares {uncompressed_size} uncompressed bytes for {compressed_size} bytes of \
-         {compression:?} compression: more than the {limit} accepted"
+         {compression:?} compression: outside what is accepted (at most {limit}; exactly the \
+         compressed size without compression)"
     )]
     ImplausibleSize {
         compression: String,
@@ -346,11 +347,10 @@ where
     E: std::error::Error + 'static,
     F: FnMut(ScanEvent<'_>) -> Result<(), E>,
 {
-    let (records, problem) = match check_chunk_header(data) {
+    let (mut records, problem) = match check_chunk_header(data) {
         Ok(uncompressed_size) => read_chunk_records(data, uncompressed_size),
         Err(problem) => (Vec::new(), Some(problem)),
     };
-    let mut records = records;
     if problem.is_some() && policy == BadCrcPolicy::Drop {
         records.retain(|r| !matches!(r, Record::Message { .. }));
     }
@@ -376,7 +376,11 @@ where
 fn check_chunk_header(data: &[u8]) -> Result<u64, ChunkError> {
     let header = match mcap::parse_record(op::CHUNK, data) {
         Ok(Record::Chunk { header, .. }) => header,
-        Ok(_) => unreachable!("a chunk opcode parses as a chunk"),
+        Ok(other) => {
+            return Err(ChunkError::BadHeader {
+                reason: format!("parsed as opcode {:#04x}", other.opcode()),
+            })
+        }
         Err(err) => {
             return Err(ChunkError::BadHeader {
                 reason: err.to_string(),
