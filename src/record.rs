@@ -18,12 +18,14 @@
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
 //! | [`info`] | `sh_cardio mcap info`: topics, counts, time range |
 //! | [`export`] | `sh_cardio export --csv`: one CSV per topic from the typed message mirrors |
+//! | [`atomic_file`] | output files of the repair tools that appear only when complete, and the file-identity test against the input |
 //! | [`sink`] | [`sink::McapSink`], the recorder behind the node's `MessageSink` hook and recording services |
 //!
 //! Recording never blocks the simulation: the caller hands a serialized message to
 //! [`recorder::RecorderHandle::record`], which is a non-blocking `try_send`; a full queue is a
 //! counted drop, never a wait.
 
+pub mod atomic_file;
 pub mod export;
 pub mod info;
 pub mod output;

@@ -27,8 +27,9 @@ enum McapCommand {
         input: PathBuf,
         /// The repaired file to write.
         output: PathBuf,
-        /// Keep the messages of chunks whose CRC does not match, where they still parse
-        /// (default: drop such chunks, as `mcap recover` does).
+        /// Keep the messages of damaged chunks (CRC mismatch, broken compression) where they
+        /// still parse; they may be altered (default: drop such chunks' messages, as `mcap
+        /// recover` does).
         #[arg(long)]
         keep_bad_crc: bool,
     },
@@ -51,7 +52,9 @@ pub fn run(args: McapArgs) -> anyhow::Result<()> {
             } else {
                 BadCrcPolicy::Drop
             };
-            let report = recover::recover_file(&input, &output, policy)?;
+            let report = recover::recover_file(&input, &output, policy).with_context(|| {
+                format!("recovering {} into {}", input.display(), output.display())
+            })?;
             print_ignoring_closed_pipe(&format!("{report}wrote {}\n", output.display()))
         }
     }
