@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.8)
+cmake_minimum_required(VERSION 3.8...3.31)
 project(sh_cardio_msgs)
 
 # The interface package of the sh_cardio node. Build it in a colcon workspace

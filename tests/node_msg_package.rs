@@ -55,3 +55,32 @@ fn rosidl_reads_every_interface_file_with_the_fields_we_mirror() {
     assert_eq!(rosidl.len(), 4 + 2 * 5, "4 messages and 5 services");
     assert_eq!(rosidl, expected);
 }
+
+/// CMake 3.31 and newer warn that compatibility with CMake < 3.10 will be removed when a
+/// project asks for such a version alone; a `min...max` range says the file has been checked
+/// against the policies up to `max` and keeps the warning away (and the package building on
+/// the CMake releases that drop the old policies), while `min` still admits ROS 2 Humble's.
+#[test]
+fn the_cmake_file_gives_a_policy_range_up_to_a_current_cmake() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/msg/CMakeLists.txt"))
+        .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("cmake_minimum_required("))
+        .expect("a cmake_minimum_required line");
+    let versions = line
+        .split("VERSION")
+        .nth(1)
+        .and_then(|rest| rest.split(')').next())
+        .map(str::trim)
+        .expect("cmake_minimum_required(VERSION ...)");
+    let (min, max) = versions
+        .split_once("...")
+        .unwrap_or_else(|| panic!("`{line}` gives no min...max range"));
+    let parse = |v: &str| -> (u32, u32) {
+        let mut parts = v.split('.').map(|p| p.parse::<u32>().expect("a version number"));
+        (parts.next().unwrap(), parts.next().unwrap_or(0))
+    };
+    assert!(parse(min) <= (3, 8), "{line}: Humble's CMake must still be admitted");
+    assert!(parse(max) >= (3, 10), "{line}: the policy maximum must be at least 3.10");
+}
