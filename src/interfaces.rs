@@ -408,6 +408,8 @@ mod tests {
             theta_vna_s: 4.0,
             xi_cna_s: 0.0,
             xi_vna_s: -0.5,
+            theta_cna_nominal_s: 1.5,
+            theta_vna_nominal_s: 4.5,
         };
         #[rustfmt::skip]
         let expected: Vec<u8> = vec![
@@ -426,6 +428,8 @@ mod tests {
             0, 0, 0, 0, 0, 0, 0x10, 0x40,                   // 4.0
             0, 0, 0, 0, 0, 0, 0x00, 0x00,                   // 0.0
             0, 0, 0, 0, 0, 0, 0xe0, 0xbf,                   // -0.5
+            0, 0, 0, 0, 0, 0, 0xf8, 0x3f,                   // 1.5
+            0, 0, 0, 0, 0, 0, 0x12, 0x40,                   // 4.5
         ];
         let bytes = to_cdr(&beat).unwrap();
         assert_eq!(bytes, expected);

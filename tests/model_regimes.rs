@@ -158,12 +158,14 @@ fn per_beat_noise_holds_one_delay_per_cycle_and_widens_the_rr_distribution() {
         ..Params::default()
     };
     let beats = beats_after_transient(params, 3, 900.0);
-    // each cycle's effective delay is θ + the ξ drawn at the beat that started it
-    for pair in beats.windows(2) {
-        let expected = 1.65 + pair[0].xi_cna_s;
-        assert!((pair[1].theta_cna_s - expected).abs() < 1e-12, "{pair:?}");
-        assert!((0.65..=2.65).contains(&pair[1].theta_vna_s));
+    // each cycle's effective delay is θ + the one ξ of that cycle
+    for b in &beats {
+        assert!((0.65..=2.65).contains(&b.theta_cna_s), "{b:?}");
+        assert!((0.65..=2.65).contains(&b.theta_vna_s), "{b:?}");
     }
+    let distinct: std::collections::BTreeSet<u64> =
+        beats.iter().map(|b| b.xi_cna_s.to_bits()).collect();
+    assert!(distinct.len() > beats.len() / 2, "a fresh ξ per cycle");
     let deterministic = rr_summary(&beats_after_transient(Params::default(), 3, 900.0));
     let rr = rr_summary(&beats);
     assert!(
@@ -172,6 +174,55 @@ fn per_beat_noise_holds_one_delay_per_cycle_and_widens_the_rr_distribution() {
         rr.sd,
         deterministic.sd
     );
+}
+
+/// A beat describes one RR interval completely: its effective delays are its nominal delays
+/// plus its own noise, bit for bit, and they are the delays the model stepped with over that
+/// interval (what `sample()` reported during it), not the next interval's.
+#[test]
+fn every_beat_reports_the_nominal_delay_and_noise_of_its_own_interval() {
+    for mode in [NoiseMode::PerBeat, NoiseMode::PerStep] {
+        let params = Params {
+            theta_cna_s: 3.0,
+            xi_cna_s: 1.0,
+            xi_vna_s: 0.5,
+            noise_mode: mode,
+            ..Params::default()
+        };
+        let mut sim = Simulation::new(params.clone(), 7).expect("valid parameters");
+        let mut beats = 0;
+        // Per-beat mode: the effective delays every step of the current interval ran with.
+        let mut in_force = sim.sample();
+        let mut interval_constant = true;
+        while sim.time_s() < 120.0 {
+            let before = sim.sample();
+            interval_constant &= before.theta_cna_s == in_force.theta_cna_s
+                && before.theta_vna_s == in_force.theta_vna_s;
+            let Some(beat) = sim.step().expect("model stays physiological") else {
+                continue;
+            };
+            beats += 1;
+            assert_eq!(beat.theta_cna_nominal_s, params.theta_cna_s, "{beat:?}");
+            assert_eq!(beat.theta_vna_nominal_s, params.theta_vna_s, "{beat:?}");
+            assert_eq!(
+                beat.theta_cna_s,
+                beat.theta_cna_nominal_s + beat.xi_cna_s,
+                "{mode}: {beat:?}"
+            );
+            assert_eq!(
+                beat.theta_vna_s,
+                beat.theta_vna_nominal_s + beat.xi_vna_s,
+                "{mode}: {beat:?}"
+            );
+            if mode == NoiseMode::PerBeat {
+                assert!(interval_constant, "per-beat noise held over the interval");
+                assert_eq!(beat.theta_cna_s, in_force.theta_cna_s, "{beat:?}");
+                assert_eq!(beat.theta_vna_s, in_force.theta_vna_s, "{beat:?}");
+                in_force = sim.sample();
+            }
+        }
+        assert!(beats > 100, "{mode}: {beats} beats");
+    }
 }
 
 #[test]

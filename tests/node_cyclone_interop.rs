@@ -113,6 +113,14 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
         let rr = b["rr_interval_s"].as_f64().unwrap();
         assert!((0.3..=2.0).contains(&rr), "RR {rr}");
         assert!(b["systolic_mmhg"].as_f64() > b["diastolic_mmhg"].as_f64());
+        // One interval per message: effective = nominal + noise (to JSON's last digit).
+        for (effective, nominal, xi) in [
+            ("theta_cna_s", "theta_cna_nominal_s", "xi_cna_s"),
+            ("theta_vna_s", "theta_vna_nominal_s", "xi_vna_s"),
+        ] {
+            let [e, n, x] = [effective, nominal, xi].map(|k| b[k].as_f64().expect(k));
+            assert!((e - (n + x)).abs() < 1e-12, "{effective}: {b}");
+        }
     }
 
     let reply = &result["set_delays"];

@@ -78,9 +78,17 @@ fn the_cmake_file_gives_a_policy_range_up_to_a_current_cmake() {
         .split_once("...")
         .unwrap_or_else(|| panic!("`{line}` gives no min...max range"));
     let parse = |v: &str| -> (u32, u32) {
-        let mut parts = v.split('.').map(|p| p.parse::<u32>().expect("a version number"));
+        let mut parts = v
+            .split('.')
+            .map(|p| p.parse::<u32>().expect("a version number"));
         (parts.next().unwrap(), parts.next().unwrap_or(0))
     };
-    assert!(parse(min) <= (3, 8), "{line}: Humble's CMake must still be admitted");
-    assert!(parse(max) >= (3, 10), "{line}: the policy maximum must be at least 3.10");
+    assert!(
+        parse(min) <= (3, 8),
+        "{line}: Humble's CMake must still be admitted"
+    );
+    assert!(
+        parse(max) >= (3, 10),
+        "{line}: the policy maximum must be at least 3.10"
+    );
 }

@@ -88,6 +88,10 @@ fn set_delays_and_set_noise_change_status_and_beats() {
     assert!(noisy_beats.len() >= 5, "{} noisy beats", noisy_beats.len());
     for b in &noisy_beats {
         assert!(b.xi_cna_s.abs() <= 1.0 && b.xi_vna_s.abs() <= 0.5, "{b:?}");
+        // One message, one RR interval: effective = nominal + that interval's noise, exactly.
+        assert_eq!((b.theta_cna_nominal_s, b.theta_vna_nominal_s), (3.0, 1.5));
+        assert_eq!(b.theta_cna_s, b.theta_cna_nominal_s + b.xi_cna_s, "{b:?}");
+        assert_eq!(b.theta_vna_s, b.theta_vna_nominal_s + b.xi_vna_s, "{b:?}");
     }
     let first = noisy_beats[0].xi_cna_s;
     assert!(

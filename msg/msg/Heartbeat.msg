@@ -1,5 +1,9 @@
 # One message per heartbeat (reliable, keep-last deep enough that no beat is lost).
 # header.stamp is the beat onset t_i (simulated time mapped onto ROS time).
+# Every delay field describes the same RR interval, the one that ended at this beat:
+# theta_*_s = theta_*_nominal_s + xi_*_s exactly. Values are means over the interval's
+# integration steps (they differ from the step values only with per-step noise, or when a
+# command changed delays or noise inside the interval).
 
 std_msgs/Header header
 
@@ -17,11 +21,19 @@ float64 systolic_mmhg
 float64 diastolic_mmhg
 # Contractility S of this beat [mmHg].
 float64 contractility_mmhg
-# Effective cardiac sympathetic delay theta_cna + xi_cna in force over the RR interval [s].
+# Effective cardiac sympathetic delay in force over the RR interval,
+# theta_cna_nominal_s + xi_cna_s [s].
 float64 theta_cna_s
-# Effective vascular sympathetic delay theta_vna + xi_vna in force over the RR interval [s].
+# Effective vascular sympathetic delay in force over the RR interval,
+# theta_vna_nominal_s + xi_vna_s [s].
 float64 theta_vna_s
-# Noise part xi_cna of the cardiac delay in force over the RR interval [s].
+# Noise part xi_cna of the cardiac delay in force over the RR interval (per-beat noise: drawn
+# at the previous beat for this interval) [s].
 float64 xi_cna_s
 # Noise part xi_vna of the vascular delay in force over the RR interval [s].
 float64 xi_vna_s
+# Nominal cardiac sympathetic delay theta_cna (the parameter, without noise) over the RR
+# interval [s]. Last in the message so that readers of the older layout still decode the rest.
+float64 theta_cna_nominal_s
+# Nominal vascular sympathetic delay theta_vna over the RR interval [s].
+float64 theta_vna_nominal_s

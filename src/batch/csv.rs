@@ -10,7 +10,7 @@ use super::BatchError;
 
 /// Columns of `beats.csv`.
 pub const BEAT_COLUMNS: &str = "index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,\
-contractility_mmhg,theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s";
+contractility_mmhg,theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s,theta_cna_nominal_s,theta_vna_nominal_s";
 
 /// Columns of `samples.csv`.
 pub const SAMPLE_COLUMNS: &str = "t_s,pressure_mmhg,dp_dt_mmhg_per_s,nu_b,nu_s,nu_p,\
@@ -48,12 +48,13 @@ fn write_table<T>(
     write_all().map_err(BatchError::io(path))
 }
 
-/// Writes one beat per line under [`BEAT_COLUMNS`].
+/// Writes one beat per line under [`BEAT_COLUMNS`]. Each line describes one RR interval, the
+/// one that ended at that beat: `theta_*_s = theta_*_nominal_s + xi_*_s`.
 pub fn write_beats(path: &Path, beats: &[Beat]) -> Result<(), BatchError> {
     write_table(path, BEAT_COLUMNS, beats, |w, b| {
         write!(
             w,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             b.index,
             b.t_s,
             b.rr_interval_s,
@@ -63,7 +64,9 @@ pub fn write_beats(path: &Path, beats: &[Beat]) -> Result<(), BatchError> {
             b.theta_cna_s,
             b.theta_vna_s,
             b.xi_cna_s,
-            b.xi_vna_s
+            b.xi_vna_s,
+            b.theta_cna_nominal_s,
+            b.theta_vna_nominal_s
         )
     })
 }
@@ -167,16 +170,23 @@ mod tests {
             systolic_mmhg: 139.0,
             diastolic_mmhg: 88.8,
             contractility_mmhg: 50.2,
-            theta_cna_s: 1.65,
-            theta_vna_s: 1.7,
+            theta_cna_s: 1.65 - 0.3,
+            theta_vna_s: 1.7 + 0.05,
             xi_cna_s: -0.3,
             xi_vna_s: 0.05,
+            theta_cna_nominal_s: 1.65,
+            theta_vna_nominal_s: 1.7,
         };
         write_beats(&path, &[beat, beat]).unwrap();
         let rr = read_column(&path, "rr_interval_s").unwrap();
         assert_eq!(rr, vec![0.1 + 0.2, 0.1 + 0.2]);
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,"));
+        assert_eq!(
+            read_column(&path, "theta_cna_nominal_s").unwrap(),
+            vec![1.65, 1.65]
+        );
+        assert_eq!(read_column(&path, "xi_vna_s").unwrap(), vec![0.05, 0.05]);
     }
 
     #[test]

@@ -73,14 +73,18 @@ pub struct Heartbeat {
     pub diastolic_mmhg: f64,
     /// Contractility S [mmHg].
     pub contractility_mmhg: f64,
-    /// Effective cardiac delay θ_cNa + ξ_cNa [s].
+    /// Effective cardiac delay over the RR interval, `theta_cna_nominal_s + xi_cna_s` [s].
     pub theta_cna_s: f64,
-    /// Effective vascular delay θ_vNa + ξ_vNa [s].
+    /// Effective vascular delay over the RR interval, `theta_vna_nominal_s + xi_vna_s` [s].
     pub theta_vna_s: f64,
-    /// ξ_cNa in force [s].
+    /// ξ_cNa in force over the RR interval [s].
     pub xi_cna_s: f64,
-    /// ξ_vNa in force [s].
+    /// ξ_vNa in force over the RR interval [s].
     pub xi_vna_s: f64,
+    /// Nominal θ_cNa over the RR interval [s].
+    pub theta_cna_nominal_s: f64,
+    /// Nominal θ_vNa over the RR interval [s].
+    pub theta_vna_nominal_s: f64,
 }
 
 /// `sh_cardio_msgs/msg/SimulationStatus` (topic `status`, about 1 Hz).

@@ -44,15 +44,22 @@ pub struct Beat {
     pub diastolic_mmhg: f64,
     /// Contractility S of this beat, eq. (10), mmHg.
     pub contractility_mmhg: f64,
-    /// Effective cardiac delay θ_cNa + ξ_cNa in force over the RR interval that ends here,
-    /// s (averaged over its steps, which matters only in per-step mode or after a command).
+    /// Effective cardiac delay over the RR interval that ends here, s: exactly
+    /// `theta_cna_nominal_s + xi_cna_s`. Every delay figure of a beat describes that one
+    /// interval, averaged over its steps (which matters only in per-step mode or after a
+    /// command changed the delays or the noise inside the interval).
     pub theta_cna_s: f64,
-    /// Effective vascular delay θ_vNa + ξ_vNa over the same interval, s.
+    /// Effective vascular delay over the same interval, s: `theta_vna_nominal_s + xi_vna_s`.
     pub theta_vna_s: f64,
-    /// Noise ξ_cNa drawn for the cycle this beat starts (per-beat mode), s.
+    /// Noise ξ_cNa in force over the interval, s (per-beat mode: the value drawn at the
+    /// previous beat, or at t = 0, for this interval).
     pub xi_cna_s: f64,
-    /// Noise ξ_vNa drawn for the cycle this beat starts (per-beat mode), s.
+    /// Noise ξ_vNa in force over the interval, s.
     pub xi_vna_s: f64,
+    /// Nominal cardiac delay θ_cNa (the parameter, without noise) over the interval, s.
+    pub theta_cna_nominal_s: f64,
+    /// Nominal vascular delay θ_vNa over the interval, s.
+    pub theta_vna_nominal_s: f64,
 }
 
 /// Every signal of the model at the current grid time.
@@ -90,6 +97,35 @@ pub struct Sample {
     pub theta_vna_s: f64,
     /// Whether the systolic pulse is in progress.
     pub in_systole: bool,
+}
+
+/// The mean of a quantity over the steps of the current cardiac cycle, kept as its value at
+/// the cycle's first step plus the sum of each step's deviation from it: exact (no rounding) as
+/// long as the quantity stays constant, which it does unless the noise is per step or a command
+/// changed it inside the cycle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct CycleMean {
+    first: f64,
+    deviation_sum: f64,
+}
+
+impl CycleMean {
+    /// Adds one step's value; `first_step` starts a new cycle.
+    #[inline(always)]
+    fn add(&mut self, value: f64, first_step: bool) {
+        if first_step {
+            *self = CycleMean {
+                first: value,
+                deviation_sum: 0.0,
+            };
+        }
+        self.deviation_sum += value - self.first;
+    }
+
+    /// The mean over `steps` steps (at least one).
+    fn mean(&self, steps: u64) -> f64 {
+        self.first + self.deviation_sum / steps.max(1) as f64
+    }
 }
 
 /// The systolic pulse in progress.
@@ -187,11 +223,10 @@ pub struct Simulation {
     pulse: Option<Pulse>,
     beats: u64,
     last_beat_s: f64,
-    /// Effective delays at the first step of the current cycle, s, and the sums of each step's
-    /// deviation from them: the mean over the cycle is exact (no rounding drift) when the delays
-    /// did not change.
-    cycle_theta_first_s: (f64, f64),
-    cycle_theta_dev_sum_s: (f64, f64),
+    /// Nominal delays (θ_cNa, θ_vNa) and their noise (ξ_cNa, ξ_vNa) over the steps of the
+    /// current cycle, s: what the beat that ends the cycle reports.
+    cycle_theta_nominal_s: (CycleMean, CycleMean),
+    cycle_xi_s: (CycleMean, CycleMean),
     cycle_steps: u64,
     failed: Option<ModelError>,
 }
@@ -222,8 +257,8 @@ impl Simulation {
             pulse: None,
             beats: 0,
             last_beat_s: 0.0,
-            cycle_theta_first_s: (0.0, 0.0),
-            cycle_theta_dev_sum_s: (0.0, 0.0),
+            cycle_theta_nominal_s: Default::default(),
+            cycle_xi_s: Default::default(),
             cycle_steps: 0,
             failed: None,
             seed,
@@ -417,11 +452,11 @@ impl Simulation {
 
         self.steps += 1;
         let t_new = self.steps as f64 * h;
-        if self.cycle_steps == 0 {
-            self.cycle_theta_first_s = (theta_cna_s, theta_vna_s);
-        }
-        self.cycle_theta_dev_sum_s.0 += theta_cna_s - self.cycle_theta_first_s.0;
-        self.cycle_theta_dev_sum_s.1 += theta_vna_s - self.cycle_theta_first_s.1;
+        let first_step = self.cycle_steps == 0;
+        self.cycle_theta_nominal_s.0.add(p.theta_cna_s, first_step);
+        self.cycle_theta_nominal_s.1.add(p.theta_vna_s, first_step);
+        self.cycle_xi_s.0.add(self.xi_cna_s, first_step);
+        self.cycle_xi_s.1.add(self.xi_vna_s, first_step);
         self.cycle_steps += 1;
 
         let mut beat = None;
@@ -476,11 +511,11 @@ impl Simulation {
             c_cna_at_beat,
             rr_interval_s,
         );
-        let cycle_steps = self.cycle_steps.max(1) as f64;
-        let (theta_cna_s, theta_vna_s) = (
-            self.cycle_theta_first_s.0 + self.cycle_theta_dev_sum_s.0 / cycle_steps,
-            self.cycle_theta_first_s.1 + self.cycle_theta_dev_sum_s.1 / cycle_steps,
-        );
+        // The interval that ends here, read before the next cycle's noise is drawn below.
+        let theta_cna_nominal_s = self.cycle_theta_nominal_s.0.mean(self.cycle_steps);
+        let theta_vna_nominal_s = self.cycle_theta_nominal_s.1.mean(self.cycle_steps);
+        let xi_cna_s = self.cycle_xi_s.0.mean(self.cycle_steps);
+        let xi_vna_s = self.cycle_xi_s.1.mean(self.cycle_steps);
         if p.noise_mode == NoiseMode::PerBeat && self.noise.is_active() {
             (self.xi_cna_s, self.xi_vna_s) = self.noise.draw();
         }
@@ -491,10 +526,12 @@ impl Simulation {
             systolic_mmhg: d_mmhg + s_mmhg,
             diastolic_mmhg: d_mmhg,
             contractility_mmhg: s_mmhg,
-            theta_cna_s,
-            theta_vna_s,
-            xi_cna_s: self.xi_cna_s,
-            xi_vna_s: self.xi_vna_s,
+            theta_cna_s: theta_cna_nominal_s + xi_cna_s,
+            theta_vna_s: theta_vna_nominal_s + xi_vna_s,
+            xi_cna_s,
+            xi_vna_s,
+            theta_cna_nominal_s,
+            theta_vna_nominal_s,
         };
         self.beats += 1;
         self.last_beat_s = t_i;
@@ -504,7 +541,6 @@ impl Simulation {
             d_mmhg,
             s_mmhg,
         });
-        self.cycle_theta_dev_sum_s = (0.0, 0.0);
         self.cycle_steps = 0;
         beat
     }

@@ -52,5 +52,7 @@ pub fn heartbeat(beat: &Beat, stamp_ns: i64) -> Heartbeat {
         theta_vna_s: beat.theta_vna_s,
         xi_cna_s: beat.xi_cna_s,
         xi_vna_s: beat.xi_vna_s,
+        theta_cna_nominal_s: beat.theta_cna_nominal_s,
+        theta_vna_nominal_s: beat.theta_vna_nominal_s,
     }
 }

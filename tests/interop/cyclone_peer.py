@@ -95,6 +95,8 @@ class Heartbeat_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Heartbeat_"):
     theta_vna_s: float64
     xi_cna_s: float64
     xi_vna_s: float64
+    theta_cna_nominal_s: float64
+    theta_vna_nominal_s: float64
 
 
 @dataclass
@@ -397,6 +399,10 @@ def main():
             "diastolic_mmhg": b.diastolic_mmhg,
             "theta_cna_s": b.theta_cna_s,
             "theta_vna_s": b.theta_vna_s,
+            "xi_cna_s": b.xi_cna_s,
+            "xi_vna_s": b.xi_vna_s,
+            "theta_cna_nominal_s": b.theta_cna_nominal_s,
+            "theta_vna_nominal_s": b.theta_vna_nominal_s,
         }
         for b in result["heartbeat"]
     ]

@@ -60,7 +60,8 @@ def main():
                 i = k // 80
                 beat = dict(beat_index=i, beat_time_s=t, rr_interval_s=0.8, heart_rate_bpm=75.0,
                             systolic_mmhg=140.0 + i, diastolic_mmhg=80.5, contractility_mmhg=50.0,
-                            theta_cna_s=1.65, theta_vna_s=1.65, xi_cna_s=0.0, xi_vna_s=0.0)
+                            theta_cna_s=1.65, theta_vna_s=1.65, xi_cna_s=0.0, xi_vna_s=0.0,
+                            theta_cna_nominal_s=1.65, theta_vna_nominal_s=1.65)
                 msg = Heartbeat(header=header, **beat)
                 writer.write(hb, stamp + 1, typestore.serialize_cdr(msg, Heartbeat.__msgtype__))
                 expected["/heartbeat"].append(

@@ -142,10 +142,12 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                     systolic_mmhg: 139.7 + 0.01 * beat_index as f64,
                     diastolic_mmhg: 88.9,
                     contractility_mmhg: 50.2,
-                    theta_cna_s: 1.65,
-                    theta_vna_s: 1.65,
+                    theta_cna_s: 1.65 + 0.1 * (beat_index as f64).sin(),
+                    theta_vna_s: 1.65 - 0.05,
                     xi_cna_s: 0.1 * (beat_index as f64).sin(),
                     xi_vna_s: -0.05,
+                    theta_cna_nominal_s: 1.65,
+                    theta_vna_nominal_s: 1.65,
                 },
             ));
             beat_index += 1;
