@@ -44,3 +44,8 @@ uint64 recorded_messages
 uint64 recording_dropped_messages
 # Last recorder error (empty when none).
 string recording_error
+# How far the stamps published at the last tick lag the node's time mapping (start wall time
+# + wall time elapsed x time_scale) [s]. At time_scale 1: header stamp behind the wall clock,
+# below one integration step plus the tick's publication time.
+# Last in the message so that readers of the older layout still decode the rest.
+float64 stamp_lag_s

@@ -134,6 +134,9 @@ pub struct SimulationStatus {
     pub recording_dropped_messages: u64,
     /// Last recorder error.
     pub recording_error: String,
+    /// Stamp lag behind the node's time mapping after the last tick (at time_scale 1: behind
+    /// the wall clock) [s].
+    pub stamp_lag_s: f64,
 }
 
 macro_rules! message_interface {

@@ -148,6 +148,30 @@ fn wall_now_ns() -> i64 {
         .unwrap_or(0)
 }
 
+/// The monotonic clock and the wall clock (ns since the Unix epoch) read at the same instant.
+/// Stamps are the wall-clock origin plus simulated time paced from the monotonic instant, so
+/// any time between the two readings would shift every stamp by as much: on a loaded machine
+/// the thread can be descheduled there for milliseconds (stamps were seen 5-12 ms ahead of the
+/// wall clock). Reads again when the pair was not taken within a few µs, keeping the
+/// tightest pair.
+fn read_clocks_together() -> (Instant, i64) {
+    const TIGHT: Duration = Duration::from_micros(20);
+    let mut best: Option<(Instant, i64, Duration)> = None;
+    for _ in 0..5 {
+        let monotonic = Instant::now();
+        let wall_ns = wall_now_ns();
+        let gap = monotonic.elapsed();
+        if best.is_none_or(|(_, _, best_gap)| gap < best_gap) {
+            best = Some((monotonic, wall_ns, gap));
+        }
+        if gap <= TIGHT {
+            break;
+        }
+    }
+    let (monotonic, wall_ns, _) = best.expect("at least one reading");
+    (monotonic, wall_ns)
+}
+
 /// Topic indices in the list given to the sink.
 const BLOOD_PRESSURE: usize = 0;
 const NEURAL_ACTIVITY: usize = 1;
@@ -169,7 +193,9 @@ struct Driver {
     node_config: NodeConfig,
     preset: String,
     pacer: Pacer,
-    /// Steps made before the last reset or preset change (so ROS time keeps going forward).
+    /// Where the current run's t = 0 lies on ROS time, in steps since the node started: the
+    /// steps of the runs before it, or more if a restart skipped a stretch (so ROS time keeps
+    /// going forward and stays on the pacer's mapping).
     steps_before_reset: u64,
     /// ROS time of simulated t = 0 of the first run, ns.
     origin_ns: i64,
@@ -278,10 +304,8 @@ impl Driver {
             return;
         }
         if self.sim.failure().is_some() {
-            // The model stopped (logged once): publish no stale samples, keep `status` going,
-            // and let no backlog build up for after a `reset`.
-            let steps = self.total_steps();
-            self.pacer.reanchor(self.pacer.time_scale(), now, steps);
+            // The model stopped (logged once): publish no stale samples, keep `status` going.
+            // The restart (`reset`, `preset`) skips the stretch it could not step.
             return;
         } else {
             let target = self.pacer.target_steps(now);
@@ -305,6 +329,8 @@ impl Driver {
         }
         self.publish_samples();
         let published = Instant::now();
+        // The stamp just published against the pacer's mapping at this instant: at
+        // `time_scale` 1, how far behind the wall clock a subscriber finds it.
         self.stats.record(
             published,
             published.saturating_duration_since(scheduled),
@@ -399,6 +425,7 @@ impl Driver {
             recorded_messages: recording.recorded_messages,
             recording_dropped_messages: recording.dropped_messages,
             recording_error: recording.error,
+            stamp_lag_s: self.stats.last_lag_s(),
         };
         let copy = self.sink.is_some().then(|| status.clone());
         if self.publishers.status.publish(status).is_err() {
@@ -433,12 +460,20 @@ impl Driver {
     }
 
     fn restart_run(&mut self, sim: Simulation) {
-        self.steps_before_reset += self.sim.steps();
+        let steps_of_old_run = self.sim.steps();
         self.sim = sim;
+        self.start_new_run_now(steps_of_old_run);
+    }
+
+    /// Book-keeping after the model was put back to t = 0 (`reset`, `preset`), having made
+    /// `steps_of_old_run` steps: the new run's t = 0 is placed at the pacer's current point,
+    /// so ROS time goes on from where the mapping is now and the stamps stay on it (see
+    /// [`Pacer::steps_at_restart`]).
+    fn start_new_run_now(&mut self, steps_of_old_run: u64) {
+        self.steps_before_reset = self
+            .pacer
+            .steps_at_restart(Instant::now(), self.steps_before_reset + steps_of_old_run);
         self.failure_logged = false;
-        let steps = self.total_steps();
-        self.pacer
-            .reanchor(self.pacer.time_scale(), Instant::now(), steps);
     }
 
     /// Applies one command between steps. Returns a new publish rate if it changed.
@@ -456,14 +491,9 @@ impl Driver {
                 let _ = reply.send(response);
             }
             Command::Reset(request, reply) => {
-                let before = self.sim.steps();
+                let steps_of_old_run = self.sim.steps();
                 let response = commands::reset(&mut self.sim, &request);
-                // `reset` put the model back to step 0: account for the steps it had made.
-                self.steps_before_reset += before;
-                self.failure_logged = false;
-                let steps = self.total_steps();
-                self.pacer
-                    .reanchor(self.pacer.time_scale(), Instant::now(), steps);
+                self.start_new_run_now(steps_of_old_run);
                 self.report("reset", &response);
                 let _ = reply.send(response);
             }
@@ -542,8 +572,7 @@ impl Driver {
                 Ok(format!("respiration = {on}"))
             }
             ParameterChange::TimeScale(scale) => {
-                let steps = self.total_steps();
-                self.pacer.reanchor(scale, Instant::now(), steps);
+                self.pacer.set_time_scale(scale, Instant::now());
                 self.node_config.time_scale = scale;
                 Ok(format!("time_scale = {scale}"))
             }
@@ -813,7 +842,7 @@ pub async fn run_node(
             .collect();
         logger.info(&format!("remapped: {}", rules.join(", ")));
     }
-    let started = Instant::now();
+    let (started, origin_ns) = read_clocks_together();
     let cpu_start = cpu_seconds();
     let mut driver = Driver {
         pacer: Pacer::new(sim.params().step_s, node_config.time_scale, started, 0),
@@ -821,7 +850,7 @@ pub async fn run_node(
         node_config: node_config.clone(),
         preset: setup.preset.clone(),
         steps_before_reset: 0,
-        origin_ns: wall_now_ns(),
+        origin_ns,
         started,
         publishers,
         sink,

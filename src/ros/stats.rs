@@ -18,10 +18,18 @@ pub struct TickStats {
     lateness_us: Vec<u32>,
     /// |interval between publications − period|, µs.
     jitter_us: Vec<u32>,
-    /// Largest simulated-time lag after a tick, s.
+    /// Largest lag after a tick of the stamps behind the pacer's mapping (start wall time +
+    /// wall time elapsed × time_scale; at `time_scale` 1, the wall clock), s.
     max_lag_s: f64,
     /// Lag after the last tick, s.
     last_lag_s: f64,
+}
+
+impl TickStats {
+    /// How far the stamps lagged the wall-clock mapping after the last tick, s.
+    pub fn last_lag_s(&self) -> f64 {
+        self.last_lag_s
+    }
 }
 
 impl TickStats {
@@ -119,8 +127,11 @@ pub struct RunReport {
     pub late_ticks: u64,
     /// Publications refused by DDS (full send window on a reliable topic).
     pub dropped_publications: u64,
-    /// Simulated-time lag behind wall × scale after the last tick, s: the drift at the end of
-    /// the run (below one step, h, when the pacing has no cumulative error).
+    /// How far the last tick's stamps lagged the pacer's mapping (start wall time + wall time
+    /// elapsed × time_scale, continuous across time-scale changes, resets and presets), s: at
+    /// `time_scale` 1, the header stamp against the wall clock (on the monotonic clock since
+    /// start), which is what a subscriber sees. Below one step, h, plus the tick's own
+    /// publication time when the pacing loses nothing.
     pub drift_at_last_tick_s: f64,
     /// Largest lag after any tick, s.
     pub max_lag_s: f64,
@@ -168,7 +179,7 @@ impl RunReport {
     pub fn summary(&self) -> String {
         format!(
             "wall {:.1} s, simulated {:.3} s ({} steps), late ticks {}, dropped publications {}, \
-             drift {:.3} ms (max lag {:.3} ms), publish lateness p50/p99/max {}/{}/{} µs, \
+             drift (stamp behind the wall-clock mapping) {:.3} ms (max {:.3} ms), publish lateness p50/p99/max {}/{}/{} µs, \
              interval jitter p50/p99/max {}/{}/{} µs, CPU {}",
             self.wall_s,
             self.sim_s,
