@@ -1,7 +1,7 @@
 //! The node's ROS 2 parameters through the standard `rcl_interfaces` services (what
 //! `ros2 param set /sh_cardio theta_cna_s 3.0` calls): declared, validated, applied; refusals
 //! carry the reason. ros2-client serves parameters with the Enhanced (Fast DDS) mapping only.
-//! Domain 14.
+//! Domains 14, 153 and 154.
 
 #[path = "node_support/support.rs"]
 mod support;
@@ -200,4 +200,92 @@ fn parameters_are_declared_validated_and_applied() {
         ]
     );
     node.stop();
+}
+
+/// `ros2 param describe`: every parameter has a description (with its unit, for a number), and
+/// every double its range, the one the node's checks apply; in both service mappings (ros2-client
+/// serves the Enhanced one, the node itself the Cyclone one).
+fn describe_parameters_gives_descriptions_and_ranges(domain: u16, mapping: ServiceMapping) {
+    use ros2_client::rcl_interfaces::{DescribeParametersRequest, DescribeParametersResponse};
+    use sh_cardio::model::params::DELAY_RANGE_S;
+    use sh_cardio::ros::node_config::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
+    let mut s = setup(domain);
+    if mapping == ServiceMapping::Cyclone {
+        s.node.service_mapping = sh_cardio::ros::node_config::ServiceMappingName::Cyclonedds;
+    }
+    let node = TestNode::start(s);
+    let mut peer = Peer::new(&node.runtime, domain, "param_describer");
+    let qos = sh_cardio::ros::qos::service();
+    let describe = peer
+        .node
+        .create_client::<DescribeParametersRequest, DescribeParametersResponse>(
+            mapping,
+            &Name::new("/sh_cardio", "describe_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "DescribeParameters"),
+            qos.clone(),
+            qos,
+        )
+        .expect("describe_parameters client");
+    /// Name, ROS `ParameterType` code, unit the description names, range.
+    type Expected = (&'static str, u8, Option<&'static str>, Option<(f64, f64)>);
+    let expected: [Expected; 10] = [
+        ("theta_cna_s", 3, Some("[s]"), Some(DELAY_RANGE_S)),
+        ("theta_vna_s", 3, Some("[s]"), Some(DELAY_RANGE_S)),
+        ("xi_cna_s", 3, Some("[s]"), Some(DELAY_RANGE_S)),
+        ("xi_vna_s", 3, Some("[s]"), Some(DELAY_RANGE_S)),
+        ("noise_mode", 4, None, None),
+        ("respiration", 1, None, None),
+        ("time_scale", 3, Some("[s/s]"), Some(TIME_SCALE_RANGE)),
+        (
+            "publish_rate_hz",
+            3,
+            Some("[Hz]"),
+            Some(PUBLISH_RATE_RANGE_HZ),
+        ),
+        ("preset", 4, None, None),
+        ("use_sim_time", 1, None, None),
+    ];
+    let response = call(
+        &node.runtime,
+        &peer,
+        &describe,
+        DescribeParametersRequest {
+            names: expected.iter().map(|(n, ..)| n.to_string()).collect(),
+        },
+    );
+    assert_eq!(response.values.len(), expected.len());
+    for (d, (name, type_code, unit, range)) in response.values.iter().zip(expected) {
+        assert_eq!(d.name, name);
+        assert_eq!(d.r#type, type_code, "{name}: {d:?}");
+        assert!(
+            !d.description.is_empty() && !d.description.contains("not implemented"),
+            "{name}: {d:?}"
+        );
+        if let Some(unit) = unit {
+            assert!(d.description.contains(unit), "{name} names its unit: {d:?}");
+        }
+        let ranges: Vec<(f64, f64)> = d
+            .floating_point_range
+            .iter()
+            .map(|r| (r.from_value, r.to_value))
+            .collect();
+        assert_eq!(
+            ranges,
+            range.into_iter().collect::<Vec<_>>(),
+            "{name}: {d:?}"
+        );
+        assert!(d.integer_range.is_empty(), "{name}: {d:?}");
+        assert!(!d.read_only, "{name}");
+    }
+    node.stop();
+}
+
+#[test]
+fn describe_parameters_gives_descriptions_and_ranges_fastdds() {
+    describe_parameters_gives_descriptions_and_ranges(153, ServiceMapping::Enhanced);
+}
+
+#[test]
+fn describe_parameters_gives_descriptions_and_ranges_cyclonedds() {
+    describe_parameters_gives_descriptions_and_ranges(154, ServiceMapping::Cyclone);
 }

@@ -1,7 +1,8 @@
 //! `sh_cardio node` as its own process: it publishes under `--namespace`, names its services
 //! there, and finishes cleanly on SIGTERM and SIGINT with its run report; `--ros-args` renames,
 //! remaps and sets parameters the way `ros2 run`/`ros2 launch` users write them, and a bad ROS
-//! argument stops start-up with the argument named. Domains 15-17, 21 and 22.
+//! argument stops start-up with the argument named; at steady state it logs nothing per tick, whatever the libraries' log level.
+//! Domains 15-17, 21, 22 and 151.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -201,4 +202,65 @@ fn a_bad_ros_argument_stops_start_up_naming_it() {
             "nothing started for {args:?}: {stderr}"
         );
     }
+}
+
+/// With nobody subscribed and every library logging at `info`, the running node writes nothing
+/// per tick: asking ros2-client for the subscription count of a publisher no reader had
+/// matched yet used to log an error each time, about 200 lines a second.
+#[test]
+fn an_idle_node_logs_nothing_per_tick_at_info_level() {
+    use std::io::BufRead;
+    use std::time::Instant;
+    /// Start-up (the participant discovering itself) is over well within this after the
+    /// node's start-up line.
+    const SETTLE: Duration = Duration::from_secs(1);
+    const QUIET: Duration = Duration::from_secs(3);
+    /// A rare discovery event may log a line or two; the per-tick logging produced about 600
+    /// lines in these 3 s.
+    const MAX_LINES: usize = 10;
+    let mut node = process::spawn_node_logging(151, &[], "info");
+    // Read as it comes, with arrival instants (a flood would also fill the pipe and block
+    // the node).
+    let pipe = node.stderr.take().expect("stderr piped");
+    let reader = std::thread::spawn(move || {
+        std::io::BufReader::new(pipe)
+            .lines()
+            .map_while(Result::ok)
+            .map(|line| (Instant::now(), line))
+            .collect::<Vec<_>>()
+    });
+    std::thread::sleep(SETTLE + QUIET + Duration::from_secs(1));
+    let signalled = Instant::now();
+    process::signal(&node, "TERM");
+    let exit =
+        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let lines = reader.join().expect("stderr reader");
+    let text = || {
+        lines
+            .iter()
+            .map(|(_, l)| l.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert!(exit.success(), "exit {exit:?}: {}", text());
+    let started = lines
+        .iter()
+        .find(|(_, line)| line.contains(" on domain 151"))
+        .map(|(at, _)| *at)
+        .unwrap_or_else(|| panic!("no start-up line: {}", text()));
+    let idle: Vec<&str> = lines
+        .iter()
+        .filter(|(at, _)| *at > started + SETTLE && *at < signalled)
+        .map(|(_, line)| line.as_str())
+        .collect();
+    assert!(
+        signalled > started + SETTLE + QUIET,
+        "the node took too long to start"
+    );
+    assert!(
+        idle.len() < MAX_LINES,
+        "{} lines logged while idle, e.g.:\n{}",
+        idle.len(),
+        idle[..idle.len().min(5)].join("\n")
+    );
 }

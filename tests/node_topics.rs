@@ -1,5 +1,6 @@
 //! The node's topics over real DDS (loopback): every topic arrives, at its rate, with
-//! physiological values; every beat arrives, in order. Domains 10 and 11.
+//! physiological values; every beat arrives, in order; `/clock` has one type in the graph.
+//! Domains 10, 11 and 152.
 
 #[path = "node_support/support.rs"]
 mod support;
@@ -165,4 +166,65 @@ fn every_beat_arrives_in_order_at_an_accelerated_time_scale() {
         .filter(|i| (received[0]..=*received.last().unwrap()).contains(i))
         .collect();
     assert_eq!(published, received);
+}
+
+/// The ROS 2 type of `/clock` (rclcpp's and rclpy's), as DDS names it.
+const CLOCK_DDS_TYPE: &str = "rosgraph_msgs::msg::dds_::Clock_";
+
+/// ROS tools (`ros2 topic list -t`, rqt_graph) see `/clock` with one type: what the node
+/// publishes and what its ros2-client spinner subscribes to (for `use_sim_time`). ros2-client
+/// 0.12.1's spinner subscribed as `builtin_interfaces/msg/Time`, so the topic showed two.
+/// Read from DDS discovery by a bare second participant, as any DDS tool would.
+#[test]
+fn clock_has_exactly_one_type_in_dds_discovery() {
+    const DOMAIN: u16 = 152;
+    let node = TestNode::start(setup(DOMAIN));
+    let observer = sh_cardio::ros::network::loopback_context(DOMAIN)
+        .expect("observer participant")
+        .domain_participant();
+    // Every reader and writer DDS has announced on `rt/clock`, with its type.
+    let clock_endpoints = || -> Vec<(&'static str, String)> {
+        let readers = observer
+            .discovered_readers()
+            .into_iter()
+            .filter(|r| r.subscription_topic_data.topic_name() == "rt/clock")
+            .map(|r| ("reader", r.subscription_topic_data.type_name().clone()));
+        let writers = observer
+            .discovered_writers()
+            .into_iter()
+            .filter(|w| w.publication_topic_data.topic_name == "rt/clock")
+            .map(|w| ("writer", w.publication_topic_data.type_name.clone()));
+        readers.chain(writers).collect()
+    };
+    // Discovery on loopback takes a few seconds: wait for the node's /clock writer and its
+    // spinner's /clock reader.
+    let deadline = std::time::Instant::now() + support::MATCH_TIMEOUT;
+    let endpoints = loop {
+        let endpoints = clock_endpoints();
+        let has = |kind: &str| endpoints.iter().any(|(k, _)| *k == kind);
+        if has("reader") && has("writer") {
+            // One more discovery round for a late announcement.
+            std::thread::sleep(Duration::from_secs(1));
+            break clock_endpoints();
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the node's /clock reader and writer were not discovered: {endpoints:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    for (kind, type_name) in &endpoints {
+        assert_eq!(type_name, CLOCK_DDS_TYPE, "a /clock {kind}: {endpoints:?}");
+    }
+    let topic_types: Vec<String> = observer
+        .discovered_topics()
+        .into_iter()
+        .filter(|t| t.topic_name() == "rt/clock")
+        .map(|t| t.type_name().clone())
+        .collect();
+    assert!(
+        topic_types.iter().all(|t| t == CLOCK_DDS_TYPE),
+        "{topic_types:?}"
+    );
+    node.stop();
 }

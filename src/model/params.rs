@@ -206,6 +206,11 @@ impl Default for Params {
 /// up to 4 s) but keeps ring buffers bounded.
 pub const MAX_DELAY_S: f64 = 30.0;
 
+/// Accepted range of a mean delay θ and of a noise half-width ξ̂, s (ξ̂ is further bounded
+/// by its θ). One definition for the checks below and for what the node's
+/// `describe_parameters` reports.
+pub const DELAY_RANGE_S: (f64, f64) = (0.0, MAX_DELAY_S);
+
 /// Largest integration step, s; also bounded by τ_sys / [`MIN_STEPS_PER_SYSTOLE`].
 pub const MAX_STEP_S: f64 = 0.01;
 
@@ -292,8 +297,9 @@ impl Params {
     /// Checks a new pair of mean delays against the current noise amplitudes, without
     /// changing anything. Delays are in seconds.
     pub fn check_delays(&self, theta_cna_s: f64, theta_vna_s: f64) -> Result<(), ParamError> {
-        check_range("theta_cna_s", theta_cna_s, 0.0, MAX_DELAY_S)?;
-        check_range("theta_vna_s", theta_vna_s, 0.0, MAX_DELAY_S)?;
+        let (min_s, max_s) = DELAY_RANGE_S;
+        check_range("theta_cna_s", theta_cna_s, min_s, max_s)?;
+        check_range("theta_vna_s", theta_vna_s, min_s, max_s)?;
         check_noise_fits("xi_cna_s", self.xi_cna_s, "theta_cna_s", theta_cna_s)?;
         check_noise_fits("xi_vna_s", self.xi_vna_s, "theta_vna_s", theta_vna_s)
     }
@@ -301,8 +307,9 @@ impl Params {
     /// Checks new noise amplitudes ξ̂ (seconds) against the current mean delays, without
     /// changing anything.
     pub fn check_noise(&self, xi_cna_s: f64, xi_vna_s: f64) -> Result<(), ParamError> {
-        check_range("xi_cna_s", xi_cna_s, 0.0, MAX_DELAY_S)?;
-        check_range("xi_vna_s", xi_vna_s, 0.0, MAX_DELAY_S)?;
+        let (min_s, max_s) = DELAY_RANGE_S;
+        check_range("xi_cna_s", xi_cna_s, min_s, max_s)?;
+        check_range("xi_vna_s", xi_vna_s, min_s, max_s)?;
         check_noise_fits("xi_cna_s", xi_cna_s, "theta_cna_s", self.theta_cna_s)?;
         check_noise_fits("xi_vna_s", xi_vna_s, "theta_vna_s", self.theta_vna_s)
     }

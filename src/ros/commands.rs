@@ -10,7 +10,8 @@ use ros2_client::ParameterValue;
 use crate::interfaces::{CommandResponse, ResetRequest, SetDelaysRequest, SetNoiseRequest};
 use crate::model::{NoiseMode, ParamError, Params, Preset, Simulation};
 
-use super::node_config::{check_range, MAX_PUBLISH_RATE_HZ, MAX_TIME_SCALE, MIN_PUBLISH_RATE_HZ};
+use super::node_config::{check_range, PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
+use crate::model::params::DELAY_RANGE_S;
 
 fn refused(error: impl std::fmt::Display) -> CommandResponse {
     CommandResponse {
@@ -108,6 +109,116 @@ pub mod names {
     pub const PUBLISH_RATE_HZ: &str = "publish_rate_hz";
     /// Parameter preset (String); setting it restarts the model from that preset.
     pub const PRESET: &str = "preset";
+}
+
+/// What `describe_parameters` says about one parameter (ROS 2 `ParameterDescriptor`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParameterDoc {
+    /// The parameter's name ([`names`]).
+    pub name: &'static str,
+    /// What it is, with its unit in brackets for a number.
+    pub description: &'static str,
+    /// Constraints a range cannot say (empty when none).
+    pub additional_constraints: &'static str,
+    /// Accepted (min, max) of a double, from the same constants the checks use.
+    pub range: Option<(f64, f64)>,
+}
+
+/// The descriptions of every parameter the node declares, and of ros2-client's built-in
+/// `use_sim_time`. The ranges are the checks' own constants, so the two cannot disagree.
+pub const PARAMETER_DOCS: [ParameterDoc; 10] = [
+    ParameterDoc {
+        name: names::THETA_CNA_S,
+        description: "Nominal cardiac sympathetic delay theta_cNa, before noise [s]",
+        additional_constraints: "at least xi_cna_s, so that theta + xi stays >= 0",
+        range: Some(DELAY_RANGE_S),
+    },
+    ParameterDoc {
+        name: names::THETA_VNA_S,
+        description: "Nominal vascular sympathetic delay theta_vNa, before noise [s]",
+        additional_constraints: "at least xi_vna_s, so that theta + xi stays >= 0",
+        range: Some(DELAY_RANGE_S),
+    },
+    ParameterDoc {
+        name: names::XI_CNA_S,
+        description: "Half-width of the uniform noise xi ~ U[-xi_cna_s, xi_cna_s] on theta_cNa [s]",
+        additional_constraints: "at most theta_cna_s",
+        range: Some(DELAY_RANGE_S),
+    },
+    ParameterDoc {
+        name: names::XI_VNA_S,
+        description: "Half-width of the uniform noise xi ~ U[-xi_vna_s, xi_vna_s] on theta_vNa [s]",
+        additional_constraints: "at most theta_vna_s",
+        range: Some(DELAY_RANGE_S),
+    },
+    ParameterDoc {
+        name: names::NOISE_MODE,
+        description: "When the delay noise xi is drawn: once per cardiac cycle (per-beat) or at \
+                      every integration step (per-step)",
+        additional_constraints: "one of: per-beat, per-step",
+        range: None,
+    },
+    ParameterDoc {
+        name: names::RESPIRATION,
+        description: "Respiratory modulation of the neural activities: on (true), or off (false: \
+                      replaced by its mean 2/pi)",
+        additional_constraints: "",
+        range: None,
+    },
+    ParameterDoc {
+        name: names::TIME_SCALE,
+        description: "Simulated time per wall-clock time [s/s]: 1 = real time, 0 = paused; \
+                      /clock is published when it is not 1",
+        additional_constraints: "",
+        range: Some(TIME_SCALE_RANGE),
+    },
+    ParameterDoc {
+        name: names::PUBLISH_RATE_HZ,
+        description:
+            "Rate of the blood_pressure and neural_activity topics, on the wall clock [Hz]",
+        additional_constraints: "",
+        range: Some(PUBLISH_RATE_RANGE_HZ),
+    },
+    ParameterDoc {
+        name: names::PRESET,
+        description: "Parameter preset of the model; setting it restarts the model at t = 0 from \
+                      that preset, keeping delays, noise and respiration",
+        additional_constraints: "one of: printed, original-cvna, figure-fit",
+        range: None,
+    },
+    ParameterDoc {
+        name: "use_sim_time",
+        description:
+            "ros2-client's built-in; accepted and ignored: the node's stamps always follow \
+                      the simulation, which is its own clock",
+        additional_constraints: "",
+        range: None,
+    },
+];
+
+impl ParameterDoc {
+    /// As ros2-client's `ParameterDescriptor` (the type is filled in from the current value
+    /// when it is served).
+    pub fn descriptor(&self) -> ros2_client::parameters::ParameterDescriptor {
+        use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
+        ParameterDescriptor {
+            name: self.name.to_string(),
+            param_type: ParameterType::NotSet,
+            description: self.description.to_string(),
+            additional_constraints: self.additional_constraints.to_string(),
+            read_only: false,
+            dynamic_typing: false,
+            range: match self.range {
+                Some((from_value, to_value)) => NumericRange::FloatingPointRange {
+                    from_value,
+                    to_value,
+                    // 0: any value in the range.
+                    step: 0.0,
+                },
+                None => NumericRange::NotSpecified,
+            },
+        }
+    }
 }
 
 /// What the parameter validator compares a new value with: the running values.
@@ -214,18 +325,14 @@ pub fn check_parameter(
         },
         names::TIME_SCALE => {
             let v = expect_double(name, value)?;
-            check_range("time_scale", v, 0.0, MAX_TIME_SCALE).map_err(|e| e.to_string())?;
+            let (min, max) = TIME_SCALE_RANGE;
+            check_range("time_scale", v, min, max).map_err(|e| e.to_string())?;
             Ok(ParameterChange::TimeScale(v))
         }
         names::PUBLISH_RATE_HZ => {
             let v = expect_double(name, value)?;
-            check_range(
-                "publish_rate_hz",
-                v,
-                MIN_PUBLISH_RATE_HZ,
-                MAX_PUBLISH_RATE_HZ,
-            )
-            .map_err(|e| e.to_string())?;
+            let (min_hz, max_hz) = PUBLISH_RATE_RANGE_HZ;
+            check_range("publish_rate_hz", v, min_hz, max_hz).map_err(|e| e.to_string())?;
             Ok(ParameterChange::PublishRate(v))
         }
         names::PRESET => match value {
@@ -417,6 +524,48 @@ mod tests {
             Ok(ParameterChange::Preset(Preset::FigureFit))
         );
         assert!(check_parameter(&s, names::TIME_SCALE, &ParameterValue::Double(-1.0)).is_err());
+    }
+
+    #[test]
+    fn every_declared_parameter_is_described_once_with_its_checks_range() {
+        let s = snapshot();
+        let declared: Vec<&str> = s.declarations().iter().map(|(name, _)| *name).collect();
+        let described: Vec<&str> = PARAMETER_DOCS.iter().map(|d| d.name).collect();
+        for name in &declared {
+            assert_eq!(described.iter().filter(|d| *d == name).count(), 1, "{name}");
+        }
+        assert_eq!(described.len(), declared.len() + 1, "and use_sim_time");
+        for (name, _) in s.declarations() {
+            let doc = PARAMETER_DOCS.iter().find(|d| d.name == name).unwrap();
+            assert!(!doc.description.is_empty(), "{name}");
+            if let Some((min, max)) = doc.range {
+                // The ends are accepted, a step beyond either is refused.
+                for (v, ok) in [
+                    (min, true),
+                    (max, true),
+                    (min - 0.5, false),
+                    (max + 0.5, false),
+                ] {
+                    let result = match name {
+                        // ξ̂ is also bounded by θ: check the range against a long delay.
+                        names::XI_CNA_S | names::XI_VNA_S => {
+                            let mut wide = s.clone();
+                            wide.params.theta_cna_s = max;
+                            wide.params.theta_vna_s = max;
+                            check_parameter(&wide, name, &ParameterValue::Double(v))
+                        }
+                        names::THETA_CNA_S | names::THETA_VNA_S => {
+                            let mut quiet = s.clone();
+                            quiet.params.xi_cna_s = 0.0;
+                            quiet.params.xi_vna_s = 0.0;
+                            check_parameter(&quiet, name, &ParameterValue::Double(v))
+                        }
+                        _ => check_parameter(&s, name, &ParameterValue::Double(v)),
+                    };
+                    assert_eq!(result.is_ok(), ok, "{name} = {v}: {result:?}");
+                }
+            }
+        }
     }
 
     #[test]

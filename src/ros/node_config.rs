@@ -12,6 +12,11 @@ pub const MAX_SPIN_WAIT_US: u32 = 5000;
 /// Largest accepted ratio of simulated to wall time. One core does ≈ 5,000 simulated seconds per
 /// CPU second, so 1000 leaves headroom for publishing.
 pub const MAX_TIME_SCALE: f64 = 1000.0;
+/// Accepted `time_scale` (0 pauses): one definition for the config's validation, the
+/// parameter check and what `describe_parameters` reports.
+pub const TIME_SCALE_RANGE: (f64, f64) = (0.0, MAX_TIME_SCALE);
+/// Accepted `publish_rate_hz`, Hz, used the same three ways.
+pub const PUBLISH_RATE_RANGE_HZ: (f64, f64) = (MIN_PUBLISH_RATE_HZ, MAX_PUBLISH_RATE_HZ);
 
 /// The `node:` section. Every field has a default, so an empty section is valid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,14 +207,11 @@ pub fn check_range(
 impl NodeConfig {
     /// Checks every value without side effects.
     pub fn validate(&self) -> Result<(), NodeConfigError> {
-        check_range(
-            "publish_rate_hz",
-            self.publish_rate_hz,
-            MIN_PUBLISH_RATE_HZ,
-            MAX_PUBLISH_RATE_HZ,
-        )?;
+        let (min_hz, max_hz) = PUBLISH_RATE_RANGE_HZ;
+        check_range("publish_rate_hz", self.publish_rate_hz, min_hz, max_hz)?;
         check_range("status_rate_hz", self.status_rate_hz, 0.1, 100.0)?;
-        check_range("time_scale", self.time_scale, 0.0, MAX_TIME_SCALE)?;
+        let (min, max) = TIME_SCALE_RANGE;
+        check_range("time_scale", self.time_scale, min, max)?;
         check_range(
             "heartbeat_depth",
             self.heartbeat_depth as f64,

@@ -6,11 +6,12 @@
 //! `service_mapping: cyclonedds` `ros2 param` from an rmw_cyclonedds peer found no parameter
 //! services it could talk to. With that mapping the node turns ros2-client's own off and serves
 //! these instead, on the same parameter store through ros2-client's public `Node` API: values,
-//! validation and the set action are the ones the Enhanced services use.
+//! validation, the set action and the descriptors (`Node::describe_parameter`, from the
+//! patched ros2-client) are the ones the Enhanced services use.
 
 use std::sync::Arc;
 
-use ros2_client::parameters::{raw, ParameterDescriptor};
+use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
     GetParameterTypesResponse, GetParametersRequest, GetParametersResponse, ListParametersRequest,
@@ -130,12 +131,7 @@ impl ParameterServers {
                 values: r
                     .names
                     .iter()
-                    .map(|name| {
-                        raw::ParameterDescriptor::from(match n.get_parameter(name) {
-                            Some(value) => ParameterDescriptor::from_value(name, &value),
-                            None => ParameterDescriptor::unknown(name),
-                        })
-                    })
+                    .map(|name| raw::ParameterDescriptor::from(n.describe_parameter(name)))
                     .collect(),
             }
         });

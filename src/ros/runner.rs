@@ -680,6 +680,11 @@ pub async fn run_node(
     for (name, value) in snapshot.lock().expect("snapshot lock").declarations() {
         options = options.declare_parameter(name, value);
     }
+    // What `describe_parameters` answers, in both service mappings (the Cyclone-format
+    // services ask the node for the same descriptors).
+    for doc in &commands::PARAMETER_DOCS {
+        options = options.parameter_descriptor(doc.descriptor());
+    }
     let validator_snapshot = Arc::clone(&snapshot);
     options = options.parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
         let snapshot = validator_snapshot.lock().expect("snapshot lock");

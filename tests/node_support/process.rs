@@ -11,15 +11,20 @@ use std::time::{Duration, Instant};
 /// The Cyclone DDS configuration of issue 3: loopback only, no multicast, unicast peer 127.0.0.1.
 pub const CYCLONEDDS_URI: &str = r#"<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"#;
 
-/// `sh_cardio node ARGS` on `domain_id`, stdout/stderr captured.
+/// `sh_cardio node ARGS` on `domain_id`, stdout/stderr captured, the node's own logs at info.
 pub fn spawn_node(domain_id: u16, args: &[&str]) -> Child {
+    spawn_node_logging(domain_id, args, "sh_cardio=info")
+}
+
+/// [`spawn_node`] with `RUST_LOG` set to `rust_log` (`info`: every library's logs too).
+pub fn spawn_node_logging(domain_id: u16, args: &[&str], rust_log: &str) -> Child {
     Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
         .arg("node")
         .args(args)
         .env("ROS_DOMAIN_ID", domain_id.to_string())
         .env("ROS_LOCALHOST_ONLY", "1")
         .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", "sh_cardio=info")
+        .env("RUST_LOG", rust_log)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
