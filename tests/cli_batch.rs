@@ -64,13 +64,20 @@ fn simulate_writes_beats_after_the_transient_and_samples_at_the_rate() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,contractility_mmhg,theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s"
+        "index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,contractility_mmhg,theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s,theta_cna_nominal_s,theta_vna_nominal_s"
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
         .collect();
     assert!(rows.len() > 40 && rows.len() < 70, "{} beats", rows.len());
-    assert!(rows.iter().all(|r| r[1] >= 30.0 && r.len() == 10));
+    assert!(rows.iter().all(|r| r[1] >= 30.0 && r.len() == 12));
+    // Each row is one RR interval: effective θ = nominal θ + that interval's ξ, to the bit
+    // (the columns are written in shortest round-trip form).
+    assert!(
+        rows.iter()
+            .all(|r| r[6] == r[10] + r[8] && r[7] == r[11] + r[9]),
+        "theta = nominal + xi"
+    );
     assert!(
         rows.iter().all(|r| (1.15..=2.15).contains(&r[6])),
         "θ_cNa ± 0.5"

@@ -17,7 +17,8 @@ pub struct SimulateArgs {
     #[command(flatten)]
     length: RunLength,
     /// Per-beat CSV: index,t_s,rr_interval_s,systolic_mmhg,diastolic_mmhg,contractility_mmhg,
-    /// theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s (beats after the transient).
+    /// theta_cna_s,theta_vna_s,xi_cna_s,xi_vna_s,theta_cna_nominal_s,theta_vna_nominal_s (beats
+    /// after the transient; each row's delays are those of the RR interval it ends).
     #[arg(long, value_name = "FILE")]
     beats: PathBuf,
     /// Per-sample CSV of every signal (after the transient).
