@@ -168,6 +168,7 @@ fn the_jazzy_qos_layout_is_read_by_both_python_readers_too() {
         metadata(),
         RecordConfig {
             qos_layout: QosLayout::Jazzy,
+            directory: dir.path().to_path_buf(),
             ..RecordConfig::default()
         },
     );

@@ -235,6 +235,32 @@ pub struct ParameterSnapshot {
 }
 
 impl ParameterSnapshot {
+    /// Notes `change` as if the simulation had applied it already. One `set_parameters`
+    /// request with several parameters checks each against this snapshot before the
+    /// simulation thread has applied the first: without this, setting `theta_cna_s` and
+    /// `theta_vna_s` together sent the second with the old value of the first, undoing it.
+    pub fn note(&mut self, change: &ParameterChange) {
+        let p = &mut self.params;
+        match *change {
+            ParameterChange::Delays(cna, vna) => {
+                p.theta_cna_s = cna;
+                p.theta_vna_s = vna;
+            }
+            ParameterChange::Noise(cna, vna, mode) => {
+                p.xi_cna_s = cna;
+                p.xi_vna_s = vna;
+                p.noise_mode = mode;
+            }
+            ParameterChange::Respiration(on) => p.respiration = on,
+            ParameterChange::TimeScale(scale) => self.time_scale = scale,
+            ParameterChange::PublishRate(rate) => self.publish_rate_hz = rate,
+            ParameterChange::Preset(preset) => {
+                self.params = Params::preset(preset);
+                self.preset = preset.to_string();
+            }
+        }
+    }
+
     /// The parameters to declare, with their current values.
     pub fn declarations(&self) -> Vec<(&'static str, ParameterValue)> {
         let p = &self.params;
@@ -524,6 +550,20 @@ mod tests {
             Ok(ParameterChange::Preset(Preset::FigureFit))
         );
         assert!(check_parameter(&s, names::TIME_SCALE, &ParameterValue::Double(-1.0)).is_err());
+    }
+
+    #[test]
+    fn two_delays_set_in_one_request_both_take_effect() {
+        // Each parameter of one request is checked before the simulation applies the first;
+        // the noted snapshot carries the first into the second's change.
+        let mut s = snapshot();
+        let first = check_parameter(&s, names::THETA_CNA_S, &ParameterValue::Double(2.8)).unwrap();
+        s.note(&first);
+        let second = check_parameter(&s, names::THETA_VNA_S, &ParameterValue::Double(1.9)).unwrap();
+        assert_eq!(second, ParameterChange::Delays(2.8, 1.9));
+        s.note(&ParameterChange::Preset(Preset::FigureFit));
+        assert_eq!(s.preset, "figure-fit");
+        assert_eq!(s.params, Params::preset(Preset::FigureFit));
     }
 
     #[test]

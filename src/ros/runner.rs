@@ -703,8 +703,10 @@ pub async fn run_node(
             return Ok(());
         }
         let change = {
-            let snapshot = action_snapshot.lock().expect("snapshot lock");
-            commands::check_parameter(&snapshot, name, value)?
+            let mut snapshot = action_snapshot.lock().expect("snapshot lock");
+            let change = commands::check_parameter(&snapshot, name, value)?;
+            snapshot.note(&change);
+            change
         };
         action_tx
             .send(Command::Parameter(change))
