@@ -4,6 +4,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+use sh_cardio::batch::reproduce::{CLAIMS, FIGURES, HEALTHY_FIGURE};
+
 fn sh_cardio(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
         .args(args)
@@ -196,6 +198,8 @@ fn reproduce_writes_the_report_and_every_figure_even_at_toy_sizes() {
         p(&out),
         "--preset",
         "figure-fit",
+        "--preset",
+        "printed",
         "--sweep-step-s",
         "2",
         "--duration-s",
@@ -212,22 +216,24 @@ fn reproduce_writes_the_report_and_every_figure_even_at_toy_sizes() {
         report.contains("| claim | criterion | figure-fit |"),
         "{report}"
     );
-    assert!(
-        report.matches("**holds**").count() + report.matches("**does not hold**").count() >= 15
+    let verdicts =
+        report.matches("**holds**").count() + report.matches("**does not hold**").count();
+    assert!(verdicts >= 15);
+    assert_eq!(
+        verdicts,
+        2 * CLAIMS.len(),
+        "one verdict per claim and preset"
     );
-    for fig in [
-        "ts_respiration.png",
-        "ts_no_respiration.png",
-        "bifurcation_vna_1.65.png",
-        "bifurcation_vna_3.png",
-        "ts_stochastic_regular.png",
-        "hist_regular.png",
-        "ts_oscillating.png",
-        "hist_oscillating.png",
-    ] {
-        assert!(is_png(&out.join("figure-fit").join(fig)), "{fig}");
+    for preset in ["figure-fit", "printed"] {
+        for fig in &FIGURES {
+            assert!(
+                is_png(&out.join(preset).join(fig.file)),
+                "{preset}/{}",
+                fig.file
+            );
+        }
     }
-    assert!(is_png(&out.join("healthy_rr_histograms.png")));
+    assert!(is_png(&out.join(HEALTHY_FIGURE)));
 }
 
 #[test]
