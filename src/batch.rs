@@ -8,7 +8,7 @@
 //! | [`sweep`] | a parameter swept over a range, one run per value, on all cores |
 //! | [`stats`] | summary statistics of RR series: moments, extrema, dominant oscillation period |
 //! | [`histogram`] | probability histograms of RR intervals; the real-data reader (nsr2db format) |
-//! | [`reproduce`] | every figure and claim of the paper, under each preset, and `REPRODUCTION.md` |
+//! | [`reproduce`] | every figure and claim of the paper, under each preset, and `REPRODUCTION.md`, from tables of runs, figures and claims |
 //! | [`bench`] | simulated seconds per CPU second; the full sweep's wall time |
 
 pub mod bench;

@@ -7,7 +7,7 @@
 //!
 //! | module | owns |
 //! |---|---|
-//! | [`runs`] | the run table ([`RunName`] → parameters and length), the two sweeps, one preset's results by name |
+//! | [`runs`] | the run table ([`runs::RunName`] → parameters and length), the two sweeps, one preset's results by name |
 //! | [`figures`] | [`FIGURES`]: file, title, caption and runs of each per-preset figure, and their drawing |
 //! | [`claims`] | [`CLAIMS`]: claim, criterion and verdict function over the named results |
 //! | [`healthy`] | the real records of the healthy-subject figure |

@@ -129,3 +129,81 @@ fn healthy_table(md: &mut String, healthy: &[Subject]) {
     let _ = writeln!(md, "\nThe paper reads the real histograms as parabola-like on the log scale, i.e. roughly Gaussian \
         \"as a first approximation\"; the kurtosis column says how far each one is from a normal's 3.");
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::reproduce::Verdict;
+    use crate::model::Preset;
+
+    fn spec(out_dir: &std::path::Path) -> ReproduceSpec {
+        ReproduceSpec {
+            out_dir: out_dir.into(),
+            presets: vec![Preset::Printed, Preset::FigureFit],
+            sweep_step_s: 0.1,
+            duration_s: 1000.0,
+            transient_s: 500.0,
+            histogram_duration_s: 5000.0,
+            seed: 1,
+            real_rr: vec![],
+        }
+    }
+
+    fn row(holds: [bool; 2]) -> ClaimRow {
+        ClaimRow {
+            claim: "a claim".into(),
+            criterion: "|kurtosis − 3| < 0.5".into(),
+            verdicts: holds
+                .iter()
+                .map(|&holds| Verdict {
+                    value: "kurtosis 2.75".into(),
+                    holds,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn each_verdict_is_a_cell_and_pipes_in_the_criterion_are_escaped() {
+        let dir = tempfile::tempdir().unwrap();
+        let md = markdown(&spec(dir.path()), &[row([true, false])], &[]);
+        assert!(md.contains("| claim | criterion | printed | figure-fit |\n|---|---|---|---|"));
+        assert!(md.contains(
+            "| a claim | \\|kurtosis − 3\\| < 0.5 | kurtosis 2.75 — **holds** | kurtosis 2.75 — **does not hold** |"
+        ));
+        assert!(md.contains("- **printed**: 1 of 1 claims hold."));
+        assert!(md.contains("- **figure-fit**: 0 of 1 claims hold."));
+    }
+
+    #[test]
+    fn every_figure_of_the_table_is_listed_linked_if_its_file_exists() {
+        let dir = tempfile::tempdir().unwrap();
+        let drawn = &FIGURES[2];
+        std::fs::create_dir_all(dir.path().join("printed")).unwrap();
+        std::fs::write(dir.path().join("printed").join(drawn.file), b"png").unwrap();
+        let md = markdown(&spec(dir.path()), &[], &[]);
+        let link = format!(
+            "- {}: [`printed/{f}`](printed/{f})",
+            drawn.caption,
+            f = drawn.file
+        );
+        assert!(md.contains(&link), "{md}");
+        for fig in &FIGURES {
+            let missing = format!(
+                "- {}: not produced (the run failed; see the claims).",
+                fig.caption
+            );
+            let expected_missing = if fig.file == drawn.file { 1 } else { 2 };
+            assert_eq!(
+                md.matches(&missing).count(),
+                expected_missing,
+                "{}",
+                fig.file
+            );
+        }
+        assert!(
+            !md.contains("Healthy subjects"),
+            "no records, no healthy table"
+        );
+    }
+}
