@@ -45,6 +45,8 @@ fn with_pressures(rr_s: &[f64], systolic_mmhg: f64, diastolic_mmhg: f64) -> Meas
                 theta_vna_s: 1.65,
                 xi_cna_s: 0.0,
                 xi_vna_s: 0.0,
+                theta_cna_nominal_s: 1.65,
+                theta_vna_nominal_s: 1.65,
             }
         })
         .collect();
