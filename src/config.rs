@@ -265,15 +265,24 @@ impl Config {
                 other => other,
             }
         })?;
-        self.node.validate().map_err(|e| ConfigError::BadValue {
-            origin: blame("node"),
-            key: "node".into(),
-            reason: e.to_string(),
+        self.node.validate().map_err(|e| {
+            let key = format!("node.{}", e.field());
+            ConfigError::BadValue {
+                origin: blame(&key),
+                key,
+                reason: e.to_string(),
+            }
         })?;
-        self.record.check().map_err(|e| ConfigError::BadValue {
-            origin: blame("record"),
-            key: "record".into(),
-            reason: e.to_string(),
+        self.record.check().map_err(|e| {
+            let key = match &e {
+                crate::record::RecordError::InvalidConfig { field, .. } => field.to_string(),
+                _ => "record".into(),
+            };
+            ConfigError::BadValue {
+                origin: blame(&key),
+                key,
+                reason: e.to_string(),
+            }
         })?;
         Ok(())
     }
@@ -488,6 +497,41 @@ mod tests {
     fn load(text: &str, preset: Option<&str>, sets: &[&str]) -> Result<Config, ConfigError> {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         Config::from_yaml(text, Origin::File("test.yaml".into()), preset, &sets)
+    }
+
+    #[test]
+    fn a_bad_node_or_record_value_is_blamed_on_the_exact_key_and_the_setting_that_set_it() {
+        let overrides = vec![
+            (
+                Origin::Set("node.publish_rate_hz=5000".into()),
+                "node.publish_rate_hz=5000".to_string(),
+            ),
+            (Origin::Flag("time-scale"), "node.time_scale=2".to_string()),
+        ];
+        let err = Config::from_yaml_with_origins("", Origin::BuiltIn, None, &overrides)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("--set node.publish_rate_hz=5000: key `node.publish_rate_hz`"),
+            "{err}"
+        );
+        let overrides = vec![
+            (
+                Origin::Set("record.queue_depth=0".into()),
+                "record.queue_depth=0".to_string(),
+            ),
+            (
+                Origin::Set("record.compression=lz4".into()),
+                "record.compression=lz4".to_string(),
+            ),
+        ];
+        let err = Config::from_yaml_with_origins("", Origin::BuiltIn, None, &overrides)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("--set record.queue_depth=0: key `record.queue_depth`"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -216,6 +216,17 @@ pub const SERVICE_NAMES: [&str; 5] = [
     "stop_recording",
 ];
 
+impl NodeConfigError {
+    /// The `node:` key the error is about (for blaming the setting that set it).
+    pub fn field(&self) -> &'static str {
+        match self {
+            NodeConfigError::OutOfRange { name, .. } => name,
+            NodeConfigError::BadName { field, .. } => field,
+            NodeConfigError::NameClash { .. } => "remap",
+        }
+    }
+}
+
 /// Checks one number against an inclusive range (NaN fails).
 pub fn check_range(
     name: &'static str,
