@@ -26,6 +26,14 @@ const FORBIDDEN: &[&str] = &[
     "File::",
     "log::",
     "indicatif",
+    // nor the adapters above it: the layers only ever import downwards
+    "crate::ros",
+    "crate::record",
+    "crate::config",
+    "crate::batch",
+    "crate::replay",
+    "crate::plot",
+    "crate::interfaces",
 ];
 
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {

@@ -4,7 +4,7 @@
 //! `set_delays` in rmw_cyclonedds' request format against the node started with
 //! `--service-mapping cyclonedds`; and sets, gets and lists the node's ROS 2 parameters through
 //! the rcl_interfaces services in that format, as `ros2 param` on rmw_cyclonedds does.
-//! Everything on loopback (`CYCLONEDDS_URI` as in issue 3, `ROS_LOCALHOST_ONLY=1` for the
+//! Everything on loopback (a loopback-only `CYCLONEDDS_URI`, `ROS_LOCALHOST_ONLY=1` for the
 //! node). Domains 90 and 91.
 
 #[path = "node_support/process.rs"]

@@ -99,7 +99,7 @@ pub fn instance_cases() -> Vec<(String, Params)> {
     ]
 }
 
-/// The sweep the goal names: θ_cNa from 0 to 4 s in `step_s` steps, 1000 s each with
+/// The sweep the README's speed goal names: θ_cNa from 0 to 4 s in `step_s` steps, 1000 s each with
 /// a 500 s transient, at θ_vNa = 1.65 s.
 pub fn full_sweep_spec(step_s: f64) -> SweepSpec {
     SweepSpec {

@@ -1,4 +1,4 @@
-//! `sh_cardio bench`: prints the speed figures the README and the issue report.
+//! `sh_cardio bench`: prints the speed figures the README reports.
 
 use sh_cardio::batch::bench;
 

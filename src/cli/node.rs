@@ -43,12 +43,10 @@ pub struct NodeArgs {
     /// Write the run's figures (jitter, drift, CPU) as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
-    // --- recorder (mcap helper) --- flags for the built-in recorder go here.
     /// Record every published topic (or `record.topics`) to this MCAP file from the start
     /// (sets `record.path`); see docs/RECORDING.md.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
-    // --- end recorder flags ---
 }
 
 /// The configuration in layers, each over the one before: the file (or built-in default) and
@@ -147,7 +145,7 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
     .init();
     let mut config = load_config(&args, &ros)?;
 
-    // --- recorder (mcap helper) --- build the sink from `config.record` / the flags above.
+    // The recorder, from `config.record` and `--record`.
     if let Some(path) = args.record {
         config.record.path = Some(path);
     }
@@ -169,7 +167,6 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
             config.record.clone(),
             sh_cardio::record::sink::McapSink::run_metadata(&config),
         )));
-    // --- end recorder ---
 
     let setup = NodeSetup {
         node: config.node.clone(),

@@ -71,12 +71,3 @@ pub enum ModelError {
         t_s: f64,
     },
 }
-
-impl ModelError {
-    /// Simulated time at which the model failed, in seconds.
-    pub fn t_s(&self) -> f64 {
-        match self {
-            ModelError::NonFinite { t_s, .. } | ModelError::NonPhysiological { t_s, .. } => *t_s,
-        }
-    }
-}

@@ -52,9 +52,6 @@ where
     }
 }
 
-/// Fraction of the step at which each RK4 stage is evaluated.
-pub const STAGE_OFFSETS: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -306,11 +306,6 @@ impl Simulation {
         self.beats
     }
 
-    /// The noise currently added to the delays, (ξ_cNa, ξ_vNa) in s.
-    pub fn noise_state(&self) -> (f64, f64) {
-        (self.xi_cna_s, self.xi_vna_s)
-    }
-
     /// The error that stopped this run, if any.
     pub fn failure(&self) -> Option<&ModelError> {
         self.failed.as_ref()

@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Highest sensor-topic rate accepted, Hz (the upper bound).
+/// Highest sensor-topic rate accepted, Hz: a 1 ms model step gives at most one new sample per
+/// millisecond.
 pub const MAX_PUBLISH_RATE_HZ: f64 = 1000.0;
 /// Lowest sensor-topic rate accepted, Hz.
 pub const MIN_PUBLISH_RATE_HZ: f64 = 1.0;

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Benchmark of the real-time node (issue 3's performance figures). Not a test: it prints
+# Benchmark of the real-time node (the performance figures of README and NODE.md). Not a test: it prints
 # numbers, it asserts nothing. Everything stays on loopback.
 #
-#   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the issue's drift figure wants 600)
+#   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the drift figure wants 600)
 #   NODE_ARGS="--set node.spin_wait_us=500" bash tests/interop/bench_node.sh 60   (extra node flags)
 #   PEER_ARGS=--subscribe-all bash tests/interop/bench_node.sh 60   (subscribe to neural_activity too)
 #

@@ -20,7 +20,7 @@ With --subscribe-all it also takes rt/neural_activity (counted only), so every 1
 has a subscriber (for the CPU benchmark).
 
 Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters] [--subscribe-all]
-CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it, as issue 3 specifies).
+CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
 """
 
 import json

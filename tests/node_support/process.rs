@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-/// The Cyclone DDS configuration of issue 3: loopback only, no multicast, unicast peer 127.0.0.1.
+/// The Cyclone DDS configuration of the tests: loopback only, no multicast, unicast peer 127.0.0.1.
 pub const CYCLONEDDS_URI: &str = r#"<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"#;
 
 /// `sh_cardio node ARGS` on `domain_id`, stdout/stderr captured, the node's own logs at info.
