@@ -14,8 +14,8 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use sh_cardio::interfaces::{BloodPressure, Heartbeat};
-use support::{first_message, Peer};
+use sh_cardio::interfaces::{BloodPressure, Heartbeat, SimulationStatus};
+use support::{first_message, wait_for, Peer};
 
 /// How long the process stays stopped: long enough for every DDS thread to sit in a wait the
 /// stop interrupts.
@@ -66,6 +66,16 @@ fn after_a_stop_and_continue_a_new_peer_discovers_the_node_and_receives_beats() 
     let first = first_message(&runtime, &beats, "a beat from the node after SIGCONT");
     let next = first_message(&runtime, &beats, "a second beat after SIGCONT");
     assert!(next.beat_index > first.beat_index, "beats go on");
+    // The pause is counted in ticks: 1.5 s stopped at 100 Hz overran at least 150 of them
+    // (the catch-up used to count as one).
+    let status = after.subscribe::<SimulationStatus>("/status", 10);
+    wait_for(
+        &runtime,
+        &status,
+        support::MATCH_TIMEOUT,
+        "a status that counts the 1.5 s stop as at least 100 late ticks",
+        |s| s.late_ticks >= 100,
+    );
 
     process::signal(&node, "TERM");
     let status = process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node");

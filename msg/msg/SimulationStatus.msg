@@ -12,7 +12,8 @@ float64 time_scale
 float64 real_time_factor
 # Integration steps since start or reset.
 uint64 steps
-# Timer ticks that fired late (more than one publish period behind) and were caught up.
+# Timer ticks that did not run on time: every publish period a tick overran (a 5 s stop at
+# 100 Hz counts 500); the model catches up at the next tick that runs.
 uint64 late_ticks
 # Beats since start or reset.
 uint64 beats

@@ -102,7 +102,7 @@ pub struct SimulationStatus {
     pub real_time_factor: f64,
     /// Integration steps since start or reset.
     pub steps: u64,
-    /// Late timer ticks, caught up.
+    /// Timer ticks that did not run on time (every period a tick overran).
     pub late_ticks: u64,
     /// Beats since start or reset.
     pub beats: u64,

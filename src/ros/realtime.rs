@@ -74,6 +74,13 @@ pub fn next_on_grid(start: Instant, period: Duration, now: Instant) -> Instant {
     start + Duration::from_nanos((k * period_ns) as u64)
 }
 
+/// The grid ticks that passed without running when a tick runs `lateness` after its grid
+/// point: a tick a period or more late counts every period it overran (a 5 s SIGSTOP at
+/// 100 Hz is 500 ticks, not one late catch-up).
+pub fn missed_ticks(lateness: Duration, period: Duration) -> u64 {
+    (lateness.as_nanos() / period.as_nanos().max(1)) as u64
+}
+
 /// Why a thread setting could not be applied.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ThreadSettingError {
@@ -188,6 +195,18 @@ pub fn measure_wakeups(rate_hz: f64, duration: Duration, policy: WaitPolicy) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stop_of_five_seconds_counts_five_hundred_missed_ticks_at_100_hz() {
+        let period = Duration::from_millis(10);
+        assert_eq!(missed_ticks(Duration::from_secs(5), period), 500);
+        assert_eq!(
+            missed_ticks(Duration::from_micros(9_999), period),
+            0,
+            "on time"
+        );
+        assert_eq!(missed_ticks(period, period), 1);
+    }
     use std::sync::mpsc::channel;
 
     #[test]

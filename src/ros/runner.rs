@@ -302,10 +302,7 @@ impl Driver {
     /// happens, then publish one sample of every sensor topic.
     fn on_tick(&mut self, scheduled: Instant, period: Duration) {
         let now = Instant::now();
-        let lateness = now.saturating_duration_since(scheduled);
-        if lateness >= period {
-            self.late_ticks += 1;
-        }
+        self.late_ticks += realtime::missed_ticks(now.saturating_duration_since(scheduled), period);
         if self.pacer.time_scale() <= 0.0 {
             return;
         }
