@@ -153,13 +153,8 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
     if let Some(path) = &config.record.path {
         // The operator's own path: refused at start-up, before anything runs, rather than
         // found out from the log of a node that "records" nothing.
-        if !config.record.overwrite && std::fs::symlink_metadata(path).is_ok() {
-            anyhow::bail!(
-                "--record / record.path {}: already exists; choose another name, or set \
-                 record.overwrite: true to replace it atomically",
-                path.display()
-            );
-        }
+        sh_cardio::record::output::check_free(path, config.record.overwrite)
+            .context("--record / record.path")?;
     }
     // Always present, so `start_recording` works even when nothing is recorded at start.
     let sink: Option<Box<dyn MessageSink>> =

@@ -111,6 +111,17 @@ pub fn resolve(
     Ok(parent.join(joined.file_name().expect("checked above")))
 }
 
+/// Fails when a file or symlink is at `path` and `overwrite` is off: the check a caller can
+/// make before starting (the creation itself refuses the same, race-free, with `O_EXCL`).
+pub fn check_free(path: &Path, overwrite: bool) -> Result<(), PathRefusal> {
+    if !overwrite && std::fs::symlink_metadata(path).is_ok() {
+        return Err(PathRefusal::Exists {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
 /// A recording file being written: to its final path, or to a temporary one renamed over it
 /// by [`OutputFile::commit`].
 #[derive(Debug)]

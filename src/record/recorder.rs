@@ -232,10 +232,9 @@ impl Seek for SizedFile {
 
 /// One open output file with its topics registered.
 struct OpenFile {
-    /// Where the file goes when finished (see [`OutputFile`]).
+    /// Where the file goes when finished, and where it is written meanwhile
+    /// ([`OutputFile::writing`]: its path, or its temporary name in overwrite mode).
     output: OutputFile,
-    /// The file being written now: `output.path`, or its temporary name in overwrite mode.
-    path: PathBuf,
     writer: FileWriter,
     channels: Vec<ChannelId>,
     len: Arc<AtomicU64>,
@@ -285,7 +284,6 @@ fn open_file(
     // but not writes (a full disk, /proc) fails here, synchronously, for the caller.
     writer.flush().map_err(write_err)?;
     Ok(OpenFile {
-        path: path.to_path_buf(),
         output,
         writer,
         channels,
@@ -295,12 +293,8 @@ fn open_file(
 }
 
 fn finish_file(file: OpenFile) -> Result<(PathBuf, super::writer::WriterStats), RecordError> {
-    let OpenFile {
-        path,
-        output,
-        writer,
-        ..
-    } = file;
+    let OpenFile { output, writer, .. } = file;
+    let path = output.writing().to_path_buf();
     let (sink, stats) = writer.finish().map_err(|source| RecordError::Write {
         path: path.clone(),
         source,
@@ -509,7 +503,7 @@ fn run_writer(
                     .write(channel, log_time_ns, publish_time_ns, &payload);
                 if let Err(source) = write {
                     return Err(RecordError::Write {
-                        path: file.path.clone(),
+                        path: file.output.writing().to_path_buf(),
                         source,
                     });
                 }
@@ -543,7 +537,7 @@ fn run_writer(
         if Instant::now() >= next_flush {
             if dirty {
                 file.writer.flush().map_err(|source| RecordError::Write {
-                    path: file.path.clone(),
+                    path: file.output.writing().to_path_buf(),
                     source,
                 })?;
                 dirty = false;
