@@ -20,7 +20,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_yaml::{Mapping, Value};
 
+pub mod metadata;
+pub mod overlay;
 pub mod yaml_input;
+
+pub use metadata::run_metadata;
+use overlay::{describe, nest, parse_set, Overlays};
 
 use crate::model::{ParamError, Params, Preset};
 use crate::record::RecordConfig;
@@ -115,6 +120,9 @@ pub struct Config {
 
 /// The keys a `--set` may name without the `model.` prefix are the model's own.
 const SECTIONS: [&str; 5] = ["preset", "seed", "model", "node", "record"];
+
+/// Mappings whose keys are the user's, not the schema's.
+const FREE_FORM: [&str; 1] = ["node.remap"];
 
 impl Config {
     /// Loads `path` (or the built-in default), applies `preset` if given and every `--set`
@@ -213,8 +221,8 @@ impl Config {
         let mut tree = base_tree(preset);
         let mut file_without_preset = file.clone();
         file_without_preset.remove("preset");
-        let mut set_by = Vec::new();
-        merge(&mut tree, &file_without_preset, "", &origin, &mut set_by)?;
+        let mut overlays = Overlays::new(&FREE_FORM);
+        overlays.apply(&mut tree, &file_without_preset, &origin)?;
         for (set_origin, arg) in overrides {
             let set_origin = set_origin.clone();
             let (key, value) = parse_set(arg)?;
@@ -230,7 +238,7 @@ impl Config {
                 });
             }
             let overlay = nest(&path, value);
-            merge(&mut tree, &overlay, "", &set_origin, &mut set_by)?;
+            overlays.apply(&mut tree, &overlay, &set_origin)?;
         }
 
         // 3. typed, then validated
@@ -241,14 +249,7 @@ impl Config {
                 reason: e.to_string(),
             })?;
         // a rejected value is blamed on whatever set it last
-        let blame = |key: &str| {
-            set_by
-                .iter()
-                .rev()
-                .find(|(k, _)| k == key || k.starts_with(&format!("{key}.")))
-                .map(|(_, o)| o.clone())
-                .unwrap_or_else(|| origin.clone())
-        };
+        let blame = |key: &str| overlays.blame(key).unwrap_or_else(|| origin.clone());
         config.validate(&origin, &blame)?;
         Ok(config)
     }
@@ -332,162 +333,6 @@ fn base_tree(preset: Preset) -> Mapping {
         Ok(Value::Mapping(m)) => m,
         _ => Mapping::new(),
     }
-}
-
-fn parse_set(arg: &str) -> Result<(&str, Value), ConfigError> {
-    let (key, raw) = arg
-        .split_once('=')
-        .filter(|(k, _)| !k.trim().is_empty())
-        .ok_or_else(|| ConfigError::BadSet { arg: arg.into() })?;
-    yaml_input::check_nesting(raw, yaml_input::MAX_NESTING).map_err(|e| ConfigError::BadValue {
-        origin: Origin::Set(arg.into()),
-        key: key.trim().into(),
-        reason: e.to_string(),
-    })?;
-    // `key=` sets the empty string (refused where a name or number is needed), not YAML's
-    // null, which would silently keep the old value; `key=~` keeps it explicitly.
-    let value = if raw.trim().is_empty() {
-        Value::String(String::new())
-    } else {
-        serde_yaml::from_str(raw).unwrap_or_else(|_| Value::String(raw.to_owned()))
-    };
-    Ok((key.trim(), value))
-}
-
-fn nest(path: &[&str], value: Value) -> Mapping {
-    let mut value = value;
-    for key in path[1..].iter().rev() {
-        let mut m = Mapping::new();
-        m.insert(Value::String((*key).to_owned()), value);
-        value = Value::Mapping(m);
-    }
-    let mut top = Mapping::new();
-    top.insert(Value::String(path[0].to_owned()), value);
-    top
-}
-
-/// Mappings whose keys are the user's, not the schema's.
-const FREE_FORM: [&str; 1] = ["node.remap"];
-
-/// Writes `overlay` over `base`, key by key; every overlay key must exist in `base`. A null
-/// overlay value keeps the base value. Mappings merge recursively; anything else replaces,
-/// after a shallow type check (number for number, bool for bool, ...), so that errors name
-/// the key rather than surfacing later from serde.
-fn merge(
-    base: &mut Mapping,
-    overlay: &Mapping,
-    prefix: &str,
-    origin: &Origin,
-    set_by: &mut Vec<(String, Origin)>,
-) -> Result<(), ConfigError> {
-    for (key, value) in overlay {
-        let name = match key {
-            Value::String(s) => s.clone(),
-            other => {
-                return Err(ConfigError::BadValue {
-                    origin: origin.clone(),
-                    key: format!("{prefix}{}", describe(other)),
-                    reason: "keys must be strings".into(),
-                })
-            }
-        };
-        let dotted = format!("{prefix}{name}");
-        let Some(slot) = base.get_mut(key) else {
-            let mut expected: Vec<String> = base
-                .keys()
-                .filter_map(|k| k.as_str().map(|s| format!("{prefix}{s}")))
-                .collect();
-            expected.sort();
-            return Err(ConfigError::UnknownKey {
-                origin: origin.clone(),
-                key: dotted,
-                expected: expected.join(", "),
-            });
-        };
-        match (slot, value) {
-            (_, Value::Null) => {}
-            (Value::Mapping(inner), Value::Mapping(over))
-                if FREE_FORM.contains(&dotted.as_str()) =>
-            {
-                // A user's own keys (e.g. remap rules): entries are added, not checked against
-                // a base; their values are the typed struct's to check.
-                for (k, v) in over {
-                    inner.insert(k.clone(), v.clone());
-                }
-                set_by.push((dotted, origin.clone()));
-            }
-            (Value::Mapping(inner), Value::Mapping(over)) => {
-                merge(inner, over, &format!("{dotted}."), origin, set_by)?
-            }
-            (Value::Mapping(_), other) => {
-                return Err(ConfigError::BadValue {
-                    origin: origin.clone(),
-                    key: dotted,
-                    reason: format!("expected a section (mapping), got {}", describe(other)),
-                });
-            }
-            (slot, other) => {
-                if let Some(reason) = type_mismatch(slot, other) {
-                    return Err(ConfigError::BadValue {
-                        origin: origin.clone(),
-                        key: dotted,
-                        reason,
-                    });
-                }
-                *slot = coerce(slot, other.clone());
-                set_by.push((dotted, origin.clone()));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// A reason when `value` cannot stand where `default` stands (a null default accepts anything:
-/// it is an optional field).
-fn type_mismatch(default: &Value, value: &Value) -> Option<String> {
-    let ok = match default {
-        Value::Null => true,
-        Value::Number(_) => matches!(value, Value::Number(_)),
-        Value::Bool(_) => matches!(value, Value::Bool(_)),
-        Value::String(_) => matches!(value, Value::String(_) | Value::Number(_) | Value::Bool(_)),
-        Value::Sequence(_) => matches!(value, Value::Sequence(_)),
-        _ => true,
-    };
-    (!ok).then(|| {
-        format!(
-            "expected {} (like the default {}), got {}",
-            describe_kind(default),
-            serde_yaml::to_string(default).unwrap_or_default().trim(),
-            describe(value)
-        )
-    })
-}
-
-/// Strings written without quotes that YAML read as numbers or booleans (`path: 123`) go back
-/// to strings where a string is expected.
-fn coerce(default: &Value, value: Value) -> Value {
-    match (default, &value) {
-        (Value::String(_), Value::Number(n)) => Value::String(n.to_string()),
-        (Value::String(_), Value::Bool(b)) => Value::String(b.to_string()),
-        _ => value,
-    }
-}
-
-fn describe_kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "nothing",
-        Value::Bool(_) => "true or false",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Sequence(_) => "a list",
-        Value::Mapping(_) => "a section",
-        Value::Tagged(_) => "a tagged value",
-    }
-}
-
-fn describe(v: &Value) -> String {
-    let text = serde_yaml::to_string(v).unwrap_or_default();
-    format!("{} `{}`", describe_kind(v), text.trim())
 }
 
 #[cfg(test)]

@@ -13,13 +13,14 @@
 //! | [`profile`] | what makes a file a ROS 2 MCAP: topic specs, QoS YAML, library string, CDR framing |
 //! | [`writer`] | [`writer::Ros2Writer`], a sans-thread writer generic over `W: Write + Seek` |
 //! | [`output`] | where a recording may be written: service paths confined, existing files never replaced by accident |
-//! | [`recorder`] | [`recorder::Recorder`]: the writer thread behind a bounded queue, timed flushes, rotation, failure state |
+//! | [`recorder`] | [`recorder::Recorder`]: one recording, a writer thread behind a bounded queue (its loop: timed flushes, rotation, failure state; its files: create, write, finish, fsync) |
+//! | [`recorded_topics`] | which of the node's topics a recording holds, and their keys, decided once when the node advertises them |
 //! | [`scan`] | a linear, truncation-tolerant reader of MCAP records (the base of `info`, `recover`, `export`, `replay`) |
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
 //! | [`info`] | `sh_cardio mcap info`: topics, counts, time range |
 //! | [`export`] | `sh_cardio export --csv`: one CSV per topic from the typed message mirrors |
 //! | [`atomic_file`] | output files of the repair tools that appear only when complete, and the file-identity test against the input |
-//! | [`sink`] | [`sink::McapSink`], the recorder behind the node's `MessageSink` hook and recording services |
+//! | [`sink`] | [`sink::McapSink`]: the recording session behind the node's `MessageSink` hook and recording services (one recording at a time, its status) |
 //!
 //! Recording never blocks the simulation: the caller hands a serialized message to
 //! [`recorder::RecorderHandle::record`], which is a non-blocking `try_send`; a full queue is a
@@ -30,6 +31,7 @@ pub mod export;
 pub mod info;
 pub mod output;
 pub mod profile;
+pub mod recorded_topics;
 pub mod recorder;
 pub mod recover;
 pub mod scan;

@@ -41,5 +41,8 @@ pub use node_config::{
     ClockMode, NetworkRange, NodeConfig, NodeConfigError, SensorReliability, ServiceMappingName,
 };
 pub use runner::{run_node, NodeError, NodeSetup};
-pub use sink::{MemorySink, MessageSink, Outgoing, PublishedMessage, RecordingStatus, TopicInfo};
+pub use sink::{
+    MemorySink, MessageSink, Outgoing, PublishedMessage, RecordingStatus, StartError, StopError,
+    TopicInfo,
+};
 pub use stats::RunReport;

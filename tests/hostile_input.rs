@@ -162,11 +162,12 @@ fn overwrite_replaces_an_existing_recording_with_a_complete_one() {
         .expect("an MCAP file")
         .expect("finished");
     assert!(summary.stats.unwrap().message_count > 0);
+    // The temporary file was renamed onto the recording: nothing else is in the directory.
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .flatten()
         .map(|e| e.file_name())
-        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .filter(|n| n.as_os_str() != "existing.mcap")
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }

@@ -158,25 +158,26 @@ fn a_snapshot_taken_mid_recording_recovers_to_a_file_both_readers_accept_missing
 
 #[test]
 fn the_jazzy_qos_layout_is_read_by_both_python_readers_too() {
-    use sh_cardio::record::recorder::RecordingControl;
+    use sh_cardio::record::sink::McapSink;
     use sh_cardio::record::QosLayout;
+    use sh_cardio::ros::MessageSink;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("jazzy.mcap");
     let messages = sample_stream(3.0, 100.0);
-    let control = RecordingControl::new(
-        topic_specs(),
-        metadata(),
+    let mut sink = McapSink::new(
         RecordConfig {
             qos_layout: QosLayout::Jazzy,
             directory: dir.path().to_path_buf(),
             ..RecordConfig::default()
         },
+        metadata(),
     );
-    control.start(Some(&path)).unwrap();
+    sink.advertise(&record_support::topic_infos());
+    sink.start(path.to_str()).unwrap();
     for m in &messages {
-        control.record(m.topic, m.log_time_ns, m.publish_time_ns, m.payload.clone());
+        sink.on_message(m.message());
     }
-    control.stop().unwrap();
+    sink.stop().unwrap();
     let info = sh_cardio::record::info::info_file(&path).unwrap();
     let qos = &info.topics.values().next().unwrap().metadata["offered_qos_profiles"];
     assert!(qos.contains("history: keep_last"), "{qos}");

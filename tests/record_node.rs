@@ -133,10 +133,10 @@ impl MessageSink for Tee {
     fn status(&self) -> sh_cardio::ros::RecordingStatus {
         self.recorder.status()
     }
-    fn start(&mut self, path: Option<&str>) -> Result<String, String> {
+    fn start(&mut self, path: Option<&str>) -> Result<String, sh_cardio::ros::StartError> {
         self.recorder.start(path)
     }
-    fn stop(&mut self) -> Result<(String, u64), String> {
+    fn stop(&mut self) -> Result<(String, u64), sh_cardio::ros::StopError> {
         self.recorder.stop()
     }
     fn finish(&mut self) {

@@ -8,12 +8,14 @@ mod sandbox;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use record_support::{sample_stream, topic_specs, Published};
+use record_support::{sample_stream, topic_infos, topic_specs, Published};
 use sh_cardio::interfaces::{
     from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
 };
-use sh_cardio::record::recorder::{RecorderOptions, RecordingControl};
-use sh_cardio::record::{RecordConfig, RecordError, Recorder, RecorderState};
+use sh_cardio::record::recorder::RecorderOptions;
+use sh_cardio::record::sink::McapSink;
+use sh_cardio::record::{RecordConfig, RecordError, Recorder};
+use sh_cardio::ros::{MessageSink, StartError, StopError};
 
 fn options(config: &RecordConfig) -> RecorderOptions {
     RecorderOptions::from_config(config).unwrap()
@@ -252,47 +254,55 @@ fn a_full_queue_drops_and_counts_instead_of_blocking_the_caller() {
 }
 
 #[test]
-fn the_control_records_a_selected_subset_and_refuses_double_start_and_idle_stop() {
+fn the_sink_records_a_selected_subset_and_refuses_double_start_and_idle_stop() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("subset.mcap");
-    let control = RecordingControl::new(
-        topic_specs(),
-        metadata(),
+    let mut sink = McapSink::new(
         RecordConfig {
             topics: vec!["heartbeat".into(), "/status".into()],
             directory: dir.path().to_path_buf(),
             ..RecordConfig::default()
         },
+        metadata(),
     );
-    assert!(matches!(control.stop(), Err(RecordError::NotRecording)));
-    assert!(!control.is_recording());
-    control.start(Some(&path)).unwrap();
-    assert!(control.is_recording());
-    let again = control.start(Some(&dir.path().join("other.mcap")));
     assert!(
-        matches!(again, Err(RecordError::AlreadyRecording { .. })),
-        "{again:?}"
+        matches!(sink.start(path.to_str()), Err(StartError::NotSetUp)),
+        "the topics come first"
     );
+    sink.advertise(&topic_infos());
+    assert!(matches!(sink.stop(), Err(StopError::NotRecording)));
+    assert!(!sink.status().recording);
+    sink.start(path.to_str()).unwrap();
+    assert!(sink.status().recording);
+    let again = sink.start(dir.path().join("other.mcap").to_str());
+    match &again {
+        Err(StartError::Refused(source)) => assert!(
+            matches!(
+                source.downcast_ref::<RecordError>(),
+                Some(RecordError::AlreadyRecording { .. })
+            ),
+            "{source:?}"
+        ),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
     let messages = sample_stream(10.0, 100.0);
     for m in &messages {
-        control.record(m.topic, m.log_time_ns, m.publish_time_ns, m.payload.clone());
+        sink.on_message(m.message());
     }
-    let summary = control.stop().unwrap();
+    let (written_path, count) = sink.stop().unwrap();
+    assert_eq!(written_path, path.display().to_string());
     let expected = messages
         .iter()
         .filter(|m| m.topic == "/heartbeat" || m.topic == "/status")
         .count() as u64;
-    assert_eq!(summary.messages, expected);
-    assert!(summary
-        .messages_per_topic
-        .keys()
-        .all(|t| t == "/heartbeat" || t == "/status"));
-    let status = control.status().unwrap();
-    assert_eq!(status.state, RecorderState::Stopped);
-    assert_eq!(status.messages_written, expected);
+    assert_eq!(count, expected);
+    let info = sh_cardio::record::info::info_file(&path).unwrap();
+    let topics: Vec<&str> = info.topics.values().map(|t| t.topic.as_str()).collect();
+    assert_eq!(topics, ["/heartbeat", "/status"]);
+    let status = sink.status();
+    assert!(!status.recording && status.error.is_empty(), "{status:?}");
+    assert_eq!(status.recorded_messages, expected);
     // A second recording after the first one stopped is fine.
-    control
-        .start(Some(&dir.path().join("second.mcap")))
-        .unwrap();
-    assert!(control.is_recording());
+    sink.start(dir.path().join("second.mcap").to_str()).unwrap();
+    assert!(sink.status().recording);
 }

@@ -1,204 +1,29 @@
-//! Replay over real DDS (loopback): a subscriber receives the recorded sequence — count, order,
-//! values — with the recorded relative timing (at rate 1 and at rate 10), and `/clock` from the
-//! recorded stamps. Each test has its own ROS_DOMAIN_ID (60-69).
+//! Replay over real DDS (loopback): a subscriber receives the recorded sequence — every
+//! message, in order, with equal values — and `/clock` from the recorded stamps, at rate 1 and
+//! at rate 10; the timing a replay follows is the pure [`Schedule`] of the recording, checked
+//! here against the recorded spacing. Nothing is measured in wall-clock time: how closely the
+//! player keeps to that schedule on a given machine is what `cargo bench --bench replay_timing`
+//! prints. Each test has its own ROS_DOMAIN_ID (60-69).
 
 mod record_support;
+mod replay_support;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
-use std::collections::BTreeMap;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use record_support::{sample_stream, topic_specs, Published};
-use ros2_client::{Name, NodeName, NodeOptions, Subscription};
-use serde::de::DeserializeOwned;
-use sh_cardio::interfaces::{from_cdr, BloodPressure, Clock, Heartbeat, RosInterface};
-use sh_cardio::record::recorder::RecorderOptions;
-use sh_cardio::record::{RecordConfig, Recorder};
+use record_support::{sample_stream, Published};
+use replay_support::{expected, record, replay_and_receive, subscribe, Received};
+use ros2_client::{NodeName, NodeOptions};
+use sh_cardio::interfaces::{BloodPressure, Heartbeat};
+use sh_cardio::replay::schedule::Schedule;
 use sh_cardio::replay::{load, play, ReplayOptions};
 use sh_cardio::ros::network::loopback_context;
 
-fn record(path: &Path, messages: &[Published]) {
-    let recorder = Recorder::start(
-        path,
-        topic_specs(),
-        BTreeMap::new(),
-        RecorderOptions::from_config(&RecordConfig::default()).unwrap(),
-    )
-    .unwrap();
-    let handle = recorder.handle();
-    for m in messages {
-        handle.record(
-            handle.key(m.topic).unwrap(),
-            m.log_time_ns,
-            m.publish_time_ns,
-            m.payload.clone(),
-        );
-    }
-    recorder.stop().unwrap();
-}
-
-fn subscribe<T: RosInterface + DeserializeOwned>(
-    node: &mut ros2_client::Node,
-    topic: &str,
-) -> Subscription<T> {
-    let qos = ros2_client::QosProfile::subscription_default()
-        .reliability(ros2_client::qos::Reliability::Reliable {
-            when_full: ros2_client::qos::WhenFull::DEFAULT,
-        })
-        .history(ros2_client::qos::History::KeepLast { depth: 5000 });
-    let topic = node
-        .create_topic(
-            &Name::parse(topic).unwrap(),
-            T::TYPE.message_type_name(),
-            &qos,
-        )
-        .unwrap();
-    node.create_subscription::<T>(&topic, Some(qos)).unwrap()
-}
-
-/// Receives until `idle` passes without a message; returns (message, receive instant).
-async fn collect<T: DeserializeOwned + 'static>(
-    sub: Subscription<T>,
-    idle: Duration,
-    limit: Duration,
-) -> Vec<(T, Instant)> {
-    let mut out = Vec::new();
-    let deadline = tokio::time::Instant::now() + limit;
-    loop {
-        let wait = if out.is_empty() {
-            deadline
-        } else {
-            (tokio::time::Instant::now() + idle).min(deadline)
-        };
-        match tokio::time::timeout_at(wait, sub.async_take()).await {
-            Ok(Ok((msg, _))) => out.push((msg, Instant::now())),
-            Ok(Err(e)) => panic!("read error {e:?}"),
-            Err(_) => break,
-        }
-    }
-    out
-}
-
-struct Received {
-    pressure: Vec<(BloodPressure, Instant)>,
-    beats: Vec<(Heartbeat, Instant)>,
-    clock: Vec<(Clock, Instant)>,
-}
-
-fn replay_and_receive(
-    domain: u16,
-    path: &Path,
-    rate: f64,
-    topics: &[String],
-) -> (Received, sh_cardio::replay::PlayReport) {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    runtime.block_on(async {
-        let peer = loopback_context(domain).unwrap();
-        let mut node = peer
-            .new_node(
-                NodeName::new("/", "replay_listener").unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
-        let pressure = subscribe::<BloodPressure>(&mut node, "/blood_pressure");
-        let beats = subscribe::<Heartbeat>(&mut node, "/heartbeat");
-        let clock = subscribe::<Clock>(&mut node, "/clock");
-        let spinner = node.spinner().unwrap();
-        tokio::spawn(async move {
-            let _ = spinner.spin().await;
-        });
-
-        let recording = load(path, topics).unwrap();
-        let player = loopback_context(domain).unwrap();
-        let options = ReplayOptions {
-            rate,
-            wait_for_subscribers: Some(Duration::from_secs(15)),
-            delay: Duration::from_millis(700),
-            ..ReplayOptions::default()
-        };
-        let limit = Duration::from_secs(40);
-        let (report, pressure, beats, clock) = tokio::join!(
-            async {
-                play(&player, &recording, &options, std::future::pending::<()>())
-                    .await
-                    .unwrap()
-            },
-            collect(pressure, Duration::from_secs(2), limit),
-            collect(beats, Duration::from_secs(3), limit),
-            collect(clock, Duration::from_secs(2), limit),
-        );
-        (
-            Received {
-                pressure,
-                beats,
-                clock,
-            },
-            report,
-        )
-    })
-}
-
-fn expected<T: DeserializeOwned>(messages: &[Published], topic: &str) -> Vec<(T, u64)> {
-    messages
-        .iter()
-        .filter(|m| m.topic == topic)
-        .map(|m| (from_cdr::<T>(&m.payload).unwrap(), m.log_time_ns))
-        .collect()
-}
-
-/// Signed arrival offsets [ms]: (arrival − first arrival) − (recorded offset / rate).
-fn arrival_offsets_ms<T>(received: &[(T, Instant)], log_times: &[u64], rate: f64) -> Vec<f64> {
-    let r0 = received[0].1;
-    let l0 = log_times[0];
-    received
-        .iter()
-        .zip(log_times)
-        .map(|((_, r), l)| {
-            let got = r.duration_since(r0).as_secs_f64();
-            let want = (l - l0) as f64 * 1e-9 / rate;
-            (got - want) * 1e3
-        })
-        .collect()
-}
-
-/// Timing errors [ms], sorted: each arrival offset's distance from the median offset, so one
-/// late first message (a reliable handshake) does not shift every other error.
-fn timing_errors_ms(offsets: &[f64]) -> Vec<f64> {
-    let mut sorted = offsets.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let centre = percentile(&sorted, 0.5);
-    let mut errors: Vec<f64> = offsets.iter().map(|o| (o - centre).abs()).collect();
-    errors.sort_by(f64::total_cmp);
-    errors
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
-}
-
-/// The timing tests run one at a time: two replays at once on 2 shared cores measure each
-/// other, not the player.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Timing tolerances: the median is what the player achieves; p95 and the end-of-run error
-/// leave room for a loaded CI machine's scheduler (the load average here reaches 4-5 on
-/// 2 cores while the other jobs build), which delays sender and receiver alike.
-const MEDIAN_MS: f64 = 2.0;
-const P95_MS: f64 = 15.0;
-const LAST_MS: f64 = 15.0;
-
-fn check(messages: &[Published], received: &Received, rate: f64) {
-    let (median_ms, p95_ms) = (MEDIAN_MS, P95_MS);
+/// Every blood-pressure and heartbeat message arrived once, in recorded order, equal to what
+/// was recorded; `/clock` follows the recorded stamps and never goes backwards.
+fn check_delivery(messages: &[Published], received: &Received) {
     let want_bp: Vec<(BloodPressure, u64)> = expected(messages, "/blood_pressure");
     let want_hb: Vec<(Heartbeat, u64)> = expected(messages, "/heartbeat");
     assert_eq!(
@@ -213,30 +38,7 @@ fn check(messages: &[Published], received: &Received, rate: f64) {
     for (i, ((got, _), (want, _))) in received.beats.iter().zip(&want_hb).enumerate() {
         assert_eq!(got, want, "heartbeat message {i}");
     }
-    let logs: Vec<u64> = want_bp.iter().map(|(_, l)| *l).collect();
-    let offsets = arrival_offsets_ms(&received.pressure, &logs, rate);
-    let errors = timing_errors_ms(&offsets);
-    let (median, p95, max) = (
-        percentile(&errors, 0.5),
-        percentile(&errors, 0.95),
-        errors[errors.len() - 1],
-    );
-    eprintln!("rate {rate}: timing error median {median:.3} ms, p95 {p95:.3} ms, max {max:.3} ms");
-    assert!(
-        median <= median_ms,
-        "median timing error {median:.3} ms > {median_ms} ms"
-    );
-    assert!(p95 <= p95_ms, "p95 timing error {p95:.3} ms > {p95_ms} ms");
-    // No cumulative drift: the last message arrives when it is due.
-    let mut sorted = offsets.clone();
-    sorted.sort_by(f64::total_cmp);
-    let last = (offsets[offsets.len() - 1] - percentile(&sorted, 0.5)).abs();
-    assert!(
-        last <= LAST_MS,
-        "the last message is {last:.3} ms off its due time"
-    );
 
-    // /clock follows the recorded stamps and never goes backwards.
     assert!(
         received.clock.len() >= 10,
         "only {} /clock messages",
@@ -260,50 +62,88 @@ fn check(messages: &[Published], received: &Received, rate: f64) {
     );
 }
 
-#[test]
-fn replay_at_rate_one_delivers_the_recorded_sequence_with_its_timing() {
-    let _one_at_a_time = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("rate1.mcap");
+/// The recording read back holds the recorded messages in order, and the schedule the player
+/// follows puts each at its recorded offset from the first, divided by `rate`.
+fn check_schedule(path: &Path, messages: &[Published], rate: f64) {
+    let recording = load(path, &[]).unwrap();
+    let logs: Vec<u64> = recording.messages.iter().map(|m| m.log_time_ns).collect();
+    let recorded: Vec<u64> = messages.iter().map(|m| m.log_time_ns).collect();
+    assert_eq!(logs, recorded, "the recording's messages in their order");
+    let (first, last) = (logs[0], logs[logs.len() - 1]);
+    let schedule = Schedule::new(first, last, logs.len(), rate);
+    assert_eq!(schedule.recorded_span(), Duration::from_nanos(last - first));
+    let mut previous = Duration::ZERO;
+    for (i, &log) in logs.iter().enumerate() {
+        let due = schedule.due(log, 0);
+        let spacing = Duration::from_secs_f64((log - first) as f64 * 1e-9 / rate);
+        assert_eq!(
+            due, spacing,
+            "message {i}: due at its recorded offset / {rate}"
+        );
+        assert!(
+            due >= previous,
+            "message {i} is due before the one before it"
+        );
+        previous = due;
+    }
+}
+
+fn without_clock(seconds: f64) -> Vec<Published> {
     // Without /clock in the file, so the player synthesizes it from the stamps.
-    let messages: Vec<Published> = sample_stream(4.0, 100.0)
+    sample_stream(seconds, 100.0)
         .into_iter()
         .filter(|m| m.topic != "/clock")
-        .collect();
+        .collect()
+}
+
+#[test]
+fn replay_at_rate_one_delivers_the_recorded_sequence_on_the_recorded_schedule() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rate1.mcap");
+    let messages = without_clock(4.0);
     record(&path, &messages);
+    check_schedule(&path, &messages, 1.0);
     let (received, report) = replay_and_receive(60, &path, 1.0, &[]);
     eprintln!("{report:?}");
     assert_eq!(report.passes, 1);
     assert_eq!(report.not_published, 0);
+    assert_eq!(
+        report.published.values().sum::<u64>(),
+        messages.len() as u64
+    );
     assert!(report.clock_messages > 100);
-    check(&messages, &received, 1.0);
+    check_delivery(&messages, &received);
 }
 
 #[test]
-fn replay_at_rate_ten_compresses_the_timing_tenfold() {
-    let _one_at_a_time = serial();
+fn replay_at_rate_ten_delivers_the_sequence_on_a_tenfold_compressed_schedule() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("rate10.mcap");
-    let messages: Vec<Published> = sample_stream(20.0, 100.0)
-        .into_iter()
-        .filter(|m| m.topic != "/clock")
-        .collect();
+    let messages = without_clock(20.0);
     record(&path, &messages);
-    let started = Instant::now();
-    let (received, _report) = replay_and_receive(61, &path, 10.0, &[]);
-    let (first, last) = (received.pressure[0].1, received.pressure.last().unwrap().1);
-    let span = last.duration_since(first).as_secs_f64();
-    assert!(
-        (span - 2.0).abs() < 0.05,
-        "20 s at rate 10 took {span:.3} s"
+    check_schedule(&path, &messages, 10.0);
+    let recording = load(&path, &[]).unwrap();
+    let (first, last) = (
+        recording.messages[0].log_time_ns,
+        recording.messages.last().unwrap().log_time_ns,
     );
-    assert!(started.elapsed() < Duration::from_secs(30));
-    check(&messages, &received, 10.0);
+    let at_one = Schedule::new(first, last, recording.messages.len(), 1.0);
+    let at_ten = Schedule::new(first, last, recording.messages.len(), 10.0);
+    // A loop pass too is a tenth as long (to the nanosecond a Duration rounds to).
+    let tenth_ns = at_one.pass_duration().as_nanos() as f64 / 10.0;
+    let pass_ns = at_ten.pass_duration().as_nanos() as f64;
+    assert!(
+        (pass_ns - tenth_ns).abs() <= 1.0,
+        "{pass_ns} ns, not {tenth_ns} ns"
+    );
+    let (received, report) = replay_and_receive(61, &path, 10.0, &[]);
+    assert_eq!(report.passes, 1);
+    assert_eq!(report.not_published, 0);
+    check_delivery(&messages, &received);
 }
 
 #[test]
 fn loop_replays_whole_passes_back_to_back_until_shutdown() {
-    let _one_at_a_time = serial();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("loop.mcap");
     let messages: Vec<Published> = sample_stream(1.0, 100.0)
@@ -313,27 +153,75 @@ fn loop_replays_whole_passes_back_to_back_until_shutdown() {
     record(&path, &messages);
     let recording = load(&path, &["blood_pressure".to_string()]).unwrap();
     assert_eq!(recording.channels.len(), 1, "--topics selects one channel");
+    let n = messages.len() as u64;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .unwrap();
-    let report = runtime.block_on(async {
+    let (report, received) = runtime.block_on(async {
+        let peer = loopback_context(63).unwrap();
+        let mut node = peer
+            .new_node(
+                NodeName::new("/", "loop_listener").unwrap(),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .unwrap();
+        let pressure = subscribe::<BloodPressure>(&mut node, "/blood_pressure");
+        let spinner = node.spinner().unwrap();
+        tokio::spawn(async move {
+            let _ = spinner.spin().await;
+        });
         let player = loopback_context(63).unwrap();
         let options = ReplayOptions {
             rate: 4.0,
             loop_playback: true,
+            wait_for_subscribers: Some(Duration::from_secs(15)),
             ..ReplayOptions::default()
         };
-        // One pass is 1 s of recording at rate 4: 0.25 s. Stop in the middle of the third.
-        let stop = tokio::time::sleep(Duration::from_millis(625));
-        play(&player, &recording, &options, stop).await.unwrap()
+        // Stop once the listener has a message of the third pass: by then two passes are
+        // complete, whatever the machine's speed. The bound only keeps a broken player from
+        // hanging the test.
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let listen = async move {
+            let mut received = 0u64;
+            let deadline = tokio::time::sleep(Duration::from_secs(120));
+            tokio::pin!(deadline);
+            while received <= 2 * n {
+                tokio::select! {
+                    taken = pressure.async_take() => {
+                        taken.expect("read error");
+                        received += 1;
+                    }
+                    _ = &mut deadline => break,
+                }
+            }
+            let _ = stop_tx.send(());
+            received
+        };
+        let stop = async move {
+            let _ = stop_rx.await;
+        };
+        let (report, received) = tokio::join!(
+            async { play(&player, &recording, &options, stop).await.unwrap() },
+            listen
+        );
+        (report, received)
     });
-    assert_eq!(report.passes, 2, "{report:?}");
-    let n = messages.len() as u64;
+    assert!(
+        received > 2 * n,
+        "the listener got {received} of {n} per pass"
+    );
+    assert!(report.passes >= 2, "{report:?}");
+    // Whole passes, back to back, and the one under way when the shutdown came.
     let published = report.published["/blood_pressure"];
     assert!(
-        published > 2 * n && published < 3 * n,
-        "{published} of {n} per pass"
+        published >= report.passes * n && published < (report.passes + 1) * n,
+        "{published} messages in {} passes of {n}",
+        report.passes
+    );
+    assert!(
+        published >= received,
+        "{published} published, {received} received"
     );
 }

@@ -160,7 +160,7 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
     let sink: Option<Box<dyn MessageSink>> =
         Some(Box::new(sh_cardio::record::sink::McapSink::new(
             config.record.clone(),
-            sh_cardio::record::sink::McapSink::run_metadata(&config),
+            sh_cardio::config::run_metadata(&config),
         )));
 
     let setup = NodeSetup {

@@ -7,12 +7,17 @@
 //! a failure leaves nothing behind and never truncates anything. The rename is atomic because
 //! the temporary file is in the target's own directory (same file system).
 //!
+//! The temporary name and the final rename ([`create_beside`], [`replace`]) are shared with the
+//! recorder's overwrite mode ([`super::output`]), which differs only in what it does with the
+//! target: it replaces a symlink instead of writing through it, and keeps a failed recording's
+//! temporary file for `mcap recover` instead of removing it.
+//!
 //! [`same_file`] compares device and inode numbers, not names: a hard link, a symlink or a
 //! `..` detour to the input is the input.
 
 use std::fs::{File, Metadata, OpenOptions};
 use std::io;
-use std::os::unix::fs::MetadataExt;
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -95,34 +100,15 @@ impl AtomicFile {
             Some(_) => target.canonicalize()?,
             None => target.to_path_buf(),
         };
-        let dir = match target.parent() {
-            Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let name = target
-            .file_name()
-            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the output has no name"))?
-            .to_string_lossy()
-            .into_owned();
-        loop {
-            let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
-            let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
-            match OpenOptions::new().write(true).create_new(true).open(&temp) {
-                Ok(file) => {
-                    let this = Self {
-                        file,
-                        target,
-                        temp: Some(temp),
-                    };
-                    if let (Some(metadata), Some(temp)) = (&existing, &this.temp) {
-                        std::fs::set_permissions(temp, metadata.permissions())?;
-                    }
-                    return Ok(this);
-                }
-                Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
-                Err(err) => return Err(err),
-            }
+        let (file, temp) = create_beside(&target)?;
+        if let Some(metadata) = &existing {
+            std::fs::set_permissions(&temp, metadata.permissions())?;
         }
+        Ok(Self {
+            file,
+            target,
+            temp: Some(temp),
+        })
     }
 
     /// The file to write into (seekable).
@@ -140,15 +126,49 @@ impl AtomicFile {
         let Some(temp) = self.temp.take() else {
             return self.file.sync_all().or_else(ignore_unsupported);
         };
-        let result = self
-            .file
-            .sync_all()
-            .and_then(|()| std::fs::rename(&temp, &self.target));
+        let result = replace(&self.file, &temp, &self.target);
         if result.is_err() {
             let _ = std::fs::remove_file(&temp);
         }
         result
     }
+}
+
+/// Creates a new file beside `target` under a name no other file has
+/// (`.NAME.PID.N.partial`), in `target`'s own directory so that renaming it onto `target` is
+/// atomic. Never opens an existing file or follows a symlink (`O_EXCL | O_NOFOLLOW`).
+pub fn create_beside(target: &Path) -> io::Result<(File, PathBuf)> {
+    let dir = match target.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = target
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the output has no name"))?
+        .to_string_lossy()
+        .into_owned();
+    loop {
+        let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
+        let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
+        let opened = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+            .open(&temp);
+        match opened {
+            Ok(file) => return Ok((file, temp)),
+            // Left by an earlier run of a process with the same id, or taken meanwhile.
+            Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(err) => return Err(err),
+        }
+    }
+}
+
+/// Makes `file` (open on `temp`) durable and renames `temp` onto `target`, so that a crash at
+/// any point leaves either the old `target` or the complete new one.
+pub fn replace(file: &File, temp: &Path, target: &Path) -> io::Result<()> {
+    file.sync_all()?;
+    std::fs::rename(temp, target)
 }
 
 /// `fsync` of a device such as `/dev/null` may be refused; its content is not ours to keep.

@@ -18,7 +18,7 @@ use std::fs::{File, OpenOptions};
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Component, Path, PathBuf};
 
-use super::RecordError;
+use super::{atomic_file, RecordError};
 
 /// Who asked for a recording path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,15 +132,6 @@ pub struct OutputFile {
     pub temporary: Option<PathBuf>,
 }
 
-/// The temporary name beside `path` used in overwrite mode.
-pub fn temporary_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
-}
-
 /// Creates `path` for writing, never opening an existing file or following a symlink.
 fn create_new(path: &Path) -> Result<File, RecordError> {
     OpenOptions::new()
@@ -175,8 +166,11 @@ pub fn create(path: &Path, overwrite: bool) -> Result<(File, OutputFile), Record
             },
         ));
     }
-    let temporary = temporary_path(path);
-    let file = create_new(&temporary)?;
+    let (file, temporary) =
+        atomic_file::create_beside(path).map_err(|source| RecordError::Create {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok((
         file,
         OutputFile {
@@ -187,11 +181,11 @@ pub fn create(path: &Path, overwrite: bool) -> Result<(File, OutputFile), Record
 }
 
 impl OutputFile {
-    /// Puts the finished file at its path (a rename in overwrite mode, atomic on one file
-    /// system; nothing otherwise).
-    pub fn commit(&self) -> std::io::Result<()> {
+    /// Puts the finished `file` at its path: in overwrite mode synced and renamed over it
+    /// ([`atomic_file::replace`]); nothing otherwise.
+    pub fn commit(&self, file: &File) -> std::io::Result<()> {
         match &self.temporary {
-            Some(temporary) => std::fs::rename(temporary, &self.path),
+            Some(temporary) => atomic_file::replace(file, temporary, &self.path),
             None => Ok(()),
         }
     }
@@ -260,7 +254,7 @@ mod tests {
             b"precious",
             "untouched until commit"
         );
-        output.commit().unwrap();
+        output.commit(&file).unwrap();
         assert_eq!(std::fs::read(&link).unwrap(), b"new recording");
         assert!(!std::fs::symlink_metadata(&link).unwrap().is_symlink());
         assert_eq!(

@@ -511,7 +511,7 @@ impl Driver {
                         },
                         Err(e) => StartRecordingResponse {
                             success: false,
-                            message: e,
+                            message: e.to_string(),
                             path: String::new(),
                         },
                     },
@@ -535,7 +535,7 @@ impl Driver {
                     },
                     Some(Err(e)) => StopRecordingResponse {
                         success: false,
-                        message: e,
+                        message: e.to_string(),
                         ..Default::default()
                     },
                     None => StopRecordingResponse {

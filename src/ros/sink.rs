@@ -87,6 +87,49 @@ pub struct RecordingStatus {
     pub error: String,
 }
 
+/// An error of the sink behind the port, kept whole as the source of [`StartError`] and
+/// [`StopError`] (this module cannot name the recorder's own error type: the recorder depends
+/// on it, not the other way round).
+pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Why `start_recording` did not start a recording. The texts are the service's reply.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The node runs without a recorder.
+    #[error("this node has no recorder")]
+    NoRecorder,
+    /// The sink has not been told the node's topics yet ([`MessageSink::advertise`] comes
+    /// first); ask again once the node runs.
+    #[error("the recorder has not been set up yet")]
+    NotSetUp,
+    /// The request was refused before anything changed (already recording, a path that is
+    /// taken or outside the recording directory): the caller may ask again differently.
+    #[error(transparent)]
+    Refused(SinkError),
+    /// The recording could not be started (the file could not be created or written); the node
+    /// keeps publishing and the sink's status shows this until a recording starts.
+    #[error(transparent)]
+    Failed(SinkError),
+}
+
+/// Why `stop_recording` did not finish a recording.
+#[derive(Debug, thiserror::Error)]
+pub enum StopError {
+    /// The node runs without a recorder.
+    #[error("this node has no recorder")]
+    NoRecorder,
+    /// The sink has not been told the node's topics yet.
+    #[error("the recorder has not been set up yet")]
+    NotSetUp,
+    /// Nothing is being recorded.
+    #[error("not recording")]
+    NotRecording,
+    /// The recording had already stopped on an error (disk full, I/O error), or could not be
+    /// finished: its files hold what was flushed before.
+    #[error(transparent)]
+    Failed(SinkError),
+}
+
 /// A consumer of everything the node publishes. All methods are called from the simulation
 /// task and must return quickly.
 pub trait MessageSink: Send {
@@ -100,13 +143,13 @@ pub trait MessageSink: Send {
     }
     /// The `start_recording` service: start writing to `path` (or the configured path).
     /// Returns the path being written.
-    fn start(&mut self, path: Option<&str>) -> Result<String, String> {
+    fn start(&mut self, path: Option<&str>) -> Result<String, StartError> {
         let _ = path;
-        Err("this node has no recorder".into())
+        Err(StartError::NoRecorder)
     }
     /// The `stop_recording` service: finish the file. Returns its path and message count.
-    fn stop(&mut self) -> Result<(String, u64), String> {
-        Err("this node has no recorder".into())
+    fn stop(&mut self) -> Result<(String, u64), StopError> {
+        Err(StopError::NoRecorder)
     }
     /// Shutdown: finish whatever is open.
     fn finish(&mut self) {}

@@ -9,6 +9,8 @@ use sh_cardio::interfaces::{
     SimulationStatus, Time,
 };
 use sh_cardio::record::{QosProfile, TopicSpec};
+use sh_cardio::ros::qos::TopicQos;
+use sh_cardio::ros::{Outgoing, PublishedMessage, TopicInfo};
 
 /// The venv interpreter with `mcap`, `mcap-ros2-support` and `rosbags` (tests/requirements.txt),
 /// created on first use.
@@ -30,13 +32,31 @@ pub struct Published {
     pub publish_time_ns: u64,
     pub payload: Vec<u8>,
     pub json: serde_json::Value,
+    /// The typed message, as the node hands it to its sink.
+    pub outgoing: Outgoing,
 }
 
-fn published<T: RosInterface + serde::Serialize>(
+impl Published {
+    /// The message as the node hands it to its sink, its topic numbered as in [`topic_infos`].
+    pub fn message(&self) -> PublishedMessage {
+        PublishedMessage {
+            topic_index: topic_specs()
+                .iter()
+                .position(|s| s.topic == self.topic)
+                .expect("one of the node's topics"),
+            log_time_ns: self.log_time_ns,
+            publish_time_ns: self.publish_time_ns,
+            payload: self.outgoing.clone(),
+        }
+    }
+}
+
+fn published<T: RosInterface + serde::Serialize + Clone>(
     topic: &'static str,
     log_time_ns: u64,
     publish_time_ns: u64,
     msg: &T,
+    typed: fn(T) -> Outgoing,
 ) -> Published {
     Published {
         topic,
@@ -45,7 +65,29 @@ fn published<T: RosInterface + serde::Serialize>(
         publish_time_ns,
         payload: to_cdr(msg).unwrap(),
         json: serde_json::to_value(msg).unwrap(),
+        outgoing: typed(msg.clone()),
     }
+}
+
+/// The node's topics as it advertises them to its sink: the names, types and depths of
+/// [`topic_specs`], in the same order.
+pub fn topic_infos() -> Vec<TopicInfo> {
+    let info = |topic: &str, type_name, depth| TopicInfo {
+        topic: topic.into(),
+        type_name,
+        qos: TopicQos {
+            reliable: true,
+            transient_local: false,
+            depth,
+        },
+    };
+    vec![
+        info("/blood_pressure", BloodPressure::TYPE, 100),
+        info("/neural_activity", NeuralActivity::TYPE, 100),
+        info("/heartbeat", Heartbeat::TYPE, 1000),
+        info("/status", SimulationStatus::TYPE, 10),
+        info("/clock", Clock::TYPE, 1),
+    ]
 }
 
 /// Topic specs of the node's topics (reliable, depth 100; heartbeat deeper; status depth 10).
@@ -100,6 +142,7 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                 in_systole: (t * 1.2).fract() < 0.15,
                 sim_time_s: t,
             },
+            Outgoing::BloodPressure,
         ));
         out.push(published(
             "/neural_activity",
@@ -118,6 +161,7 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                 sinus_phase: (t / 0.83).fract(),
                 sim_time_s: t,
             },
+            Outgoing::NeuralActivity,
         ));
         if t >= next_beat {
             out.push(published(
@@ -140,6 +184,7 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                     theta_cna_nominal_s: 1.65,
                     theta_vna_nominal_s: 1.65,
                 },
+                Outgoing::Heartbeat,
             ));
             beat_index += 1;
             next_beat += 0.83;
@@ -167,6 +212,7 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                     recording_path: "x.mcap".into(),
                     ..SimulationStatus::default()
                 },
+                Outgoing::Status,
             ));
             next_status += 1.0;
         }
@@ -178,6 +224,7 @@ pub fn sample_stream(seconds: f64, rate_hz: f64) -> Vec<Published> {
                 &Clock {
                     clock: Time::from_nanos(stamp_ns),
                 },
+                Outgoing::Clock,
             ));
         }
     }
