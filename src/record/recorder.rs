@@ -108,7 +108,9 @@ pub struct RecorderHandle {
 
 impl RecorderHandle {
     /// The key of a recorded topic (fully qualified name, or a relative name matching its
-    /// trailing segments); `None` if the topic is not recorded.
+    /// trailing segments); `None` if the topic is not recorded. A name lookup, for callers
+    /// that know topics by name: look a key up once per topic, not per message (the node's
+    /// sink knows its keys from the start: [`super::recorded_topics`]).
     pub fn key(&self, topic: &str) -> Option<TopicKey> {
         self.topics
             .iter()

@@ -72,7 +72,15 @@ impl WriterLoop {
         loop {
             let timeout = self.next_flush.saturating_duration_since(Instant::now());
             match queue.recv_timeout(timeout) {
-                Ok(Command::Message(message)) => file = self.write(file, &message)?,
+                Ok(Command::Message(message)) => {
+                    if self.too_long_with(&file, &message) {
+                        file = self.rotate(file)?;
+                    }
+                    self.write(&mut file, &message)?;
+                    if self.too_large(&file) {
+                        file = self.rotate(file)?;
+                    }
+                }
                 Ok(Command::Stop) | Err(RecvTimeoutError::Disconnected) => {
                     self.absorb(file.finish()?);
                     return Ok(self.summary);
@@ -89,33 +97,31 @@ impl WriterLoop {
         }
     }
 
-    /// Writes `message`, first into a new file if it would make the current one span too
-    /// long, and rotates afterwards if the current one has grown too large.
-    fn write(
-        &mut self,
-        mut file: RecordingFile,
-        message: &Message,
-    ) -> Result<RecordingFile, RecordError> {
-        if self.max_bag_duration_ns > 0
+    /// Whether `message` would make `file` span `max_bag_duration_ns` or more: it goes into
+    /// the next file.
+    fn too_long_with(&self, file: &RecordingFile, message: &Message) -> bool {
+        self.max_bag_duration_ns > 0
             && file.would_span(message.log_time_ns, self.max_bag_duration_ns)
-        {
-            file = self.rotate(file)?;
-        }
+    }
+
+    /// Whether `file` has reached `max_bag_size_bytes`: the next message goes into the next
+    /// file.
+    fn too_large(&self, file: &RecordingFile) -> bool {
+        self.max_bag_size_bytes > 0 && file.len_bytes() >= self.max_bag_size_bytes
+    }
+
+    fn write(&mut self, file: &mut RecordingFile, message: &Message) -> Result<(), RecordError> {
         let written = file.write(
             message.topic,
             message.log_time_ns,
             message.publish_time_ns,
             &message.payload,
         )?;
-        if !written {
-            return Ok(file);
+        if written {
+            self.shared.written.fetch_add(1, Ordering::Relaxed);
+            self.dirty = true;
         }
-        self.shared.written.fetch_add(1, Ordering::Relaxed);
-        self.dirty = true;
-        if self.max_bag_size_bytes > 0 && file.len_bytes() >= self.max_bag_size_bytes {
-            file = self.rotate(file)?;
-        }
-        Ok(file)
+        Ok(())
     }
 
     /// Finishes `file` and opens the next one.
