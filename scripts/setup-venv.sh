@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Creates the Python virtual environment of the Cyclone DDS and MCAP interoperability tests:
 # Eclipse Cyclone DDS's Python binding, the independent MCAP readers, ROS 2's .msg parser and
-# PyYAML, at the versions pinned in tests/requirements.txt.
+# PyYAML, NeuroKit2 (the HRV reference), at the versions pinned in tests/requirements.txt.
 #
 #   bash scripts/setup-venv.sh [DIR]     (DIR defaults to .venv at the repository root)
 #
@@ -22,7 +22,7 @@ echo "[$((SECONDS - started)) s] pip install -r tests/requirements.txt"
 "$dir/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/requirements.txt
 "$dir/bin/python" - <<'PY'
 import importlib
-for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml"):
+for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml", "neurokit2"):
     try:
         importlib.import_module(name)
         print(f"  {name}: ok")
