@@ -32,4 +32,71 @@ pub mod window;
 
 pub use method::Method;
 pub use metrics::{HrvMetrics, Metric, NotComputed};
-pub use series::RrSeries;
+pub use series::{RrSeries, SeriesError};
+
+/// The full panel of `series` computed by `method`. Never fails: a metric the series cannot
+/// support is `Err(NotComputed::…)` with the reason, and a series that fails
+/// [`RrSeries::check`] (non-finite or non-positive RR, onsets not increasing) gets every metric
+/// `Err(NotComputed::Undefined)`; check it first to report why.
+pub fn analyse(series: &RrSeries, method: &Method) -> HrvMetrics {
+    if series.check().is_err() {
+        return none(NotComputed::Undefined);
+    }
+    let t = time_domain::time_domain(series, method);
+    let f = frequency::frequency_domain(series, method);
+    let n = nonlinear::nonlinear(series, method);
+    HrvMetrics {
+        mean_rr_ms: t.mean_rr_ms,
+        sdnn_ms: t.sdnn_ms,
+        rmssd_ms: t.rmssd_ms,
+        sdsd_ms: t.sdsd_ms,
+        pnn50_percent: t.pnn50_percent,
+        pnn20_percent: t.pnn20_percent,
+        mean_hr_bpm: t.mean_hr_bpm,
+        sd_hr_bpm: t.sd_hr_bpm,
+        vlf_power_ms2: f.vlf_power_ms2,
+        lf_power_ms2: f.lf_power_ms2,
+        hf_power_ms2: f.hf_power_ms2,
+        total_power_ms2: f.total_power_ms2,
+        lf_hf_ratio: f.lf_hf_ratio,
+        lf_nu: f.lf_nu,
+        hf_nu: f.hf_nu,
+        lf_peak_hz: f.lf_peak_hz,
+        hf_peak_hz: f.hf_peak_hz,
+        sd1_ms: n.sd1_ms,
+        sd2_ms: n.sd2_ms,
+        sd1_sd2_ratio: n.sd1_sd2_ratio,
+        dfa_alpha1: n.dfa_alpha1,
+        dfa_alpha2: n.dfa_alpha2,
+        sample_entropy: n.sample_entropy,
+    }
+}
+
+/// Every metric not computed for the same reason.
+fn none(reason: NotComputed) -> HrvMetrics {
+    HrvMetrics {
+        mean_rr_ms: Err(reason),
+        sdnn_ms: Err(reason),
+        rmssd_ms: Err(reason),
+        sdsd_ms: Err(reason),
+        pnn50_percent: Err(reason),
+        pnn20_percent: Err(reason),
+        mean_hr_bpm: Err(reason),
+        sd_hr_bpm: Err(reason),
+        vlf_power_ms2: Err(reason),
+        lf_power_ms2: Err(reason),
+        hf_power_ms2: Err(reason),
+        total_power_ms2: Err(reason),
+        lf_hf_ratio: Err(reason),
+        lf_nu: Err(reason),
+        hf_nu: Err(reason),
+        lf_peak_hz: Err(reason),
+        hf_peak_hz: Err(reason),
+        sd1_ms: Err(reason),
+        sd2_ms: Err(reason),
+        sd1_sd2_ratio: Err(reason),
+        dfa_alpha1: Err(reason),
+        dfa_alpha2: Err(reason),
+        sample_entropy: Err(reason),
+    }
+}

@@ -1,1 +1,308 @@
-//! (being written)
+//! Nonlinear measures: Poincaré SD1/SD2, detrended fluctuation analysis (α1, α2) and sample
+//! entropy, as NeuroKit2's `hrv_nonlinear` (`_hrv_nonlinear_poincare`, `_hrv_dfa` →
+//! `fractal_dfa`, `entropy_sample`) computes them.
+
+use super::method::{Dfa, Method, SampleEntropy, Scales};
+use super::metrics::{Metric, NotComputed};
+use super::series::RrSeries;
+use super::time_domain::{mean, sample_sd, successive_pairs};
+
+/// Fewest beats for Poincaré (two successive pairs for a sample SD).
+pub const MIN_BEATS_POINCARE: usize = 3;
+/// Relative floor below which a DFA box's residual variance counts as none (NeuroKit2:
+/// `var > 1e-8 · max(var)`).
+const DFA_VARIANCE_FLOOR: f64 = 1e-8;
+/// NeuroKit2's `np.isclose(x, 0)` in `_phi_divide`: absolute 1e-8.
+const SAMPEN_ZERO: f64 = 1e-8;
+
+/// The nonlinear part of the panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nonlinear {
+    /// SD1 [ms].
+    pub sd1_ms: Metric,
+    /// SD2 [ms].
+    pub sd2_ms: Metric,
+    /// SD1 / SD2.
+    pub sd1_sd2_ratio: Metric,
+    /// DFA α1.
+    pub dfa_alpha1: Metric,
+    /// DFA α2.
+    pub dfa_alpha2: Metric,
+    /// Sample entropy.
+    pub sample_entropy: Metric,
+}
+
+/// The nonlinear measures of `series`.
+pub fn nonlinear(series: &RrSeries, method: &Method) -> Nonlinear {
+    let (sd1_ms, sd2_ms) = poincare(series, method);
+    Nonlinear {
+        sd1_ms,
+        sd2_ms,
+        sd1_sd2_ratio: sd1_ms.and_then(|a| {
+            let b = sd2_ms?;
+            if b > 0.0 {
+                Ok(a / b)
+            } else {
+                Err(NotComputed::Undefined)
+            }
+        }),
+        dfa_alpha1: dfa_alpha(&series.rr_ms, &method.dfa, method.dfa.alpha1),
+        dfa_alpha2: dfa_alpha(&series.rr_ms, &method.dfa, method.dfa.alpha2),
+        sample_entropy: sample_entropy(&series.rr_ms, method.sample_entropy),
+    }
+}
+
+/// SD1 and SD2: sample SDs of (RRᵢ − RRᵢ₊₁)/√2 and (RRᵢ + RRᵢ₊₁)/√2 over successive pairs.
+fn poincare(series: &RrSeries, method: &Method) -> (Metric, Metric) {
+    let pairs = successive_pairs(series, method);
+    if series.len() < MIN_BEATS_POINCARE || pairs.len() < 2 {
+        let e = Err(NotComputed::TooFewBeats {
+            have: series.len(),
+            need: MIN_BEATS_POINCARE,
+        });
+        return (e, e);
+    }
+    // the SD of the sums and differences, then /√2: constant RR gives exactly zero
+    let r2 = std::f64::consts::SQRT_2;
+    let minus: Vec<f64> = pairs.iter().map(|(a, b)| a - b).collect();
+    let plus: Vec<f64> = pairs.iter().map(|(a, b)| a + b).collect();
+    (Ok(sample_sd(&minus) / r2), Ok(sample_sd(&plus) / r2))
+}
+
+/// The box sizes of one exponent for `n` beats, or why there are none.
+fn scales(n: usize, dfa: &Dfa, scales: Scales) -> Result<Vec<usize>, NotComputed> {
+    let too_few = |need: usize| NotComputed::TooFewBeats { have: n, need };
+    if n < dfa.min_beats {
+        return Err(too_few(dfa.min_beats));
+    }
+    match scales {
+        Scales::Range { min, max } => {
+            // overlapping boxes start below n − s; tiling needs two boxes of the largest size
+            let need = if dfa.overlap { max + 1 } else { 2 * max };
+            if n < need {
+                return Err(too_few(need));
+            }
+            Ok((min..=max).collect())
+        }
+        Scales::UpToTenth { min } => {
+            let top = (n + 1) as f64 / 10.0;
+            if top < (min + 1) as f64 {
+                return Err(too_few(10 * (min + 1) - 1));
+            }
+            Ok((min..=top as usize).collect())
+        }
+    }
+}
+
+/// F(s): root mean residual variance of the integrated series' linear fits in boxes of `s`.
+fn fluctuation(profile: &[f64], s: usize, overlap: bool) -> Option<f64> {
+    let n = profile.len();
+    let starts: Vec<usize> = if overlap {
+        (0..n.saturating_sub(s)).step_by((s / 2).max(1)).collect()
+    } else {
+        (0..n / s).map(|b| b * s).collect()
+    };
+    let x_mean = (s as f64 - 1.0) / 2.0;
+    let sxx: f64 = (0..s).map(|x| (x as f64 - x_mean).powi(2)).sum();
+    let vars: Vec<f64> = starts
+        .iter()
+        .map(|&start| {
+            let y = &profile[start..start + s];
+            let y_mean = mean(y);
+            let (mut sxy, mut syy) = (0.0, 0.0);
+            for (x, v) in y.iter().enumerate() {
+                let (dx, dy) = (x as f64 - x_mean, v - y_mean);
+                sxy += dx * dy;
+                syy += dy * dy;
+            }
+            ((syy - sxy * sxy / sxx) / s as f64).max(0.0)
+        })
+        .collect();
+    let max = vars.iter().copied().fold(0.0, f64::max);
+    let kept: Vec<f64> = vars
+        .into_iter()
+        .filter(|&v| v > DFA_VARIANCE_FLOOR * max)
+        .collect();
+    if kept.is_empty() {
+        return None;
+    }
+    Some(mean(&kept).sqrt())
+}
+
+/// The DFA exponent over `which` scales: the slope of log₂ F(s) against log₂ s.
+fn dfa_alpha(rr: &[f64], dfa: &Dfa, which: Scales) -> Metric {
+    let sizes = scales(rr.len(), dfa, which)?;
+    let m = mean(rr);
+    let mut acc = 0.0;
+    let profile: Vec<f64> = rr
+        .iter()
+        .map(|r| {
+            acc += r - m;
+            acc
+        })
+        .collect();
+    let mut points = Vec::with_capacity(sizes.len());
+    for &s in &sizes {
+        let f = fluctuation(&profile, s, dfa.overlap).ok_or(NotComputed::Undefined)?;
+        points.push(((s as f64).log2(), f.log2()));
+    }
+    slope(&points).ok_or(NotComputed::Undefined)
+}
+
+/// Least-squares slope of y on x.
+fn slope(points: &[(f64, f64)]) -> Option<f64> {
+    if points.len() < 2 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let xm = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let ym = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = points.iter().map(|p| (p.0 - xm) * (p.1 - ym)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - xm).powi(2)).sum();
+    let b = sxy / sxx;
+    b.is_finite().then_some(b)
+}
+
+/// Sample entropy −ln(A/B): B pairs of m-point templates within r (Chebyshev, ≤ r), A of
+/// those that still match at m + 1; the same N − m templates for both, self-matches
+/// excluded; r = `tolerance_sd` × SD(RR). Undefined when r = 0 (constant RR) or when there
+/// are no m or no m + 1 matches (NeuroKit2 returns ±inf there).
+fn sample_entropy(rr: &[f64], se: SampleEntropy) -> Metric {
+    let m = se.dimension;
+    let n = rr.len();
+    if n < m + 2 || n < 2 {
+        return Err(NotComputed::TooFewBeats {
+            have: n,
+            need: (m + 2).max(2),
+        });
+    }
+    let r = se.tolerance_sd * sample_sd(rr);
+    if r <= 0.0 {
+        return Err(NotComputed::Undefined);
+    }
+    let templates = n - m;
+    let (mut b, mut a) = (0u64, 0u64);
+    for i in 0..templates {
+        for j in i + 1..templates {
+            if (0..m).all(|k| (rr[i + k] - rr[j + k]).abs() <= r) {
+                b += 1;
+                if (rr[i + m] - rr[j + m]).abs() <= r {
+                    a += 1;
+                }
+            }
+        }
+    }
+    let pairs = (templates * (templates - 1)) as f64 / 2.0;
+    let (phi_m, phi_m1) = (b as f64 / pairs, a as f64 / pairs);
+    if phi_m.abs() <= SAMPEN_ZERO {
+        return Err(NotComputed::Undefined);
+    }
+    let ratio = phi_m1 / phi_m;
+    if ratio.abs() <= SAMPEN_ZERO {
+        return Err(NotComputed::Undefined);
+    }
+    Ok(-ratio.ln())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(rr: Vec<f64>) -> RrSeries {
+        RrSeries::from_rr_ms(rr).unwrap()
+    }
+
+    /// A deterministic pseudo-random sequence in [0, 1) (no RNG dependency in the core).
+    fn uniform(n: usize, mut state: u64) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect()
+    }
+
+    #[test]
+    fn poincare_of_alternating_intervals_is_all_sd1() {
+        let rr: Vec<f64> = (0..51)
+            .map(|i| if i % 2 == 0 { 800.0 } else { 900.0 })
+            .collect();
+        let nl = nonlinear(&series(rr), &Method::neurokit2());
+        // (a − b)/√2 = ±100/√2 alternating: SD1 ≈ 70.7; a + b constant: SD2 = 0
+        assert!((nl.sd1_ms.unwrap() - 100.0 / 2f64.sqrt() * (50.0f64 / 49.0).sqrt()).abs() < 1e-9);
+        assert!(nl.sd2_ms.unwrap().abs() < 1e-9);
+        let flat = nonlinear(&series(vec![800.0; 20]), &Method::neurokit2());
+        assert_eq!(flat.sd2_ms, Ok(0.0));
+        assert_eq!(flat.sd1_sd2_ratio, Err(NotComputed::Undefined));
+    }
+
+    #[test]
+    fn white_noise_has_alpha1_near_one_half_and_a_random_walk_near_three_halves() {
+        let noise: Vec<f64> = uniform(2000, 7).iter().map(|u| 800.0 + 100.0 * u).collect();
+        let a_noise = dfa_alpha(
+            &noise,
+            &Method::neurokit2().dfa,
+            Scales::Range { min: 4, max: 11 },
+        )
+        .unwrap();
+        assert!((a_noise - 0.5).abs() < 0.15, "{a_noise}");
+        let mut level = 800.0;
+        let walk: Vec<f64> = uniform(2000, 9)
+            .iter()
+            .map(|u| {
+                level += u - 0.5;
+                level
+            })
+            .collect();
+        let a_walk = dfa_alpha(
+            &walk,
+            &Method::neurokit2().dfa,
+            Scales::Range { min: 4, max: 11 },
+        )
+        .unwrap();
+        assert!((a_walk - 1.5).abs() < 0.15, "{a_walk}");
+    }
+
+    #[test]
+    fn dfa_needs_its_scales_and_constant_rr_is_undefined() {
+        let nk = Method::neurokit2();
+        let short = series(vec![800.0; 11]);
+        assert_eq!(
+            nonlinear(&short, &nk).dfa_alpha1,
+            Err(NotComputed::TooFewBeats { have: 11, need: 12 })
+        );
+        let mid = series(uniform(100, 3).iter().map(|u| 800.0 + 50.0 * u).collect());
+        let nl = nonlinear(&mid, &nk);
+        assert!(nl.dfa_alpha1.is_ok());
+        assert_eq!(
+            nl.dfa_alpha2,
+            Err(NotComputed::TooFewBeats {
+                have: 100,
+                need: 129
+            })
+        );
+        let tf = nonlinear(&mid, &Method::task_force());
+        assert_eq!(
+            tf.dfa_alpha2,
+            Err(NotComputed::TooFewBeats {
+                have: 100,
+                need: 128
+            })
+        );
+        let flat = nonlinear(&series(vec![800.0; 400]), &nk);
+        assert_eq!(flat.dfa_alpha1, Err(NotComputed::Undefined));
+        assert_eq!(flat.sample_entropy, Err(NotComputed::Undefined));
+    }
+
+    #[test]
+    fn sample_entropy_is_low_for_a_periodic_series_and_high_for_noise() {
+        let periodic: Vec<f64> = (0..300).map(|i| [800.0, 850.0, 900.0][i % 3]).collect();
+        let p = sample_entropy(&periodic, Method::neurokit2().sample_entropy).unwrap();
+        assert!(p.abs() < 0.05, "{p}");
+        let noise: Vec<f64> = uniform(300, 5).iter().map(|u| 800.0 + 100.0 * u).collect();
+        let q = sample_entropy(&noise, Method::neurokit2().sample_entropy).unwrap();
+        assert!(q > 1.5, "{q}");
+    }
+}

@@ -1,0 +1,231 @@
+//! Interpolating B-splines through the beats, with SciPy's knot choice, so that resampling
+//! matches `scipy.interpolate.interp1d(kind="quadratic")` (NeuroKit2) and `CubicSpline`'s
+//! not-a-knot ends (Kubios) to rounding; and the banded solver the collocation (and the
+//! smoothness-priors detrending) use.
+
+/// An interpolating spline of degree `k` through `(x_i, y_i)`.
+#[derive(Debug, Clone)]
+pub struct Spline {
+    knots: Vec<f64>,
+    coefficients: Vec<f64>,
+    degree: usize,
+    /// The first and last data values, held outside the data.
+    ends: (f64, f64),
+}
+
+/// SciPy's `_not_a_knot(x, k)`: for odd `k` the data sites without the first and last
+/// `(k+1)/2`; for even `k` the midpoints between sites without the first and last `k/2`;
+/// each end repeated `k + 1` times.
+fn knots(x: &[f64], k: usize) -> Vec<f64> {
+    let n = x.len();
+    let inner: Vec<f64> = if k % 2 == 1 {
+        let k2 = (k + 1) / 2;
+        x[k2..n - k2].to_vec()
+    } else {
+        let k2 = k / 2;
+        let mid: Vec<f64> = x.windows(2).map(|w| (w[0] + w[1]) / 2.0).collect();
+        mid[k2..mid.len() - k2].to_vec()
+    };
+    let mut t = vec![x[0]; k + 1];
+    t.extend(inner);
+    t.extend(std::iter::repeat_n(x[n - 1], k + 1));
+    t
+}
+
+/// The `k + 1` B-splines that are nonzero on knot span `j` (`t_j ≤ x < t_(j+1)`), at `x`:
+/// `out[r]` is `B_(j−k+r)(x)` (Cox-de Boor, as in Piegl & Tiller's `BasisFuns`).
+fn basis(t: &[f64], k: usize, j: usize, x: f64, out: &mut [f64; 4]) {
+    let mut left = [0.0; 4];
+    let mut right = [0.0; 4];
+    out[0] = 1.0;
+    for d in 1..=k {
+        left[d] = x - t[j + 1 - d];
+        right[d] = t[j + d] - x;
+        let mut saved = 0.0;
+        for r in 0..d {
+            let temp = out[r] / (right[r + 1] + left[d - r]);
+            out[r] = saved + right[r + 1] * temp;
+            saved = left[d - r] * temp;
+        }
+        out[d] = saved;
+    }
+}
+
+impl Spline {
+    /// The spline of degree `degree` (2 or 3) through the points, or `None` when there are
+    /// fewer than `degree + 1` of them. `x` must strictly increase.
+    pub fn through(x: &[f64], y: &[f64], degree: usize) -> Option<Spline> {
+        let n = x.len();
+        if n < degree + 1 || y.len() != n || !(2..=3).contains(&degree) {
+            return None;
+        }
+        let t = knots(x, degree);
+        let w = degree;
+        let mut band = Band::new(n, w);
+        let mut b = [0.0; 4];
+        let mut span = degree;
+        for (i, &xi) in x.iter().enumerate() {
+            while span < n - 1 && xi >= t[span + 1] {
+                span += 1;
+            }
+            basis(&t, degree, span, xi, &mut b);
+            for (r, &v) in b.iter().take(degree + 1).enumerate() {
+                band.set(i, span - degree + r, v);
+            }
+        }
+        let coefficients = band.solve(y.to_vec())?;
+        Some(Spline {
+            knots: t,
+            coefficients,
+            degree,
+            ends: (y[0], y[n - 1]),
+        })
+    }
+
+    /// The spline at each of the increasing points `xs`, written into `out` (cleared first).
+    /// Outside the data the end values are held (NeuroKit2's `fill_value`).
+    pub fn eval_sorted(&self, xs: impl Iterator<Item = f64>, out: &mut Vec<f64>) {
+        out.clear();
+        let k = self.degree;
+        let n = self.coefficients.len();
+        let t = &self.knots;
+        let (x0, x_last) = (t[0], t[t.len() - 1]);
+        let (y0, y_last) = self.ends;
+        let mut span = k;
+        let mut b = [0.0; 4];
+        for x in xs {
+            if x < x0 {
+                out.push(y0);
+                continue;
+            }
+            if x > x_last {
+                out.push(y_last);
+                continue;
+            }
+            while span < n - 1 && x >= t[span + 1] {
+                span += 1;
+            }
+            basis(t, k, span, x, &mut b);
+            let c = &self.coefficients[span - k..=span];
+            out.push((0..=k).map(|r| b[r] * c[r]).sum());
+        }
+    }
+}
+
+/// A square band matrix, `w` diagonals either side, solved by Gaussian elimination without
+/// pivoting: enough for B-spline collocation (totally positive, de Boor) and symmetric
+/// positive-definite systems.
+pub(crate) struct Band {
+    n: usize,
+    w: usize,
+    a: Vec<f64>,
+}
+
+impl Band {
+    pub(crate) fn new(n: usize, w: usize) -> Band {
+        Band {
+            n,
+            w,
+            a: vec![0.0; n * (2 * w + 1)],
+        }
+    }
+
+    fn index(&self, i: usize, c: usize) -> usize {
+        debug_assert!(
+            c + self.w >= i && c <= i + self.w,
+            "({i}, {c}) outside the band"
+        );
+        i * (2 * self.w + 1) + (c + self.w - i)
+    }
+
+    pub(crate) fn set(&mut self, i: usize, c: usize, v: f64) {
+        let at = self.index(i, c);
+        self.a[at] = v;
+    }
+
+    pub(crate) fn add(&mut self, i: usize, c: usize, v: f64) {
+        let at = self.index(i, c);
+        self.a[at] += v;
+    }
+
+    fn get(&self, i: usize, c: usize) -> f64 {
+        self.a[self.index(i, c)]
+    }
+
+    /// `x` with `A x = b`, or `None` on a zero pivot.
+    pub(crate) fn solve(mut self, mut b: Vec<f64>) -> Option<Vec<f64>> {
+        let (n, w) = (self.n, self.w);
+        for k in 0..n {
+            let pivot = self.get(k, k);
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            let end = (k + w + 1).min(n);
+            for i in k + 1..end {
+                let f = self.get(i, k) / pivot;
+                if f == 0.0 {
+                    continue;
+                }
+                for c in k..end.min(i + w + 1) {
+                    let v = self.get(k, c);
+                    self.add(i, c, -f * v);
+                }
+                b[i] -= f * b[k];
+            }
+        }
+        for k in (0..n).rev() {
+            let end = (k + w + 1).min(n);
+            let mut s = b[k];
+            for c in k + 1..end {
+                s -= self.get(k, c) * b[c];
+            }
+            b[k] = s / self.get(k, k);
+        }
+        Some(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_spline_passes_through_its_points_and_reproduces_a_polynomial_of_its_degree() {
+        let x: Vec<f64> = (0..12)
+            .map(|i| i as f64 + 0.3 * ((i * 7) % 5) as f64)
+            .collect();
+        for degree in [2, 3] {
+            let p = |x: f64| {
+                2.0 - 0.5 * x + 0.1 * x * x + if degree == 3 { 0.01 * x * x * x } else { 0.0 }
+            };
+            let y: Vec<f64> = x.iter().map(|&v| p(v)).collect();
+            let s = Spline::through(&x, &y, degree).unwrap();
+            let mut at_sites = Vec::new();
+            s.eval_sorted(x.iter().copied(), &mut at_sites);
+            for (a, b) in at_sites.iter().zip(&y) {
+                assert!((a - b).abs() < 1e-9, "degree {degree}: {a} vs {b}");
+            }
+            let grid: Vec<f64> = (0..100).map(|i| x[0] + i as f64 * 0.1).collect();
+            let mut on_grid = Vec::new();
+            s.eval_sorted(grid.iter().copied(), &mut on_grid);
+            for (g, v) in grid.iter().zip(&on_grid) {
+                assert!(
+                    (v - p(*g)).abs() < 1e-9,
+                    "degree {degree} at {g}: {v} vs {}",
+                    p(*g)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn outside_the_data_the_end_values_are_held_and_too_few_points_give_no_spline() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let y = [5.0, 6.0, 4.0, 7.0];
+        let s = Spline::through(&x, &y, 2).unwrap();
+        let mut out = Vec::new();
+        s.eval_sorted([-1.0, 3.5].into_iter(), &mut out);
+        assert_eq!(out, vec![5.0, 7.0]);
+        assert!(Spline::through(&x[..3], &y[..3], 3).is_none());
+    }
+}
