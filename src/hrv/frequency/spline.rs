@@ -19,7 +19,7 @@ pub struct Spline {
 fn knots(x: &[f64], k: usize) -> Vec<f64> {
     let n = x.len();
     let inner: Vec<f64> = if k % 2 == 1 {
-        let k2 = (k + 1) / 2;
+        let k2 = k.div_ceil(2);
         x[k2..n - k2].to_vec()
     } else {
         let k2 = k / 2;
@@ -175,11 +175,8 @@ impl Band {
         }
         for k in (0..n).rev() {
             let end = (k + w + 1).min(n);
-            let mut s = b[k];
-            for c in k + 1..end {
-                s -= self.get(k, c) * b[c];
-            }
-            b[k] = s / self.get(k, k);
+            let s: f64 = (k + 1..end).map(|c| self.get(k, c) * b[c]).sum();
+            b[k] = (b[k] - s) / self.get(k, k);
         }
         Some(b)
     }
