@@ -1,5 +1,6 @@
-//! The simulation core is pure: nothing under `src/model` imports ROS, async runtimes, files,
-//! clocks, threads, networking or printing. This reads the sources and fails on any such use.
+//! The simulation core and the HRV analysis are pure: nothing under `src/model` or `src/hrv`
+//! imports ROS, async runtimes, files, clocks, threads, networking or printing. This reads the
+//! sources and fails on any such use.
 
 use std::path::Path;
 
@@ -47,14 +48,10 @@ fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-#[test]
-fn the_model_module_has_no_io_runtime_or_clock_imports() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = vec![root.join("model.rs")];
-    sources(&root.join("model"), &mut files);
-    assert!(files.len() >= 8, "found only {files:?}");
+/// Every use of a [`FORBIDDEN`] identifier in the shipped (non-test) code of `files`.
+fn offences(files: &[std::path::PathBuf]) -> Vec<String> {
     let mut offences = Vec::new();
-    for file in &files {
+    for file in files {
         let text = std::fs::read_to_string(file).unwrap();
         // the test modules may use what they like; the shipped code may not
         let shipped = text.split("#[cfg(test)]").next().unwrap_or("");
@@ -72,9 +69,38 @@ fn the_model_module_has_no_io_runtime_or_clock_imports() {
             }
         }
     }
+    offences
+}
+
+/// `src/NAME.rs` and everything under `src/NAME/`.
+fn module_files(name: &str) -> Vec<std::path::PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = vec![root.join(format!("{name}.rs"))];
+    sources(&root.join(name), &mut files);
+    files
+}
+
+#[test]
+fn the_model_module_has_no_io_runtime_or_clock_imports() {
+    let files = module_files("model");
+    assert!(files.len() >= 8, "found only {files:?}");
+    let offences = offences(&files);
     assert!(
         offences.is_empty(),
         "the core must stay pure:\n{}",
+        offences.join("\n")
+    );
+}
+
+/// The HRV analysis is pure the same way: the live node and the offline command feed it beats.
+#[test]
+fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
+    let files = module_files("hrv");
+    assert!(files.len() >= 9, "found only {files:?}");
+    let offences = offences(&files);
+    assert!(
+        offences.is_empty(),
+        "the HRV analysis must stay pure:\n{}",
         offences.join("\n")
     );
 }
