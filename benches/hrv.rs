@@ -12,7 +12,10 @@ const WINDOW_S: f64 = 300.0;
 
 /// The first 300 s of nsr001 (0.3-2 s intervals kept, onsets accumulate every interval).
 fn nsr_window() -> RrSeries {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/nsr2db/nsr001_rr_secs.txt");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/nsr2db/nsr001_rr_secs.txt"
+    );
     let text = std::fs::read_to_string(path).unwrap();
     let mut values = text.split_whitespace().map(|v| v.parse::<f64>().unwrap());
     let start = values.next().unwrap();
@@ -53,7 +56,10 @@ fn model_window() -> RrSeries {
 
 fn window_update(c: &mut Criterion) {
     let mut group = c.benchmark_group("hrv_300_s_window");
-    for (data, series) in [("nsr001", nsr_window()), ("model_stochastic", model_window())] {
+    for (data, series) in [
+        ("nsr001", nsr_window()),
+        ("model_stochastic", model_window()),
+    ] {
         for method in [Method::neurokit2(), Method::task_force()] {
             let id = format!("{data}_{}_beats/{}", series.len(), method.name);
             group.bench_function(id, |b| {

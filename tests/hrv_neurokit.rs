@@ -340,16 +340,46 @@ fn max(values: &[f64]) -> f64 {
     values.iter().copied().fold(0.0, f64::max)
 }
 
-/// The docs/HRV.md validation table (markdown).
+/// The docs/HRV.md validation table (markdown): per measure, the windows compared, the largest
+/// and the median relative difference over all of them, and the largest per data set.
 fn print_table(c: &Comparison) {
-    println!("| measure | data set | windows | max rel. diff | median rel. diff |");
-    println!("|---|---|---|---|---|");
-    for ((name, set), a) in &c.by_set {
+    let sets: Vec<&str> = {
+        let mut v: Vec<&str> = c.by_set.keys().map(|(_, set)| set.as_str()).collect();
+        v.dedup();
+        v.sort();
+        v.dedup();
+        v
+    };
+    println!(
+        "| measure | windows | max | median | {} |",
+        sets.iter()
+            .map(|s| format!("max {s}"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    println!("|---|---|---|---|{}", "---|".repeat(sets.len()));
+    for name in METRICS {
+        let all: Vec<f64> = sets
+            .iter()
+            .flat_map(|set| {
+                c.by_set[&(name.to_string(), set.to_string())]
+                    .relative
+                    .clone()
+            })
+            .collect();
+        let per_set: Vec<String> = sets
+            .iter()
+            .map(|set| {
+                let a = &c.by_set[&(name.to_string(), set.to_string())];
+                format!("{:.1e} ({})", max(&a.relative), a.relative.len())
+            })
+            .collect();
         println!(
-            "| {name} | {set} | {} | {:.2e} | {:.2e} |",
-            a.relative.len(),
-            max(&a.relative),
-            median(&a.relative)
+            "| {name} | {} | {:.1e} | {:.1e} | {} |",
+            all.len(),
+            max(&all),
+            median(&all),
+            per_set.join(" | ")
         );
     }
     for (name, v) in &c.preset_spread {

@@ -177,14 +177,21 @@ fn sample_entropy(rr: &[f64], se: SampleEntropy) -> Metric {
         });
     }
     let r = se.tolerance_sd * sample_sd(rr);
-    if r <= 0.0 {
+    if r <= 0.0 || m == 0 {
         return Err(NotComputed::Undefined);
     }
     let templates = n - m;
+    // visit pairs in order of their first value: once it differs by more than r no later
+    // template can match (the same counts as all pairs, in a fraction of the time)
+    let mut order: Vec<usize> = (0..templates).collect();
+    order.sort_by(|&x, &y| rr[x].total_cmp(&rr[y]));
     let (mut b, mut a) = (0u64, 0u64);
-    for i in 0..templates {
-        for j in i + 1..templates {
-            if (0..m).all(|k| (rr[i + k] - rr[j + k]).abs() <= r) {
+    for (p, &i) in order.iter().enumerate() {
+        for &j in &order[p + 1..] {
+            if rr[j] - rr[i] > r {
+                break;
+            }
+            if (1..m).all(|k| (rr[i + k] - rr[j + k]).abs() <= r) {
                 b += 1;
                 if (rr[i + m] - rr[j + m]).abs() <= r {
                     a += 1;

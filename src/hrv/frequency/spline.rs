@@ -82,8 +82,20 @@ impl Spline {
         })
     }
 
+    /// The spline on knot span `span` at `x`.
+    fn at(&self, span: usize, x: f64) -> f64 {
+        let k = self.degree;
+        let mut b = [0.0; 4];
+        basis(&self.knots, k, span, x, &mut b);
+        let c = &self.coefficients[span - k..=span];
+        (0..=k).map(|r| b[r] * c[r]).sum()
+    }
+
     /// The spline at each of the increasing points `xs`, written into `out` (cleared first).
-    /// Outside the data the end values are held (NeuroKit2's `fill_value`).
+    /// Outside the data the end values are held (NeuroKit2's `fill_value`). On each knot span
+    /// the spline is one polynomial of its degree: it is put in Newton form from `degree + 1`
+    /// equispaced values once per span, and a dense grid (100 Hz between beats) costs a few
+    /// multiplications per point.
     pub fn eval_sorted(&self, xs: impl Iterator<Item = f64>, out: &mut Vec<f64>) {
         out.clear();
         let k = self.degree;
@@ -92,7 +104,7 @@ impl Spline {
         let (x0, x_last) = (t[0], t[t.len() - 1]);
         let (y0, y_last) = self.ends;
         let mut span = k;
-        let mut b = [0.0; 4];
+        let mut newton: Option<([f64; 4], [f64; 4])> = None;
         for x in xs {
             if x < x0 {
                 out.push(y0);
@@ -104,11 +116,33 @@ impl Spline {
             }
             while span < n - 1 && x >= t[span + 1] {
                 span += 1;
+                newton = None;
             }
-            basis(t, k, span, x, &mut b);
-            let c = &self.coefficients[span - k..=span];
-            out.push((0..=k).map(|r| b[r] * c[r]).sum());
+            let (nodes, d) = *newton.get_or_insert_with(|| self.newton(span));
+            let mut v = d[k];
+            for q in (0..k).rev() {
+                v = d[q] + (x - nodes[q]) * v;
+            }
+            out.push(v);
         }
+    }
+
+    /// Nodes and divided differences of the spline's polynomial on `span`.
+    fn newton(&self, span: usize) -> ([f64; 4], [f64; 4]) {
+        let k = self.degree;
+        let (lo, hi) = (self.knots[span], self.knots[span + 1]);
+        let mut nodes = [0.0; 4];
+        let mut d = [0.0; 4];
+        for q in 0..=k {
+            nodes[q] = lo + (hi - lo) * q as f64 / k as f64;
+            d[q] = self.at(span, nodes[q]);
+        }
+        for level in 1..=k {
+            for q in (level..=k).rev() {
+                d[q] = (d[q] - d[q - 1]) / (nodes[q] - nodes[q - level]);
+            }
+        }
+        (nodes, d)
     }
 }
 

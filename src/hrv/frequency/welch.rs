@@ -2,8 +2,16 @@
 //! noverlap=nperseg//2, nfft, detrend=False, scaling="density")` computes it: periodic Hann
 //! window, segments starting every `nperseg − noverlap` samples while they fit, one-sided
 //! density (×2 except at 0 and Nyquist), mean over segments.
+//!
+//! Only the bins up to the highest frequency asked for are computed, by a chirp-z transform
+//! (Bluestein): the FFT length NeuroKit2 implies changes with every window and is often twice
+//! a large prime (29,966 = 2 · 14,983), which a direct FFT plans and runs slowly; the
+//! transform uses power-of-two FFTs whose plans are made once per process and shared.
 
-use realfft::RealFftPlanner;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
 
 /// A one-sided power spectral density, up to a maximum frequency.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -47,20 +55,17 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
     let bins = (0..=nfft / 2)
         .take_while(|&k| k as f64 * step_hz <= max_hz)
         .count();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(nfft);
-    let mut input = fft.make_input_vec();
-    let mut spectrum = fft.make_output_vec();
-    let mut scratch = fft.make_scratch_vec();
+    let czt = Czt::new(nperseg, bins, nfft);
     let mut density = vec![0.0; bins];
+    let mut input = vec![0.0; nperseg];
+    let mut out = vec![Complex::new(0.0, 0.0); bins];
     for s in 0..count {
         let segment = &signal[s * hop..s * hop + nperseg];
         for ((slot, x), w) in input.iter_mut().zip(segment).zip(&window) {
             *slot = x * w;
         }
-        input[nperseg..].iter_mut().for_each(|v| *v = 0.0);
-        fft.process_with_scratch(&mut input, &mut spectrum, &mut scratch)
-            .expect("buffers come from the plan");
-        for (d, c) in density.iter_mut().zip(&spectrum) {
+        czt.transform(&input, &mut out);
+        for (d, c) in density.iter_mut().zip(&out) {
             *d += c.norm_sqr();
         }
     }
@@ -77,6 +82,81 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
         frequency_hz: (0..bins).map(|k| k as f64 * step_hz).collect(),
         density,
     })
+}
+
+/// Power-of-two FFT plans, made once and shared by every analysis.
+fn plan(len: usize, inverse: bool) -> Arc<dyn Fft<f64>> {
+    static PLANNER: OnceLock<Mutex<FftPlanner<f64>>> = OnceLock::new();
+    let mut planner = PLANNER
+        .get_or_init(|| Mutex::new(FftPlanner::new()))
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if inverse {
+        planner.plan_fft_inverse(len)
+    } else {
+        planner.plan_fft_forward(len)
+    }
+}
+
+/// The first `bins` bins of the `nfft`-point DFT of `n` real samples (zero-padded), as
+/// `X_k = c_k Σ_j (x_j c_j) conj(c_(k−j))` with the chirp `c_j = exp(−iπ j² / nfft)`: one
+/// circular convolution of length `len ≥ n + bins − 1`, a power of two.
+struct Czt {
+    /// The chirp `c_j`, j < max(n, bins).
+    chirp: Vec<Complex<f64>>,
+    /// FFT of the convolution kernel `conj(c_j)`, j from −(n−1) to bins−1, wrapped.
+    kernel: Vec<Complex<f64>>,
+    forward: Arc<dyn Fft<f64>>,
+    inverse: Arc<dyn Fft<f64>>,
+    bins: usize,
+}
+
+impl Czt {
+    fn new(n: usize, bins: usize, nfft: usize) -> Czt {
+        let len = (n + bins - 1).next_power_of_two();
+        let period = 2 * nfft as u128;
+        // the angle from j² mod 2·nfft, exact in integers: no precision lost for large j
+        let chirp: Vec<Complex<f64>> = (0..n.max(bins))
+            .map(|j| {
+                let r = (j as u128 * j as u128 % period) as f64;
+                let (sin, cos) = (-std::f64::consts::PI * r / nfft as f64).sin_cos();
+                Complex::new(cos, sin)
+            })
+            .collect();
+        let (forward, inverse) = (plan(len, false), plan(len, true));
+        let mut kernel = vec![Complex::new(0.0, 0.0); len];
+        for (j, c) in chirp.iter().enumerate().take(bins) {
+            kernel[j] = c.conj();
+        }
+        for (j, c) in chirp.iter().enumerate().take(n).skip(1) {
+            kernel[len - j] = c.conj();
+        }
+        forward.process(&mut kernel);
+        Czt {
+            chirp,
+            kernel,
+            forward,
+            inverse,
+            bins,
+        }
+    }
+
+    fn transform(&self, x: &[f64], out: &mut [Complex<f64>]) {
+        let len = self.kernel.len();
+        let mut buf = vec![Complex::new(0.0, 0.0); len];
+        for ((slot, &v), c) in buf.iter_mut().zip(x).zip(&self.chirp) {
+            *slot = c * v;
+        }
+        self.forward.process(&mut buf);
+        for (b, k) in buf.iter_mut().zip(&self.kernel) {
+            *b *= k;
+        }
+        self.inverse.process(&mut buf);
+        let norm = 1.0 / len as f64;
+        for (k, o) in out.iter_mut().enumerate().take(self.bins) {
+            *o = self.chirp[k] * buf[k] * norm;
+        }
+    }
 }
 
 #[cfg(test)]
