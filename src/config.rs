@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_yaml::{Mapping, Value};
 
+pub mod ros_parameters;
 pub mod yaml_input;
 
 use crate::model::{ParamError, Params, Preset};
@@ -56,11 +57,34 @@ impl fmt::Display for Origin {
     }
 }
 
+/// One override of a configuration value: a dotted key (`node.time_scale`; a bare model
+/// parameter name means `model.<name>`), its value as YAML, and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Where it was given, for errors.
+    pub origin: Origin,
+    /// The dotted key.
+    pub key: String,
+    /// The value (null keeps the value below it).
+    pub value: Value,
+}
+
+impl Override {
+    /// A `--set key=value` argument. The value is YAML; text that is not YAML is a string, and
+    /// `key=` the empty string.
+    pub fn from_set(arg: &str) -> Result<Override, ConfigError> {
+        let (key, value) = parse_set(arg)?;
+        Ok(Override {
+            origin: Origin::Set(arg.into()),
+            key: key.into(),
+            value,
+        })
+    }
+}
+
 /// `--set` arguments as labelled overrides (see [`Config::load_with_origins`]).
-pub fn labelled_sets(sets: &[String]) -> Vec<(Origin, String)> {
-    sets.iter()
-        .map(|arg| (Origin::Set(arg.clone()), arg.clone()))
-        .collect()
+pub fn labelled_sets(sets: &[String]) -> Result<Vec<Override>, ConfigError> {
+    sets.iter().map(|arg| Override::from_set(arg)).collect()
 }
 
 /// Why a configuration could not be loaded. Nothing has started when this is returned.
@@ -124,16 +148,15 @@ impl Config {
         preset: Option<&str>,
         sets: &[String],
     ) -> Result<Config, ConfigError> {
-        Config::load_with_origins(path, preset, &labelled_sets(sets))
+        Config::load_with_origins(path, preset, &labelled_sets(sets)?)
     }
 
     /// As [`Config::load`], with overrides that each say where they came from (so that an
-    /// error blames `-p theta_cna_s:=...` rather than a `--set` the user never typed). Each
-    /// override is `key=value` text, as for `--set`.
+    /// error blames `-p theta_cna_s:=...` rather than a `--set` the user never typed).
     pub fn load_with_origins(
         path: Option<&Path>,
         preset: Option<&str>,
-        overrides: &[(Origin, String)],
+        overrides: &[Override],
     ) -> Result<Config, ConfigError> {
         let (origin, text) = Config::read(path)?;
         Config::from_yaml_with_origins(&text, origin, preset, overrides)
@@ -160,7 +183,7 @@ impl Config {
         preset: Option<&str>,
         sets: &[String],
     ) -> Result<Config, ConfigError> {
-        Config::from_yaml_with_origins(text, origin, preset, &labelled_sets(sets))
+        Config::from_yaml_with_origins(text, origin, preset, &labelled_sets(sets)?)
     }
 
     /// As [`Config::from_yaml`], with labelled overrides (see [`Config::load_with_origins`]).
@@ -168,89 +191,59 @@ impl Config {
         text: &str,
         origin: Origin,
         preset: Option<&str>,
-        overrides: &[(Origin, String)],
+        overrides: &[Override],
     ) -> Result<Config, ConfigError> {
-        yaml_input::check_nesting(text, yaml_input::MAX_NESTING).map_err(|e| {
-            ConfigError::Syntax {
-                origin: origin.clone(),
-                reason: e.to_string(),
-            }
-        })?;
-        let file: Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
-            origin: origin.clone(),
-            reason: e.to_string(),
-        })?;
-        let file = match file {
-            Value::Mapping(m) => m,
-            Value::Null => Mapping::new(),
-            _ => {
-                return Err(ConfigError::BadValue {
-                    origin,
-                    key: "(top level)".into(),
-                    reason: "expected a mapping of sections (preset, seed, model, node, record)"
-                        .into(),
-                })
-            }
-        };
+        Config::from_yaml_in_layers(text, origin, preset, overrides, |_| {
+            Ok::<_, ConfigError>(LateLayer::default())
+        })
+    }
 
+    /// As [`Config::load_with_origins`], with a last layer that depends on the layers below it:
+    /// `late` sees the node's name and namespace they give and returns a preset and overrides
+    /// to apply over everything (the ROS parameters, whose params-file sections are chosen by
+    /// the node's name). The file is read and the result validated once.
+    pub fn load_in_layers<E: From<ConfigError>>(
+        path: Option<&Path>,
+        preset: Option<&str>,
+        overrides: &[Override],
+        late: impl FnOnce(&NodeIdentity) -> Result<LateLayer, E>,
+    ) -> Result<Config, E> {
+        let (origin, text) = Config::read(path)?;
+        Config::from_yaml_in_layers(&text, origin, preset, overrides, late)
+    }
+
+    /// As [`Config::load_in_layers`], from YAML text; `origin` names it in errors.
+    pub fn from_yaml_in_layers<E: From<ConfigError>>(
+        text: &str,
+        origin: Origin,
+        preset: Option<&str>,
+        overrides: &[Override],
+        late: impl FnOnce(&NodeIdentity) -> Result<LateLayer, E>,
+    ) -> Result<Config, E> {
+        let file = parse_file(text, &origin)?;
         // 1. the preset: flag, else file, else printed
         let preset = match preset {
             Some(name) => parse_preset(name, &Origin::Flag("preset"))?,
-            None => match file.get("preset") {
-                Some(Value::String(name)) => parse_preset(name, &origin)?,
-                Some(Value::Null) | None => Preset::Printed,
-                Some(other) => {
-                    return Err(ConfigError::BadValue {
-                        origin,
-                        key: "preset".into(),
-                        reason: format!("expected a preset name, got {}", describe(other)),
-                    })
-                }
-            },
+            None => file_preset(&file, &origin)?,
         };
-
-        // 2. the base tree for that preset, with the file and every --set merged over it
-        let mut tree = base_tree(preset);
-        let mut file_without_preset = file.clone();
-        file_without_preset.remove("preset");
+        // 2. the base tree for that preset, with the file and every override merged over it
         let mut set_by = Vec::new();
-        merge(&mut tree, &file_without_preset, "", &origin, &mut set_by)?;
-        for (set_origin, arg) in overrides {
-            let set_origin = set_origin.clone();
-            let (key, value) = parse_set(arg)?;
-            let mut path: Vec<&str> = key.split('.').collect();
-            if !SECTIONS.contains(&path[0]) {
-                path.insert(0, "model"); // `--set theta_cna_s=3` means model.theta_cna_s
+        let mut tree = layered_tree(preset, &file, &origin, overrides, &mut set_by)?;
+        let identity = NodeIdentity::of(&tree);
+        let late = late(&identity)?;
+        if let Some((late_origin, name)) = &late.preset {
+            let late_preset = parse_preset(name, late_origin)?;
+            if late_preset != preset {
+                // Another base: the same layers over it (in memory; nothing is read again).
+                set_by.clear();
+                tree = layered_tree(late_preset, &file, &origin, overrides, &mut set_by)?;
             }
-            if path == ["preset"] {
-                return Err(ConfigError::BadValue {
-                    origin: set_origin,
-                    key: "preset".into(),
-                    reason: "choose the preset with --preset (it decides the base values)".into(),
-                });
-            }
-            let overlay = nest(&path, value);
-            merge(&mut tree, &overlay, "", &set_origin, &mut set_by)?;
         }
-
+        for o in &late.overrides {
+            merge_override(&mut tree, o, &mut set_by)?;
+        }
         // 3. typed, then validated
-        let config: Config =
-            serde_yaml::from_value(Value::Mapping(tree)).map_err(|e| ConfigError::BadValue {
-                origin: origin.clone(),
-                key: "(after overrides)".into(),
-                reason: e.to_string(),
-            })?;
-        // a rejected value is blamed on whatever set it last
-        let blame = |key: &str| {
-            set_by
-                .iter()
-                .rev()
-                .find(|(k, _)| k == key || k.starts_with(&format!("{key}.")))
-                .map(|(_, o)| o.clone())
-                .unwrap_or_else(|| origin.clone())
-        };
-        config.validate(&origin, &blame)?;
-        Ok(config)
+        Ok(finish(tree, &origin, &set_by)?)
     }
 
     fn validate(&self, origin: &Origin, blame: &dyn Fn(&str) -> Origin) -> Result<(), ConfigError> {
@@ -309,6 +302,131 @@ pub fn param_error(err: ParamError, origin: Origin) -> ConfigError {
         key,
         reason: err.to_string(),
     }
+}
+
+/// The node's name and namespace as the layers below the last give them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NodeIdentity {
+    /// `node.name`.
+    pub name: String,
+    /// `node.namespace`.
+    pub namespace: String,
+}
+
+impl NodeIdentity {
+    fn of(tree: &Mapping) -> NodeIdentity {
+        let node = &tree["node"];
+        let text = |key: &str, default: String| node[key].as_str().map_or(default, str::to_owned);
+        let defaults = NodeConfig::default();
+        NodeIdentity {
+            name: text("name", defaults.name),
+            namespace: text("namespace", defaults.namespace),
+        }
+    }
+}
+
+/// The last layer of [`Config::load_in_layers`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LateLayer {
+    /// A preset to start from instead, with where it was given.
+    pub preset: Option<(Origin, String)>,
+    /// Overrides over every other layer, in order.
+    pub overrides: Vec<Override>,
+}
+
+fn parse_file(text: &str, origin: &Origin) -> Result<Mapping, ConfigError> {
+    yaml_input::check_nesting(text, yaml_input::MAX_NESTING).map_err(|e| ConfigError::Syntax {
+        origin: origin.clone(),
+        reason: e.to_string(),
+    })?;
+    let file: Value = serde_yaml::from_str(text).map_err(|e| ConfigError::Syntax {
+        origin: origin.clone(),
+        reason: e.to_string(),
+    })?;
+    match file {
+        Value::Mapping(m) => Ok(m),
+        Value::Null => Ok(Mapping::new()),
+        _ => Err(ConfigError::BadValue {
+            origin: origin.clone(),
+            key: "(top level)".into(),
+            reason: "expected a mapping of sections (preset, seed, model, node, record)".into(),
+        }),
+    }
+}
+
+fn file_preset(file: &Mapping, origin: &Origin) -> Result<Preset, ConfigError> {
+    match file.get("preset") {
+        Some(Value::String(name)) => parse_preset(name, origin),
+        Some(Value::Null) | None => Ok(Preset::Printed),
+        Some(other) => Err(ConfigError::BadValue {
+            origin: origin.clone(),
+            key: "preset".into(),
+            reason: format!("expected a preset name, got {}", describe(other)),
+        }),
+    }
+}
+
+/// The defaults for `preset` with the file and `overrides` merged over them, noting in
+/// `set_by` which layer set each key.
+fn layered_tree(
+    preset: Preset,
+    file: &Mapping,
+    origin: &Origin,
+    overrides: &[Override],
+    set_by: &mut Vec<(String, Origin)>,
+) -> Result<Mapping, ConfigError> {
+    let mut tree = base_tree(preset);
+    let mut file_without_preset = file.clone();
+    file_without_preset.remove("preset");
+    merge(&mut tree, &file_without_preset, "", origin, set_by)?;
+    for o in overrides {
+        merge_override(&mut tree, o, set_by)?;
+    }
+    Ok(tree)
+}
+
+fn merge_override(
+    tree: &mut Mapping,
+    o: &Override,
+    set_by: &mut Vec<(String, Origin)>,
+) -> Result<(), ConfigError> {
+    let mut path: Vec<&str> = o.key.split('.').collect();
+    if !SECTIONS.contains(&path[0]) {
+        path.insert(0, "model"); // `--set theta_cna_s=3` means model.theta_cna_s
+    }
+    if path == ["preset"] {
+        return Err(ConfigError::BadValue {
+            origin: o.origin.clone(),
+            key: "preset".into(),
+            reason: "choose the preset with --preset (it decides the base values)".into(),
+        });
+    }
+    merge(tree, &nest(&path, o.value.clone()), "", &o.origin, set_by)
+}
+
+/// The merged tree as a typed, validated [`Config`]; a rejected value is blamed on whatever
+/// set it last.
+fn finish(
+    tree: Mapping,
+    origin: &Origin,
+    set_by: &[(String, Origin)],
+) -> Result<Config, ConfigError> {
+    let config: Config =
+        serde_yaml::from_value(Value::Mapping(tree)).map_err(|e| ConfigError::BadValue {
+            origin: origin.clone(),
+            key: "(after overrides)".into(),
+            reason: e.to_string(),
+        })?;
+    let blame = |key: &str| {
+        set_by
+            .iter()
+            .rev()
+            .find(|(k, _)| k == key || k.starts_with(&format!("{key}.")))
+            .map(|(_, o)| o.clone())
+            .unwrap_or_else(|| origin.clone())
+    };
+    config.validate(origin, &blame)?;
+    Ok(config)
 }
 
 fn parse_preset(name: &str, origin: &Origin) -> Result<Preset, ConfigError> {
@@ -502,11 +620,12 @@ mod tests {
     #[test]
     fn a_bad_node_or_record_value_is_blamed_on_the_exact_key_and_the_setting_that_set_it() {
         let overrides = vec![
-            (
-                Origin::Set("node.publish_rate_hz=5000".into()),
-                "node.publish_rate_hz=5000".to_string(),
-            ),
-            (Origin::Flag("time-scale"), "node.time_scale=2".to_string()),
+            Override::from_set("node.publish_rate_hz=5000").unwrap(),
+            Override {
+                origin: Origin::Flag("time-scale"),
+                key: "node.time_scale".into(),
+                value: Value::from(2),
+            },
         ];
         let err = Config::from_yaml_with_origins("", Origin::BuiltIn, None, &overrides)
             .unwrap_err()
@@ -515,16 +634,11 @@ mod tests {
             err.starts_with("--set node.publish_rate_hz=5000: key `node.publish_rate_hz`"),
             "{err}"
         );
-        let overrides = vec![
-            (
-                Origin::Set("record.queue_depth=0".into()),
-                "record.queue_depth=0".to_string(),
-            ),
-            (
-                Origin::Set("record.compression=lz4".into()),
-                "record.compression=lz4".to_string(),
-            ),
-        ];
+        let overrides = labelled_sets(&[
+            "record.queue_depth=0".to_string(),
+            "record.compression=lz4".to_string(),
+        ])
+        .unwrap();
         let err = Config::from_yaml_with_origins("", Origin::BuiltIn, None, &overrides)
             .unwrap_err()
             .to_string();

@@ -13,11 +13,12 @@
 //! | [`dds_threads`] | the participant's RustDDS threads, and the watch that stops a deaf node |
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
 //! | [`qos`] | each topic's QoS and why |
+//! | [`parameters`] | the one table of the node's ROS 2 parameters: declaration, descriptors, checks, set action |
 //! | [`parameter_services`] | the `rcl_interfaces` parameter services in the Cyclone format |
 //! | [`pacer`] | the drift-free wall-time → step-count mapping |
 //! | [`ros_args`] | `--ros-args`: remapping, `-p`, `--params-file`, log level |
 //! | [`realtime`] | the simulation thread's waits: tick grid, optional spin and `SCHED_FIFO` |
-//! | [`commands`] | service requests and parameter changes: checks and application to the model |
+//! | [`commands`] | the model services' requests: checks and application to the model |
 //! | [`convert`] | model samples and beats → wire messages |
 //! | [`sink`] | the [`MessageSink`] hook for the recorder (every published message, typed) |
 //! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
@@ -30,6 +31,7 @@ pub mod network;
 pub mod node_config;
 pub mod pacer;
 pub mod parameter_services;
+pub mod parameters;
 pub mod qos;
 pub mod realtime;
 pub mod ros_args;

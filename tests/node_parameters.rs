@@ -201,6 +201,55 @@ fn parameters_are_declared_validated_and_applied() {
             ParameterValue::Double(2.0)
         ]
     );
+
+    // `seed` is a parameter: setting it reseeds the noise, and a service's reseed is mirrored.
+    let result = call(
+        &node.runtime,
+        &peer,
+        &set_client,
+        set("seed", ParameterValue::Integer(7)),
+    );
+    assert!(result.results[0].successful, "{}", result.results[0].reason);
+    wait_for(
+        &node.runtime,
+        &status,
+        Duration::from_secs(5),
+        "seed 7 in status",
+        |s| s.seed == 7,
+    );
+    let result = call(
+        &node.runtime,
+        &peer,
+        &set_client,
+        set("seed", ParameterValue::Integer(-3)),
+    );
+    assert!(!result.results[0].successful, "a negative seed is refused");
+    assert!(
+        result.results[0].reason.contains("seed = -3"),
+        "{}",
+        result.results[0].reason
+    );
+    let reset = peer.client::<sh_cardio::interfaces::Reset>("/reset", ServiceMapping::Enhanced);
+    let response = call(
+        &node.runtime,
+        &peer,
+        &reset,
+        sh_cardio::interfaces::ResetRequest {
+            reseed: true,
+            seed: 42,
+        },
+    );
+    assert!(response.success, "{}", response.message);
+    let got = call(
+        &node.runtime,
+        &peer,
+        &get_client,
+        GetParametersRequest {
+            names: vec!["seed".into()],
+        },
+    );
+    let values: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
+    assert_eq!(values, vec![ParameterValue::Integer(42)]);
     node.stop();
 }
 
@@ -279,6 +328,24 @@ fn describe_parameters_gives_descriptions_and_ranges(domain: u16, mapping: Servi
         assert!(d.integer_range.is_empty(), "{name}: {d:?}");
         assert!(!d.read_only, "{name}");
     }
+    // The one integer: the seed, 0 ..= i64::MAX (ROS 2 integers are signed).
+    let response = call(
+        &node.runtime,
+        &peer,
+        &describe,
+        DescribeParametersRequest {
+            names: vec!["seed".into()],
+        },
+    );
+    let seed = &response.values[0];
+    assert_eq!(seed.r#type, 2, "{seed:?}");
+    let ranges: Vec<(i64, i64)> = seed
+        .integer_range
+        .iter()
+        .map(|r| (r.from_value, r.to_value))
+        .collect();
+    assert_eq!(ranges, vec![(0, i64::MAX)], "{seed:?}");
+    assert!(seed.floating_point_range.is_empty(), "{seed:?}");
     node.stop();
 }
 

@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use sh_cardio::config::{labelled_sets, Config, Origin};
+use serde_yaml::Value;
+use sh_cardio::config::ros_parameters::parameter_overrides;
+use sh_cardio::config::{labelled_sets, Config, LateLayer, NodeIdentity, Origin, Override};
 use sh_cardio::ros::ros_args::{self, RosArgs};
 use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
 
@@ -52,40 +54,56 @@ pub struct NodeArgs {
 /// The configuration in layers, each over the one before: the file (or built-in default) and
 /// `--preset`, `--set`, the flags, then the ROS arguments (`-p`, `--params-file`, `-r __node`,
 /// `-r __ns`, topic remaps, rosout switches). Every layer is validated with the file's rules,
-/// and an error names the layer that set the bad value.
+/// and an error names the layer that set the bad value. The params files' sections are chosen
+/// by the node's name and namespace the layers below give, after `-r __node` / `-r __ns`.
 fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
-    let mut overrides = labelled_sets(&args.sets);
+    let mut overrides = labelled_sets(&args.sets)?;
+    let flag = |flag: &'static str, key: &str, value: Value| Override {
+        origin: Origin::Flag(flag),
+        key: key.into(),
+        value,
+    };
     if let Some(scale) = args.time_scale {
-        overrides.push((
-            Origin::Flag("time-scale"),
-            format!("node.time_scale={scale}"),
-        ));
+        overrides.push(flag("time-scale", "node.time_scale", Value::from(scale)));
     }
     if let Some(rate) = args.publish_rate_hz {
-        overrides.push((
-            Origin::Flag("publish-rate-hz"),
-            format!("node.publish_rate_hz={rate}"),
+        overrides.push(flag(
+            "publish-rate-hz",
+            "node.publish_rate_hz",
+            Value::from(rate),
         ));
     }
-    // Which node the params files are for: the name and namespace before the parameters.
-    let before =
-        Config::load_with_origins(args.config.as_deref(), args.preset.as_deref(), &overrides)?;
-    let name = args.name.clone().unwrap_or(before.node.name.clone());
-    let namespace = args
-        .namespace
-        .clone()
-        .unwrap_or(before.node.namespace.clone());
-    let (name, namespace) = ros.node_identity(&name, &namespace);
-    let fully_qualified = ros_args::resolve(&namespace, &name);
-    let parameters = ros_args::parameter_overrides(&ros.assignments(&fully_qualified)?)?;
-    for ignored in &parameters.ignored {
-        log::info!("ROS parameter {ignored} accepted and ignored: this node is its own clock");
+    if let Some(name) = &args.name {
+        overrides.push(flag("name", "node.name", Value::from(name.as_str())));
     }
-    overrides.extend(parameters.sets.iter().cloned());
-    let preset = parameters.preset.as_deref().or(args.preset.as_deref());
-
-    let mut config = Config::load_with_origins(args.config.as_deref(), preset, &overrides)?;
-    let original_name = args.name.clone().unwrap_or(config.node.name.clone());
+    if let Some(namespace) = &args.namespace {
+        overrides.push(flag(
+            "namespace",
+            "node.namespace",
+            Value::from(namespace.as_str()),
+        ));
+    }
+    // The node's name before and after `-r __node` / `-r __ns` (remap rules name the former).
+    let mut identity = None;
+    let mut config = Config::load_in_layers(
+        args.config.as_deref(),
+        args.preset.as_deref(),
+        &overrides,
+        |before: &NodeIdentity| -> anyhow::Result<LateLayer> {
+            let (name, namespace) = ros.node_identity(&before.name, &before.namespace);
+            let fully_qualified = ros_args::resolve(&namespace, &name);
+            let parameters = parameter_overrides(&ros.assignments(&fully_qualified)?)?;
+            for ignored in &parameters.ignored {
+                log::info!(
+                    "ROS parameter {ignored} accepted and ignored: this node is its own clock"
+                );
+            }
+            identity = Some((before.name.clone(), name, namespace));
+            Ok(parameters.layer)
+        },
+    )?;
+    let (original_name, name, namespace) =
+        identity.context("the configuration's last layer was not loaded")?;
     config.node.name = name;
     config.node.namespace = namespace;
     for (from, to) in ros.name_remaps(&original_name) {

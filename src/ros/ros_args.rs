@@ -10,35 +10,14 @@
 //! Anything else (`--enclave`, `--log-config-file`, ...) is refused by name, so a launch file
 //! that depends on it fails at start-up instead of being silently half-applied.
 //!
-//! Parameters become configuration overrides labelled with their origin, so a bad value is
-//! refused by the same validation as the config file, and the error names `-p theta_cna_s:=...`
-//! or the params file and key. Parameter files are applied first, then `-p` assignments, each
-//! in command-line order (the last assignment of a name wins).
+//! The assignments are parsed here, not interpreted: `config::ros_parameters` turns them into
+//! configuration overrides (through the node's parameter table, `ros::parameters`) so that a
+//! bad value is refused by the same validation as the config file. Parameter files come first,
+//! then `-p` assignments, each in command-line order (the last assignment of a name wins).
 
 use std::path::{Path, PathBuf};
 
 use serde_yaml::Value;
-
-use crate::config::Origin;
-
-/// The ROS 2 parameters a user may set at start-up, with the configuration key each sets.
-/// `preset` is special: it chooses the base values (the `--preset` flag).
-pub const PARAMETER_KEYS: [(&str, &str); 10] = [
-    ("theta_cna_s", "model.theta_cna_s"),
-    ("theta_vna_s", "model.theta_vna_s"),
-    ("xi_cna_s", "model.xi_cna_s"),
-    ("xi_vna_s", "model.xi_vna_s"),
-    ("noise_mode", "model.noise_mode"),
-    ("respiration", "model.respiration"),
-    ("time_scale", "node.time_scale"),
-    ("publish_rate_hz", "node.publish_rate_hz"),
-    ("seed", "seed"),
-    ("preset", "preset"),
-];
-
-/// Standard parameters every ROS 2 node accepts; this node is its own clock source, so
-/// `use_sim_time` has nothing to do and is accepted with a note.
-const IGNORED_PARAMETERS: [&str; 1] = ["use_sim_time"];
 
 /// Why the ROS arguments were refused. Nothing has started when this is returned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,16 +47,6 @@ pub enum RosArgsError {
     Unsupported {
         /// The argument.
         flag: String,
-    },
-    /// A parameter this node does not have.
-    #[error("{origin}: unknown parameter `{name}` (sh_cardio has: {known})")]
-    UnknownParameter {
-        /// Where it was given.
-        origin: String,
-        /// Its name.
-        name: String,
-        /// The parameters that exist.
-        known: String,
     },
     /// A params file that cannot be read or is not in the ROS 2 format.
     #[error("{path}: {reason}")]
@@ -258,54 +227,6 @@ impl RosArgs {
         out.extend(self.parameters.iter().cloned());
         Ok(out)
     }
-}
-
-/// What to do with the parameter assignments.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ParameterOverrides {
-    /// The preset to start from, when `preset` was assigned (the last assignment).
-    pub preset: Option<String>,
-    /// Configuration overrides (`key=value` text), each with its origin, in order.
-    pub sets: Vec<(Origin, String)>,
-    /// Assignments accepted but without effect (a note for the log).
-    pub ignored: Vec<String>,
-}
-
-/// Turns parameter assignments into configuration overrides. Unknown names are refused.
-pub fn parameter_overrides(
-    assignments: &[ParameterAssignment],
-) -> Result<ParameterOverrides, RosArgsError> {
-    let mut out = ParameterOverrides::default();
-    for a in assignments {
-        if IGNORED_PARAMETERS.contains(&a.name.as_str()) {
-            out.ignored.push(format!("{} ({})", a.name, a.origin));
-            continue;
-        }
-        let Some((_, key)) = PARAMETER_KEYS.iter().find(|(name, _)| *name == a.name) else {
-            let mut known: Vec<&str> = PARAMETER_KEYS.iter().map(|(n, _)| *n).collect();
-            known.extend(IGNORED_PARAMETERS);
-            return Err(RosArgsError::UnknownParameter {
-                origin: a.origin.clone(),
-                name: a.name.clone(),
-                known: known.join(", "),
-            });
-        };
-        let text = match &a.value {
-            Value::String(s) => s.clone(),
-            other => serde_yaml::to_string(other)
-                .map(|s| s.trim().to_string())
-                .unwrap_or_default(),
-        };
-        if *key == "preset" {
-            out.preset = Some(text);
-        } else {
-            out.sets.push((
-                Origin::RosArgument(a.origin.clone()),
-                format!("{key}={text}"),
-            ));
-        }
-    }
-    Ok(out)
 }
 
 fn applies(rule: &Remap, node_name: &str) -> bool {
@@ -544,37 +465,6 @@ mod tests {
     }
 
     #[test]
-    fn parameters_become_labelled_overrides_and_unknown_names_are_refused() {
-        let parsed = RosArgs::parse(&args(
-            "-p theta_cna_s:=3.0 -p respiration:=false -p preset:=figure-fit -p use_sim_time:=true",
-        ))
-        .unwrap();
-        let overrides = parameter_overrides(&parsed.assignments("/sh_cardio").unwrap()).unwrap();
-        assert_eq!(overrides.preset.as_deref(), Some("figure-fit"));
-        assert_eq!(
-            overrides.sets,
-            vec![
-                (
-                    Origin::RosArgument("-p theta_cna_s:=3.0".into()),
-                    "model.theta_cna_s=3.0".to_string()
-                ),
-                (
-                    Origin::RosArgument("-p respiration:=false".into()),
-                    "model.respiration=false".to_string()
-                ),
-            ]
-        );
-        assert_eq!(overrides.ignored.len(), 1);
-        let unknown = RosArgs::parse(&args("-p theta_cNa:=3.0")).unwrap();
-        let e = parameter_overrides(&unknown.assignments("/sh_cardio").unwrap()).unwrap_err();
-        assert!(
-            e.to_string().contains("unknown parameter `theta_cNa`"),
-            "{e}"
-        );
-        assert!(e.to_string().contains("theta_cna_s"), "{e}");
-    }
-
-    #[test]
     fn selectors_match_like_ros_params_files() {
         assert!(selector_matches("/**", "/sh_cardio"));
         assert!(selector_matches("/**", "/a/b/sh_cardio"));
@@ -615,8 +505,6 @@ mod tests {
                 "theta_cna_s=Number(3.0)"
             ]
         );
-        // The file's other section is not this node's, so its unknown key does not matter.
-        assert!(parameter_overrides(&parsed.assignments("/ward/sh_cardio").unwrap()).is_ok());
         std::fs::write(&path, "theta_cna_s: 3\n").unwrap();
         let e = parsed
             .assignments("/ward/sh_cardio")

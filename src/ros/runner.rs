@@ -2,9 +2,8 @@
 //! the model. Everything that changes the model goes through one channel into that task, so
 //! commands are applied between integration steps and never race with stepping.
 
-use std::cell::Cell;
 use std::future::Future;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use futures::FutureExt;
@@ -23,13 +22,14 @@ use crate::interfaces::{
 };
 use crate::model::{ModelError, ParamError, Params, Simulation};
 
-use super::commands::{self, ParameterChange, ParameterSnapshot};
+use super::commands;
 use super::convert;
 use super::dds_threads;
 use super::network::{self, NetworkChoice};
 use super::node_config::{NodeConfig, NodeConfigError, ServiceMappingName};
 use super::pacer::Pacer;
 use super::parameter_services::ParameterServers;
+use super::parameters::{self, ParameterChange, RunningValues, SetAction};
 use super::qos;
 use super::realtime::{self, next_on_grid, WaitPolicy, Wake};
 use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
@@ -102,20 +102,6 @@ enum Command {
     Parameter(ParameterChange),
     /// Finish: the node is shutting down.
     Stop,
-}
-
-thread_local! {
-    /// True while the simulation task mirrors a change into the parameter store itself, so the
-    /// set action does not send it back as a command (ros2-client runs set actions synchronously
-    /// on the calling thread).
-    static MIRRORING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn mirroring<T>(f: impl FnOnce() -> T) -> T {
-    MIRRORING.with(|m| m.set(true));
-    let result = f();
-    MIRRORING.with(|m| m.set(false));
-    result
 }
 
 /// Logs to stderr (through `log`) and to `/rosout`.
@@ -209,7 +195,8 @@ struct Driver {
     publishers: Publishers,
     sink: Option<Box<dyn MessageSink>>,
     logger: Logger,
-    snapshot: Arc<Mutex<ParameterSnapshot>>,
+    /// The running values the parameter validator and set action compare with.
+    parameters: SetAction,
     node: Arc<ros2_client::Node>,
     failure_logged: bool,
     stats: TickStats,
@@ -439,27 +426,32 @@ impl Driver {
         }
     }
 
-    /// Updates the validator's snapshot and mirrors the running values into the parameter
-    /// store (without re-triggering the set action).
-    fn sync_parameters(&mut self) {
-        let snapshot = ParameterSnapshot {
+    /// The values in force, as the parameters read them.
+    fn running_values(&self) -> RunningValues {
+        RunningValues {
             params: self.sim.params().clone(),
             time_scale: self.pacer.time_scale(),
             publish_rate_hz: self.node_config.publish_rate_hz,
             preset: self.preset.clone(),
-        };
-        let declarations = snapshot.declarations();
-        *self.snapshot.lock().expect("parameter snapshot lock") = snapshot;
-        let node = &self.node;
-        mirroring(|| {
-            for (name, value) in declarations {
-                if node.get_parameter(name).as_ref() != Some(&value) {
-                    if let Err(e) = node.set_parameter(name, value) {
-                        log::warn!("parameter {name} not mirrored: {e}");
-                    }
+            seed: self.sim.seed(),
+        }
+    }
+
+    /// Hands the running values to the validator and set action, and mirrors them into the
+    /// parameter store where it differs (a service changed them, a change was refused by the
+    /// model). The set action finds each mirrored value holding already, so nothing is sent
+    /// back.
+    fn sync_parameters(&mut self) {
+        let running = self.running_values();
+        let declarations = running.declarations();
+        self.parameters.sync(running);
+        for (name, value) in declarations {
+            if self.node.get_parameter(name).as_ref() != Some(&value) {
+                if let Err(e) = self.node.set_parameter(name, value) {
+                    log::warn!("parameter {name} not mirrored: {e}");
                 }
             }
-        });
+        }
     }
 
     fn restart_run(&mut self, sim: Simulation) {
@@ -584,7 +576,7 @@ impl Driver {
                 Ok(format!("publish_rate_hz = {rate}"))
             }
             ParameterChange::Preset(preset) => {
-                let params = commands::preset_params(preset, self.sim.params());
+                let params = parameters::preset_params(preset, self.sim.params());
                 match Simulation::new(params, self.sim.seed()) {
                     Ok(sim) => {
                         self.restart_run(sim);
@@ -593,6 +585,14 @@ impl Driver {
                     }
                     Err(e) => Err(e.to_string()),
                 }
+            }
+            ParameterChange::Seed(seed) => {
+                let p = self.sim.params();
+                let (xi_cna_s, xi_vna_s, mode) = (p.xi_cna_s, p.xi_vna_s, p.noise_mode);
+                self.sim
+                    .set_noise(xi_cna_s, xi_vna_s, mode, Some(seed))
+                    .map(|()| format!("seed = {seed}: the delay noise reseeded"))
+                    .map_err(|e| e.to_string())
             }
         };
         match result {
@@ -667,12 +667,15 @@ pub async fn run_node(
     })?;
     let (context, dds_threads) = network::build_watched_context(&choice)?;
 
-    let snapshot = Arc::new(Mutex::new(ParameterSnapshot {
+    let running = RunningValues {
         params: sim.params().clone(),
         time_scale: node_config.time_scale,
         publish_rate_hz: node_config.publish_rate_hz,
         preset: setup.preset.clone(),
-    }));
+        seed: sim.seed(),
+    };
+    let declarations = running.declarations();
+    let set_action = SetAction::new(running);
     let (command_tx, command_rx) = mpsc::channel::<Command>();
 
     let mut options = NodeOptions::new()
@@ -680,38 +683,37 @@ pub async fn run_node(
         // ros2-client's own parameter services speak the Enhanced format only; for Cyclone
         // peers the node serves them itself (see `parameter_services`).
         .start_parameter_services(node_config.service_mapping == ServiceMappingName::Fastdds);
-    for (name, value) in snapshot.lock().expect("snapshot lock").declarations() {
+    for (name, value) in declarations {
         options = options.declare_parameter(name, value);
     }
     // What `describe_parameters` answers, in both service mappings (the Cyclone-format
     // services ask the node for the same descriptors).
-    for doc in &commands::PARAMETER_DOCS {
-        options = options.parameter_descriptor(doc.descriptor());
+    for parameter in &parameters::PARAMETERS {
+        options = options.parameter_descriptor(parameter.descriptor());
     }
-    let validator_snapshot = Arc::clone(&snapshot);
+    // ros2-client's callbacks speak `Result<(), String>`: the refusal becomes its text here.
+    let validator = set_action.clone();
     options = options.parameter_validator(Box::new(move |name: &str, value: &ParameterValue| {
-        let snapshot = validator_snapshot.lock().expect("snapshot lock");
-        commands::check_parameter(&snapshot, name, value).map(|_| ())
+        validator.validate(name, value).map_err(|e| e.to_string())
     }));
-    let action_snapshot = Arc::clone(&snapshot);
+    let action = set_action.clone();
     let action_tx = command_tx.clone();
-    options = options.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
-        if MIRRORING.with(|m| m.get()) {
-            return Ok(());
-        }
-        let change = {
-            let mut snapshot = action_snapshot.lock().expect("snapshot lock");
-            let change = commands::check_parameter(&snapshot, name, value)?;
-            snapshot.note(&change);
-            change
-        };
-        action_tx
-            .send(Command::Parameter(change))
-            .map_err(|_| "the simulation task has stopped".to_string())
-    }));
+    options =
+        options.parameter_set_action(Box::new(
+            move |name: &str, value: &ParameterValue| match action
+                .change(name, value)
+                .map_err(|e| e.to_string())?
+            {
+                Some(change) => action_tx
+                    .send(Command::Parameter(change))
+                    .map_err(|_| "the simulation task has stopped".to_string()),
+                None => Ok(()),
+            },
+        ));
 
     let node_name = node_config.node_name()?;
-    let mut node = mirroring(|| context.new_node(node_name.clone(), options))
+    let mut node = context
+        .new_node(node_name.clone(), options)
         .map_err(create_err("the ROS 2 node"))?;
 
     let topic = |node: &ros2_client::Node,
@@ -865,7 +867,7 @@ pub async fn run_node(
         publishers,
         sink,
         logger: logger.clone(),
-        snapshot,
+        parameters: set_action,
         node: Arc::clone(&node),
         failure_logged: false,
         stats: TickStats::new(1.0 / node_config.publish_rate_hz),
