@@ -22,11 +22,15 @@
 //! | [`convert`] | model samples and beats → wire messages |
 //! | [`sink`] | the [`MessageSink`] hook for the recorder (every published message, typed) |
 //! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
-//! | [`runner`] | ROS entities, service tasks and the simulation thread: [`run_node`] |
+//! | [`driver`] | the [`driver::Driver`]: pacing, what to publish, status, commands; no DDS, the clock passed in |
+//! | [`entities`] | topics, publishers, service servers, `/rosout` logger, the parameter mirror |
+//! | [`runner`] | orchestration: participant, node, entities, the simulation thread: [`run_node`] |
 
 pub mod commands;
 pub mod convert;
 pub mod dds_threads;
+pub mod driver;
+pub mod entities;
 pub mod network;
 pub mod node_config;
 pub mod pacer;

@@ -199,13 +199,56 @@ pub enum NodeConfigError {
     },
 }
 
+/// One of the node's topics. Its position in [`TopicId::ALL`] is its index in the list the
+/// recorder is given (`MessageSink::advertise`), because that list is made from `ALL`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TopicId {
+    /// `blood_pressure`.
+    BloodPressure,
+    /// `neural_activity`.
+    NeuralActivity,
+    /// `heartbeat`.
+    Heartbeat,
+    /// `status`.
+    Status,
+    /// `/clock`.
+    Clock,
+}
+
+impl TopicId {
+    /// Every topic, in the order the node advertises them.
+    pub const ALL: [TopicId; 5] = [
+        TopicId::BloodPressure,
+        TopicId::NeuralActivity,
+        TopicId::Heartbeat,
+        TopicId::Status,
+        TopicId::Clock,
+    ];
+
+    /// The name before remapping (what `remap` rules and `record.topics` name).
+    pub const fn name(self) -> &'static str {
+        match self {
+            TopicId::BloodPressure => "blood_pressure",
+            TopicId::NeuralActivity => "neural_activity",
+            TopicId::Heartbeat => "heartbeat",
+            TopicId::Status => "status",
+            TopicId::Clock => "/clock",
+        }
+    }
+
+    /// Its index in [`TopicId::ALL`] (and in the recorder's topic list).
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
 /// The node's topics, as named before remapping (what `remap` rules and `record.topics` name).
 pub const TOPIC_NAMES: [&str; 5] = [
-    "blood_pressure",
-    "neural_activity",
-    "heartbeat",
-    "status",
-    "/clock",
+    TopicId::BloodPressure.name(),
+    TopicId::NeuralActivity.name(),
+    TopicId::Heartbeat.name(),
+    TopicId::Status.name(),
+    TopicId::Clock.name(),
 ];
 
 /// The node's own services, as named before remapping.
@@ -372,6 +415,14 @@ mod tests {
             ..NodeConfig::default()
         };
         fine.validate().unwrap();
+    }
+
+    #[test]
+    fn topic_ids_index_their_own_place_in_the_advertised_list() {
+        for (i, id) in TopicId::ALL.iter().enumerate() {
+            assert_eq!(id.index(), i);
+            assert_eq!(TOPIC_NAMES[i], id.name());
+        }
     }
 
     #[test]

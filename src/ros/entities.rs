@@ -1,0 +1,367 @@
+//! The node's ROS 2 entities: its topics and publishers, its service servers, the logger that
+//! also writes `/rosout`, and the parameter store's mirror. The [`Driver`](super::driver::Driver)
+//! decides what to publish and when; [`RosOutputs`] is how that reaches DDS and the recorder.
+//!
+//! Names: ros2-client turns a relative name under the root namespace into `rt//name`, so every
+//! topic and service is created by its resolved absolute name (`<node namespace>/<name>` after
+//! `node.remap`): the same resolution ROS 2 gives a relative name, spelled out.
+
+use std::sync::Arc;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use ros2_client::ros2::LogLevel;
+use ros2_client::{Name, Node, Publisher, Server};
+use std::sync::mpsc;
+use tokio::sync::oneshot;
+
+use crate::interfaces::{
+    BloodPressure, Clock, Heartbeat, NeuralActivity, Reset, RosInterface, RosService, SetDelays,
+    SetNoise, SimulationStatus, StartRecording, StopRecording, StopRecordingRequest,
+};
+
+use super::driver::{Command, Outputs};
+use super::node_config::{NodeConfig, TopicId};
+use super::parameters::{RunningValues, SetAction};
+use super::qos;
+use super::runner::NodeError;
+use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
+
+/// Logs to stderr (through `log`) and to `/rosout`.
+#[derive(Clone, Default)]
+pub struct Logger {
+    rosout: Option<Arc<ros2_client::NodeLoggingHandle>>,
+}
+
+impl Logger {
+    /// Also to `/rosout` through `node` when `rosout` is on.
+    pub fn new(node: &Node, rosout: bool) -> Logger {
+        Logger {
+            rosout: rosout.then(|| Arc::new(node.logging_handle())),
+        }
+    }
+
+    /// Logs `text` at `level`.
+    pub fn log(&self, level: LogLevel, text: &str) {
+        match level {
+            LogLevel::Fatal | LogLevel::Error => log::error!("{text}"),
+            LogLevel::Warn => log::warn!("{text}"),
+            LogLevel::Info => log::info!("{text}"),
+            LogLevel::Debug => log::debug!("{text}"),
+        }
+        if let Some(handle) = &self.rosout {
+            ros2_client::rosout!(**handle, level, "{}", text);
+        }
+    }
+    /// At info.
+    pub fn info(&self, text: &str) {
+        self.log(LogLevel::Info, text);
+    }
+    /// At warn.
+    pub fn warn(&self, text: &str) {
+        self.log(LogLevel::Warn, text);
+    }
+    /// At error.
+    pub fn error(&self, text: &str) {
+        self.log(LogLevel::Error, text);
+    }
+}
+
+/// Wall-clock time, ns since the Unix epoch.
+pub fn wall_now_ns() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as i64)
+        .unwrap_or(0)
+}
+
+/// `NodeError::Create` for `what`, keeping ros2-client's error as the source.
+pub fn create_err<E>(what: &str) -> impl FnOnce(E) -> NodeError + '_
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
+    move |e| NodeError::Create {
+        what: what.to_string(),
+        source: Box::new(e),
+    }
+}
+
+struct Publishers {
+    blood_pressure: Publisher<BloodPressure>,
+    neural_activity: Publisher<NeuralActivity>,
+    heartbeat: Publisher<Heartbeat>,
+    status: Publisher<SimulationStatus>,
+    clock: Publisher<Clock>,
+}
+
+/// Where the driver's messages go: the DDS publishers, the recorder, and the parameter store.
+pub struct RosOutputs {
+    publishers: Publishers,
+    sink: Option<Box<dyn MessageSink>>,
+    node: Arc<Node>,
+    parameters: SetAction,
+    skip_unsubscribed: bool,
+}
+
+/// The node's service servers, before they are served.
+pub struct Servers {
+    set_delays: Server<<SetDelays as RosService>::Request, <SetDelays as RosService>::Response>,
+    set_noise: Server<<SetNoise as RosService>::Request, <SetNoise as RosService>::Response>,
+    reset: Server<<Reset as RosService>::Request, <Reset as RosService>::Response>,
+    start_recording:
+        Server<<StartRecording as RosService>::Request, <StartRecording as RosService>::Response>,
+    stop_recording:
+        Server<<StopRecording as RosService>::Request, <StopRecording as RosService>::Response>,
+}
+
+/// The topics (in [`TopicId::ALL`] order, as the recorder is told) and their publishers.
+fn create_publishers(
+    node: &mut Node,
+    config: &NodeConfig,
+) -> Result<(Publishers, Vec<TopicInfo>), NodeError> {
+    let sensor = qos::sensor(config);
+    let heartbeat = qos::heartbeat(config);
+    let mut topics = Vec::new();
+    let mut infos = Vec::new();
+    for id in TopicId::ALL {
+        let (type_name, topic_qos) = match id {
+            TopicId::BloodPressure => (BloodPressure::TYPE, sensor),
+            TopicId::NeuralActivity => (NeuralActivity::TYPE, sensor),
+            TopicId::Heartbeat => (Heartbeat::TYPE, heartbeat),
+            TopicId::Status => (SimulationStatus::TYPE, qos::STATUS),
+            TopicId::Clock => (Clock::TYPE, qos::CLOCK),
+        };
+        let resolved = config.resolved_name(id.name());
+        let ros_name = Name::parse(&resolved).map_err(create_err(id.name()))?;
+        let profile = topic_qos.profile(ros2_client::qos::WhenFull::DEFAULT);
+        let topic = node
+            .create_topic(&ros_name, type_name.message_type_name(), &profile)
+            .map_err(create_err(id.name()))?;
+        topics.push(topic);
+        infos.push(TopicInfo {
+            topic: resolved,
+            type_name,
+            qos: topic_qos,
+        });
+    }
+    let topic = |id: TopicId| &topics[id.index()];
+    let publishers = Publishers {
+        blood_pressure: node
+            .create_publisher(
+                topic(TopicId::BloodPressure),
+                Some(sensor.profile(qos::SENSOR_WHEN_FULL)),
+            )
+            .map_err(create_err("blood_pressure publisher"))?,
+        neural_activity: node
+            .create_publisher(
+                topic(TopicId::NeuralActivity),
+                Some(sensor.profile(qos::SENSOR_WHEN_FULL)),
+            )
+            .map_err(create_err("neural_activity publisher"))?,
+        heartbeat: node
+            .create_publisher(
+                topic(TopicId::Heartbeat),
+                Some(heartbeat.profile(qos::HEARTBEAT_WHEN_FULL)),
+            )
+            .map_err(create_err("heartbeat publisher"))?,
+        status: node
+            .create_publisher(
+                topic(TopicId::Status),
+                Some(qos::STATUS.profile(qos::SENSOR_WHEN_FULL)),
+            )
+            .map_err(create_err("status publisher"))?,
+        clock: node
+            .create_publisher(topic(TopicId::Clock), None)
+            .map_err(create_err("/clock publisher"))?,
+    };
+    Ok((publishers, infos))
+}
+
+impl Servers {
+    /// Creates the five service servers under their resolved names.
+    pub fn create(node: &mut Node, config: &NodeConfig) -> Result<Servers, NodeError> {
+        let mapping = config.service_mapping.mapping();
+        macro_rules! server {
+            ($service:ty, $name:literal) => {
+                node.create_server::<<$service as RosService>::Request, <$service as RosService>::Response>(
+                    mapping,
+                    &Name::parse(&config.resolved_name($name)).map_err(create_err($name))?,
+                    &<$service>::service_type_name(),
+                    qos::service(),
+                    qos::service(),
+                )
+                .map_err(create_err(concat!("service ", $name)))?
+            };
+        }
+        Ok(Servers {
+            set_delays: server!(SetDelays, "set_delays"),
+            set_noise: server!(SetNoise, "set_noise"),
+            reset: server!(Reset, "reset"),
+            start_recording: server!(StartRecording, "start_recording"),
+            stop_recording: server!(StopRecording, "stop_recording"),
+        })
+    }
+
+    /// Serves each on a tokio task: a request becomes a command to the driver, whose answer is
+    /// the response.
+    pub fn spawn(self, commands: &mpsc::Sender<Command>) {
+        spawn_service::<SetDelays, _>(self.set_delays, commands.clone(), Command::SetDelays);
+        spawn_service::<SetNoise, _>(self.set_noise, commands.clone(), Command::SetNoise);
+        spawn_service::<Reset, _>(self.reset, commands.clone(), Command::Reset);
+        spawn_service::<StartRecording, _>(
+            self.start_recording,
+            commands.clone(),
+            Command::StartRecording,
+        );
+        spawn_service::<StopRecording, _>(
+            self.stop_recording,
+            commands.clone(),
+            |_: StopRecordingRequest, reply| Command::StopRecording(reply),
+        );
+    }
+}
+
+fn spawn_service<S, F>(
+    server: Server<S::Request, S::Response>,
+    commands: mpsc::Sender<Command>,
+    make: F,
+) where
+    S: RosService,
+    F: Fn(S::Request, oneshot::Sender<S::Response>) -> Command + Send + 'static,
+{
+    tokio::spawn(async move {
+        loop {
+            match server.async_receive_request().await {
+                Ok((id, request)) => {
+                    let (tx, rx) = oneshot::channel();
+                    if commands.send(make(request, tx)).is_err() {
+                        break;
+                    }
+                    let Ok(response) = rx.await else { break };
+                    if let Err(e) = server.async_send_response(id, response).await {
+                        log::warn!("{} response not sent: {e:?}", S::NAME);
+                    }
+                }
+                Err(e) => log::warn!("{} request not read: {e:?}", S::NAME),
+            }
+        }
+    });
+}
+
+/// The publishers and the recorder, before the node is shared.
+pub struct Publishing {
+    publishers: Publishers,
+    sink: Option<Box<dyn MessageSink>>,
+    skip_unsubscribed: bool,
+}
+
+impl Publishing {
+    /// Creates the topics and publishers on `node`, and tells `sink` about the topics.
+    pub fn create(
+        node: &mut Node,
+        config: &NodeConfig,
+        mut sink: Option<Box<dyn MessageSink>>,
+    ) -> Result<Publishing, NodeError> {
+        let (publishers, topics) = create_publishers(node, config)?;
+        if let Some(sink) = sink.as_mut() {
+            sink.advertise(&topics);
+        }
+        Ok(Publishing {
+            publishers,
+            sink,
+            skip_unsubscribed: config.skip_unsubscribed,
+        })
+    }
+
+    /// With the node, once it is shared (subscription counts, the parameter store), and the
+    /// validator's and set action's running values.
+    pub fn outputs(self, node: Arc<Node>, parameters: SetAction) -> RosOutputs {
+        RosOutputs {
+            publishers: self.publishers,
+            sink: self.sink,
+            node,
+            parameters,
+            skip_unsubscribed: self.skip_unsubscribed,
+        }
+    }
+}
+
+impl RosOutputs {
+    /// Whether to hand a sample of a volatile topic to DDS. These topics keep no history for
+    /// late joiners, so a sample written while no subscriber is matched reaches nobody; not
+    /// writing it saves RustDDS's per-sample work (about 0.3-0.7 % of a core per 100 Hz topic
+    /// here). The recorder gets every message regardless. `status` is transient-local and
+    /// always written.
+    fn wanted<M: serde::Serialize>(&self, publisher: &Publisher<M>) -> bool {
+        !self.skip_unsubscribed || publisher.get_subscription_count(&self.node) > 0
+    }
+
+    /// Finishes the recording, if any (at shutdown).
+    pub fn finish(&mut self) {
+        if let Some(sink) = self.sink.as_mut() {
+            sink.finish();
+        }
+    }
+}
+
+impl Outputs for RosOutputs {
+    fn publish(&mut self, topic: TopicId, stamp_ns: i64, message: Outgoing) -> bool {
+        let copy = self.sink.is_some().then(|| message.clone());
+        let p = &self.publishers;
+        let written = match message {
+            Outgoing::BloodPressure(m) => {
+                !self.wanted(&p.blood_pressure) || p.blood_pressure.publish(m).is_ok()
+            }
+            Outgoing::NeuralActivity(m) => {
+                !self.wanted(&p.neural_activity) || p.neural_activity.publish(m).is_ok()
+            }
+            Outgoing::Heartbeat(m) => {
+                let index = m.beat_index;
+                !self.wanted(&p.heartbeat)
+                    || match p.heartbeat.publish(m) {
+                        Ok(()) => true,
+                        Err(e) => {
+                            log::warn!("heartbeat {index} not published: {e:?}");
+                            false
+                        }
+                    }
+            }
+            Outgoing::Status(m) => p.status.publish(m).is_ok(),
+            // A `/clock` sample that is not written is superseded by the next one.
+            Outgoing::Clock(m) => {
+                if self.wanted(&p.clock) {
+                    let _ = p.clock.publish(m);
+                }
+                true
+            }
+        };
+        if let (Some(sink), Some(payload)) = (self.sink.as_mut(), copy) {
+            sink.on_message(PublishedMessage {
+                topic_index: topic.index(),
+                log_time_ns: wall_now_ns().max(0) as u64,
+                publish_time_ns: stamp_ns.max(0) as u64,
+                payload,
+            });
+        }
+        written
+    }
+
+    fn sink(&mut self) -> Option<&mut (dyn MessageSink + 'static)> {
+        self.sink.as_deref_mut()
+    }
+
+    /// Hands the running values to the validator and set action, and mirrors them into the
+    /// parameter store where it differs (a service changed them, a change was refused by the
+    /// model). The set action finds each mirrored value holding already, so nothing is sent
+    /// back.
+    fn parameters_changed(&mut self, running: RunningValues) {
+        let declarations = running.declarations();
+        self.parameters.sync(running);
+        for (name, value) in declarations {
+            if self.node.get_parameter(name).as_ref() != Some(&value) {
+                if let Err(e) = self.node.set_parameter(name, value) {
+                    log::warn!("parameter {name} not mirrored: {e}");
+                }
+            }
+        }
+    }
+}
