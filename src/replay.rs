@@ -32,7 +32,7 @@ pub enum ReplayError {
         reason: String,
     },
     /// The rate is not a positive finite number.
-    #[error("--rate {0}: expected a positive number (1 = recorded speed)")]
+    #[error("replay rate {0}: expected a positive number (1 = recorded speed)")]
     BadRate(f64),
     /// No message of the file is on a selected, replayable topic.
     #[error("nothing to replay in {path}: {reason}")]
@@ -41,6 +41,10 @@ pub enum ReplayError {
         reason: String,
     },
     /// Creating a ROS entity failed.
-    #[error("creating {what}: {reason}")]
-    Ros { what: String, reason: String },
+    #[error("creating {what}: {source}")]
+    Ros {
+        what: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
 }

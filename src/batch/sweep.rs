@@ -89,13 +89,13 @@ impl SweepSpec {
     pub fn values(&self) -> Result<Vec<f64>, BatchError> {
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(BatchError::Invalid(format!(
-                "--step {} must be > 0",
+                "sweep step = {} must be > 0",
                 self.step
             )));
         }
         if !(self.from.is_finite() && self.to.is_finite() && self.to >= self.from) {
             return Err(BatchError::Invalid(format!(
-                "--from {} --to {}: need finite values with to ≥ from",
+                "sweep from = {}, to = {}: need finite values with to ≥ from",
                 self.from, self.to
             )));
         }

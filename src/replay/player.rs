@@ -73,9 +73,14 @@ pub struct PlayReport {
     pub max_lateness: Duration,
 }
 
-fn ros_err(what: impl Into<String>) -> impl FnOnce(String) -> ReplayError {
+fn ros_err<E: std::error::Error + Send + Sync + 'static>(
+    what: impl Into<String>,
+) -> impl FnOnce(E) -> ReplayError {
     let what = what.into();
-    move |reason| ReplayError::Ros { what, reason }
+    move |e| ReplayError::Ros {
+        what,
+        source: Box::new(e),
+    }
 }
 
 /// Replays `recording` on `context` until its end (or forever with `loop_playback`) or until
@@ -89,11 +94,11 @@ pub async fn play(
     if !(options.rate.is_finite() && options.rate > 0.0) {
         return Err(ReplayError::BadRate(options.rate));
     }
-    let node_name = NodeName::new("/", &options.node_name)
-        .map_err(|e| ros_err("the player's node name")(format!("{e:?}")))?;
+    let node_name =
+        NodeName::new("/", &options.node_name).map_err(ros_err("the player's node name"))?;
     let mut node = context
         .new_node(node_name, NodeOptions::new().enable_rosout(true))
-        .map_err(|e| ros_err("the player node")(format!("{e:?}")))?;
+        .map_err(ros_err("the player node"))?;
 
     let mut publishers: Vec<Option<Publisher<RawCdr>>> = Vec::new();
     for channel in &recording.channels {
@@ -107,7 +112,7 @@ pub async fn play(
             continue;
         };
         let name = Name::parse(&channel.topic)
-            .map_err(|e| ros_err(format!("topic name {}", channel.topic))(format!("{e:?}")))?;
+            .map_err(ros_err(format!("topic name {}", channel.topic)))?;
         let qos = TopicQos {
             reliable: channel.qos.reliability == QosReliability::Reliable,
             transient_local: channel.qos.durability == QosDurability::TransientLocal,
@@ -116,10 +121,10 @@ pub async fn play(
         .profile(WhenFull::Wait(Duration::from_millis(5)));
         let topic = node
             .create_topic(&name, MessageTypeName::new(package, type_name), &qos)
-            .map_err(|e| ros_err(format!("topic {}", channel.topic))(format!("{e:?}")))?;
+            .map_err(ros_err(format!("topic {}", channel.topic)))?;
         let publisher = node
             .create_publisher::<RawCdr>(&topic, Some(qos))
-            .map_err(|e| ros_err(format!("publisher {}", channel.topic))(format!("{e:?}")))?;
+            .map_err(ros_err(format!("publisher {}", channel.topic)))?;
         publishers.push(Some(publisher));
     }
     let recorded_clock = recording
@@ -135,18 +140,16 @@ pub async fn play(
         .profile(WhenFull::Fail);
         let topic = node
             .create_topic(&name, Clock::TYPE.message_type_name(), &qos)
-            .map_err(|e| ros_err("topic /clock")(format!("{e:?}")))?;
+            .map_err(ros_err("topic /clock"))?;
         Some(
             node.create_publisher::<Clock>(&topic, Some(qos))
-                .map_err(|e| ros_err("publisher /clock")(format!("{e:?}")))?,
+                .map_err(ros_err("publisher /clock"))?,
         )
     } else {
         None
     };
 
-    let spinner = node
-        .spinner()
-        .map_err(|e| ros_err("the player's spinner")(format!("{e:?}")))?;
+    let spinner = node.spinner().map_err(ros_err("the player's spinner"))?;
     let spin = tokio::spawn(async move {
         if let Err(e) = spinner.spin().await {
             log::error!("replay spinner stopped: {e:?}");

@@ -32,12 +32,13 @@ pub struct ParameterServers {
 
 /// Why a parameter server could not be created.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot create the parameter service {service}: {reason}")]
+#[error("cannot create the parameter service {service}: {source}")]
 pub struct ParameterServiceError {
     /// Which service.
     pub service: &'static str,
     /// ros2-client's error.
-    pub reason: String,
+    #[source]
+    pub source: Box<dyn std::error::Error + Send + Sync>,
 }
 
 impl ParameterServers {
@@ -49,7 +50,7 @@ impl ParameterServers {
             ($service:literal, $type:literal) => {{
                 let name = Name::new(&fqn, $service).map_err(|e| ParameterServiceError {
                     service: $service,
-                    reason: format!("{e:?}"),
+                    source: Box::new(e),
                 })?;
                 node.create_server(
                     mapping,
@@ -60,7 +61,7 @@ impl ParameterServers {
                 )
                 .map_err(|e| ParameterServiceError {
                     service: $service,
-                    reason: format!("{e:?}"),
+                    source: Box::new(e),
                 })?
             }};
         }

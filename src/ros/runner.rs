@@ -171,6 +171,58 @@ fn startup_line(
     )
 }
 
+/// The node's ROS side, created and served: the shared node, its logger, the outputs the
+/// driver publishes through, and the sender that stops the driver.
+struct RosSide {
+    node_name: ros2_client::NodeName,
+    logger: Logger,
+    outputs: RosOutputs,
+    stop: mpsc::Sender<Command>,
+}
+
+/// Creates the node with its parameters, topics, publishers and services on `context`, and
+/// starts serving them (each request a command on `commands`).
+fn start_ros(
+    context: &ros2_client::Context,
+    config: &NodeConfig,
+    running: &RunningValues,
+    sink: Option<Box<dyn MessageSink>>,
+    commands: mpsc::Sender<Command>,
+) -> Result<RosSide, NodeError> {
+    let set_action = SetAction::new(running.clone());
+    let options = node_options(config, running, &set_action, commands.clone());
+    let node_name = config.node_name()?;
+    let mut node = context
+        .new_node(node_name.clone(), options)
+        .map_err(create_err("the ROS 2 node"))?;
+    let publishing = Publishing::create(&mut node, config, sink)?;
+    let servers = Servers::create(&mut node, config)?;
+    let parameter_servers = match config.service_mapping {
+        ServiceMappingName::Fastdds => None,
+        ServiceMappingName::Cyclonedds => Some(
+            ParameterServers::create(&mut node, config.service_mapping.mapping())
+                .map_err(create_err("parameter services"))?,
+        ),
+    };
+    let spinner = node.spinner().map_err(create_err("the node spinner"))?;
+    tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("ROS 2 spinner stopped: {e}");
+        }
+    });
+    servers.spawn(&commands);
+    let node = Arc::new(node);
+    if let Some(servers) = parameter_servers {
+        servers.spawn(Arc::clone(&node));
+    }
+    Ok(RosSide {
+        node_name,
+        logger: Logger::new(&node, config.rosout),
+        outputs: publishing.outputs(node, set_action),
+        stop: commands,
+    })
+}
+
 /// Runs the node until `shutdown` resolves, then finishes the sink and reports what happened.
 /// Must be called inside a tokio runtime (multi-threaded recommended).
 pub async fn run_node(
@@ -185,7 +237,6 @@ pub async fn run_node(
     let choice: NetworkChoice =
         network::choose_network(&config, |k| honour.then(|| std::env::var(k).ok()).flatten())?;
     let (context, dds_threads) = network::build_watched_context(&choice)?;
-
     let running = RunningValues {
         params: sim.params().clone(),
         time_scale: config.time_scale,
@@ -193,39 +244,12 @@ pub async fn run_node(
         preset: setup.preset.clone(),
         seed: sim.seed(),
     };
-    let set_action = SetAction::new(running.clone());
     let (command_tx, command_rx) = mpsc::channel::<Command>();
-    let options = node_options(&config, &running, &set_action, command_tx.clone());
-    let node_name = config.node_name()?;
-    let mut node = context
-        .new_node(node_name.clone(), options)
-        .map_err(create_err("the ROS 2 node"))?;
-    let publishing = Publishing::create(&mut node, &config, sink)?;
-    let servers = Servers::create(&mut node, &config)?;
-    let parameter_servers = match config.service_mapping {
-        ServiceMappingName::Fastdds => None,
-        ServiceMappingName::Cyclonedds => Some(
-            ParameterServers::create(&mut node, config.service_mapping.mapping())
-                .map_err(create_err("parameter services"))?,
-        ),
-    };
-    let spinner = node.spinner().map_err(create_err("the node spinner"))?;
-    tokio::spawn(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("ROS 2 spinner stopped: {e}");
-        }
-    });
-    servers.spawn(&command_tx);
-    let stop_tx = command_tx;
-
-    let node = Arc::new(node);
-    if let Some(servers) = parameter_servers {
-        servers.spawn(Arc::clone(&node));
-    }
-    let logger = Logger::new(&node, config.rosout);
+    let ros = start_ros(&context, &config, &running, sink, command_tx)?;
+    let logger = ros.logger.clone();
     logger.info(&startup_line(
         &config,
-        &node_name,
+        &ros.node_name,
         &choice,
         &setup.preset,
         &sim,
@@ -238,34 +262,33 @@ pub async fn run_node(
             .collect();
         logger.info(&format!("remapped: {}", rules.join(", ")));
     }
-    let mut outputs = publishing.outputs(Arc::clone(&node), set_action);
     let (started, origin_ns) = read_clocks_together();
     let cpu_start = cpu_seconds();
-    let driver = Driver::new(
+    let mut driver = Driver::new(
         sim,
         config.clone(),
-        setup.preset.clone(),
+        setup.preset,
         started,
         origin_ns,
-        logger.clone(),
+        logger,
     );
     let policy = WaitPolicy {
         spin: Duration::from_micros(u64::from(config.spin_wait_us)),
     };
     let (done_tx, done_rx) = oneshot::channel::<(Driver, RosOutputs)>();
+    let mut outputs = ros.outputs;
     std::thread::Builder::new()
         .name("sh_cardio-sim".into())
         .spawn(move || {
             if let Err(e) = realtime::tighten_timer_slack() {
                 log::debug!("timer slack left at the default: {e}");
             }
-            let mut driver = driver;
             driver.run(&command_rx, policy, &mut outputs);
             let _ = done_tx.send((driver, outputs));
         })
         .map_err(create_err("the simulation thread"))?;
 
-    let (ended, deaf) = until_stopped(shutdown, dds_threads, &stop_tx, done_rx, &logger).await;
+    let (ended, deaf) = until_stopped(shutdown, dds_threads, &ros.stop, done_rx, &ros.logger).await;
     let (driver, mut outputs) = ended.map_err(|_| NodeError::SimulationThread)?;
     let figures = driver.figures();
     let report = RunReport::new(
