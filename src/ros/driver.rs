@@ -38,8 +38,9 @@ pub trait Outputs {
     fn publish(&mut self, topic: TopicId, stamp_ns: i64, message: Outgoing) -> bool;
     /// The recorder, if the node has one.
     fn sink(&mut self) -> Option<&mut (dyn MessageSink + 'static)>;
-    /// The running values changed (or may have): mirror them into the parameters.
-    fn parameters_changed(&mut self, running: RunningValues);
+    /// The running values changed (or may have) after a command; `applied_change` when it was
+    /// a parameter change: mirror them into the parameters.
+    fn parameters_changed(&mut self, running: RunningValues, applied_change: bool);
 }
 
 type Reply<T> = oneshot::Sender<T>;
@@ -384,6 +385,7 @@ impl Driver {
     /// Applies one command at `now`, between two steps, answers it, and mirrors the running
     /// values into the parameters.
     pub fn apply(&mut self, command: Command, now: Instant, out: &mut dyn Outputs) {
+        let applied_change = matches!(command, Command::Parameter(_));
         match command {
             Command::SetDelays(request, reply) => {
                 let response = commands::set_delays(&mut self.sim, &request);
@@ -416,7 +418,7 @@ impl Driver {
             // `run` ends the loop on `Stop` before it gets here.
             Command::Stop => return,
         }
-        out.parameters_changed(self.running_values());
+        out.parameters_changed(self.running_values(), applied_change);
     }
 
     fn apply_parameter(&mut self, change: ParameterChange, now: Instant) {
@@ -576,7 +578,7 @@ mod tests {
         fn sink(&mut self) -> Option<&mut (dyn MessageSink + 'static)> {
             None
         }
-        fn parameters_changed(&mut self, running: RunningValues) {
+        fn parameters_changed(&mut self, running: RunningValues, _: bool) {
             self.mirrored.push(running);
         }
     }

@@ -353,9 +353,11 @@ impl Outputs for RosOutputs {
     /// parameter store where it differs (a service changed them, a change was refused by the
     /// model). The set action finds each mirrored value holding already, so nothing is sent
     /// back.
-    fn parameters_changed(&mut self, running: RunningValues) {
+    fn parameters_changed(&mut self, running: RunningValues, applied_change: bool) {
         let declarations = running.declarations();
-        self.parameters.sync(running);
+        if !self.parameters.sync(running, applied_change) {
+            return;
+        }
         for (name, value) in declarations {
             if self.node.get_parameter(name).as_ref() != Some(&value) {
                 if let Err(e) = self.node.set_parameter(name, value) {

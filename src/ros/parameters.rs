@@ -557,54 +557,82 @@ pub fn preset_params(preset: Preset, running: &Params) -> Params {
 /// the values noted so far and hands it on, and does nothing when the value already holds. So
 /// a change is checked once, by the validator, and the simulation's mirror of its own values
 /// into the store (which runs both callbacks) neither re-checks nor re-sends anything.
+///
+/// Changes sent but not yet applied are counted: while one is on its way, the noted values are
+/// ahead of the simulation's, so [`SetAction::sync`] keeps them and tells the simulation not
+/// to mirror its (older) values, which the set action would otherwise take for a user's.
 #[derive(Debug, Clone)]
 pub struct SetAction {
-    running: std::sync::Arc<std::sync::Mutex<RunningValues>>,
+    state: std::sync::Arc<std::sync::Mutex<Noted>>,
+}
+
+#[derive(Debug)]
+struct Noted {
+    values: RunningValues,
+    /// Changes handed on and not yet applied by the simulation.
+    pending: u32,
 }
 
 impl SetAction {
     /// Over `running` (the node's values at start).
     pub fn new(running: RunningValues) -> SetAction {
         SetAction {
-            running: std::sync::Arc::new(std::sync::Mutex::new(running)),
+            state: std::sync::Arc::new(std::sync::Mutex::new(Noted {
+                values: running,
+                pending: 0,
+            })),
         }
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, RunningValues> {
-        // A panic while holding the lock cannot leave `RunningValues` half-written (every
-        // write is one assignment), so a poisoned lock is still usable.
-        self.running.lock().unwrap_or_else(|e| e.into_inner())
+    fn lock(&self) -> std::sync::MutexGuard<'_, Noted> {
+        // A panic while holding the lock cannot leave the state half-written (every write is
+        // one assignment), so a poisoned lock is still usable.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// The validator: `Ok` when `name = value` may be set.
     pub fn validate(&self, name: &str, value: &ParameterValue) -> Result<(), ParameterRefusal> {
-        let running = self.lock();
-        if running.holds(name, value) {
+        let noted = self.lock();
+        if noted.values.holds(name, value) {
             return Ok(());
         }
-        check(&running, name, value).map(|_| ())
+        check(&noted.values, name, value).map(|_| ())
     }
 
-    /// The set action: the change to send to the simulation, `None` when the value already
-    /// holds. Called after [`SetAction::validate`] accepted the value.
+    /// The set action: the change to send to the simulation (counted as pending until
+    /// [`SetAction::sync`] says it was applied), `None` when the value already holds. Called
+    /// after [`SetAction::validate`] accepted the value.
     pub fn change(
         &self,
         name: &str,
         value: &ParameterValue,
     ) -> Result<Option<ParameterChange>, ParameterRefusal> {
-        let mut running = self.lock();
-        if running.holds(name, value) {
+        let mut noted = self.lock();
+        if noted.values.holds(name, value) {
             return Ok(None);
         }
         let (_, access) = own(name)?;
-        let change = (access.change)(&running, value)?;
-        running.note(&change);
+        let change = (access.change)(&noted.values, value)?;
+        noted.values.note(&change);
+        noted.pending += 1;
         Ok(Some(change))
     }
 
-    /// Replaces the running values with the simulation's (after every command it applied).
-    pub fn sync(&self, running: RunningValues) {
-        *self.lock() = running;
+    /// The simulation applied a command (`applied_change`: one this set action sent) and runs
+    /// with `running`. Returns whether to mirror `running` into the store: not while other
+    /// changes are on their way (the store holds their newer values already, and the last of
+    /// them brings the mirror).
+    pub fn sync(&self, running: RunningValues, applied_change: bool) -> bool {
+        let mut noted = self.lock();
+        if applied_change {
+            noted.pending = noted.pending.saturating_sub(1);
+        }
+        if noted.pending == 0 {
+            noted.values = running;
+            true
+        } else {
+            false
+        }
     }
 }
 
@@ -700,8 +728,27 @@ mod tests {
         assert_eq!(action.change("time_scale", &new), Ok(None));
         let mut synced = running();
         synced.time_scale = 10.0;
-        action.sync(synced);
+        assert!(action.sync(synced, true), "nothing else on its way: mirror");
         assert_eq!(action.change("time_scale", &new), Ok(None));
+    }
+
+    #[test]
+    fn while_a_change_is_on_its_way_the_simulations_older_values_are_not_mirrored() {
+        let action = SetAction::new(running());
+        let change = action.change("theta_cna_s", &ParameterValue::Double(3.0));
+        assert_eq!(change, Ok(Some(ParameterChange::Delays(3.0, 1.65))));
+        // The simulation applies a service call first: its θ_cNa is still the old one.
+        assert!(!action.sync(running(), false), "no mirror of the old θ_cNa");
+        // The noted value stands, so setting it again is still no change, and the old value
+        // is a change of its own.
+        assert_eq!(
+            action.change("theta_cna_s", &ParameterValue::Double(3.0)),
+            Ok(None)
+        );
+        // Then the parameter change arrives.
+        let mut applied = running();
+        applied.params.theta_cna_s = 3.0;
+        assert!(action.sync(applied, true));
     }
 
     #[test]
