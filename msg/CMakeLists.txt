@@ -16,11 +16,13 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/NeuralActivity.msg"
   "msg/Heartbeat.msg"
   "msg/SimulationStatus.msg"
+  "msg/HrvMetrics.msg"
   "srv/SetDelays.srv"
   "srv/SetNoise.srv"
   "srv/Reset.srv"
   "srv/StartRecording.srv"
   "srv/StopRecording.srv"
+  "srv/ComputeHrv.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`definition`] | a small `.msg`/`.srv` parser (fields in order, the `---` split) |
 //! | [`builtin`] | upstream types used here: `builtin_interfaces/Time`, `std_msgs/Header`, `rosgraph_msgs/Clock` |
-//! | [`messages`] | the four topic types |
+//! | [`messages`] | the topic types: the simulator's four and the HRV node's `HrvMetrics` |
 //! | [`services`] | the service request/response types and the [`services::RosService`] trait |
 
 pub mod builtin;
@@ -19,9 +19,9 @@ pub mod messages;
 pub mod services;
 
 pub use builtin::{Clock, Header, Time};
-pub use messages::{BloodPressure, Heartbeat, NeuralActivity, SimulationStatus};
+pub use messages::{BloodPressure, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus};
 pub use services::{
-    CommandResponse, Reset, ResetRequest, RosService, SetDelays, SetDelaysRequest, SetNoise,
+    CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest, RosService, SetDelays, SetDelaysRequest, SetNoise,
     SetNoiseRequest, StartRecording, StartRecordingRequest, StartRecordingResponse, StopRecording,
     StopRecordingRequest, StopRecordingResponse,
 };
@@ -251,6 +251,12 @@ mod tests {
     /// The `.msg` type a Rust field of the recorded kind stands for.
     fn rust_kind_matches(msg_type: &str, rust_kind: &str) -> bool {
         // Nested types are recorded by their Rust struct name, which is the ROS type's base name.
+        if let Some(element) = msg_type.strip_suffix("[]") {
+            return rust_kind == "?[]"
+                || rust_kind
+                    .strip_suffix("[]")
+                    .is_some_and(|kind| rust_kind_matches(element, kind));
+        }
         let base = msg_type.rsplit('/').next().unwrap_or(msg_type);
         base == rust_kind
     }
@@ -264,6 +270,20 @@ mod tests {
             rust_names, file_names,
             "{what}: Rust struct fields differ from the definition's fields"
         );
+        for (field, (_, kind)) in file.iter().zip(&rust) {
+            assert!(
+                rust_kind_matches(&field.type_name, kind),
+                "{what}.{}: definition says `{}`, Rust struct has `{kind}`",
+                field.name,
+                field.type_name
+            );
+        }
+    }
+
+    fn assert_value_mirrors<T: serde::Serialize>(what: &str, definition: &str, value: &T) {
+        let file: Vec<FieldDef> = parse_fields(definition).unwrap();
+        let rust = record_fields(value);
+        assert_eq!(rust.len(), file.len(), "{what}: field count");
         for (field, (_, kind)) in file.iter().zip(&rust) {
             assert!(
                 rust_kind_matches(&field.type_name, kind),
@@ -299,6 +319,13 @@ mod tests {
         assert_mirrors::<Header>("Header", Header::DEFINITION);
         assert_mirrors::<Time>("Time", Time::DEFINITION);
         assert_mirrors::<Clock>("Clock", Clock::DEFINITION);
+        assert_mirrors::<HrvMetrics>("HrvMetrics", HrvMetrics::DEFINITION);
+        // A sequence's element kind shows only when it has an element.
+        let listed = HrvMetrics {
+            not_computed: vec!["sdnn_ms:undefined".into()],
+            ..HrvMetrics::default()
+        };
+        assert_value_mirrors("HrvMetrics", HrvMetrics::DEFINITION, &listed);
     }
 
     #[test]
@@ -308,6 +335,7 @@ mod tests {
         assert_service_mirrors::<Reset>();
         assert_service_mirrors::<StartRecording>();
         assert_service_mirrors::<StopRecording>();
+        assert_service_mirrors::<ComputeHrv>();
     }
 
     #[test]
@@ -338,6 +366,8 @@ mod tests {
             "srv/Reset.srv",
             "srv/StartRecording.srv",
             "srv/StopRecording.srv",
+            "msg/HrvMetrics.msg",
+            "srv/ComputeHrv.srv",
         ] {
             assert!(cmake.contains(&format!("\"{file}\"")), "{file} missing");
         }
@@ -479,6 +509,82 @@ mod tests {
             0x07, 0, 0, 0, 0, 0, 0, 0,          // seed
         ];
         assert_eq!(to_cdr(&request).unwrap(), expected);
+    }
+
+    #[test]
+    fn hrv_metrics_cdr_bytes_are_pinned() {
+        let metrics = HrvMetrics {
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 2 },
+                frame_id: "f".into(),
+            },
+            window_start: Time { sec: 3, nanosec: 4 },
+            window_end: Time { sec: 1, nanosec: 2 },
+            window_s: 0.5,
+            window_covered_s: 1.0,
+            beats_used: 5,
+            beats_corrected: 6,
+            beats_missing: 7,
+            beats_refused: 8,
+            beats_received: 9,
+            source_restarts: 10,
+            mean_rr_ms: 2.0,
+            sdnn_ms: f64::NAN,
+            not_computed: vec!["sdnn_ms:undefined".into()],
+            method: "neurokit2".into(),
+            method_summary: "s".into(),
+            interpolation_rate_hz: 4.0,
+            artefact_correction: true,
+            ..HrvMetrics::default()
+        };
+        let zero = [0u8; 8];
+        let mut expected: Vec<u8> = vec![0x00, 0x01, 0x00, 0x00]; // CDR_LE encapsulation
+        #[rustfmt::skip]
+        expected.extend([
+            0x01, 0, 0, 0, 0x02, 0, 0, 0,           // header.stamp sec=1, nanosec=2
+            0x02, 0, 0, 0, b'f', 0x00,              // frame_id "f"
+            0x00, 0x00,                             // pad 14 -> 16 (Time aligns to 4)
+            0x03, 0, 0, 0, 0x04, 0, 0, 0,           // window_start 3 s 4 ns
+            0x01, 0, 0, 0, 0x02, 0, 0, 0,           // window_end
+            0, 0, 0, 0, 0, 0, 0xe0, 0x3f,           // window_s 0.5
+            0, 0, 0, 0, 0, 0, 0xf0, 0x3f,           // window_covered_s 1.0
+            0x05, 0, 0, 0, 0x06, 0, 0, 0,           // beats_used, beats_corrected (uint32)
+            0x07, 0, 0, 0, 0, 0, 0, 0,              // beats_missing (uint64)
+            0x08, 0, 0, 0, 0, 0, 0, 0,              // beats_refused
+            0x09, 0, 0, 0, 0, 0, 0, 0,              // beats_received
+            0x0a, 0, 0, 0,                          // source_restarts (uint32)
+            0, 0, 0, 0,                             // pad 84 -> 88 (float64 aligns to 8)
+            0, 0, 0, 0, 0, 0, 0x00, 0x40,           // mean_rr_ms 2.0
+            0, 0, 0, 0, 0, 0, 0xf8, 0x7f,           // sdnn_ms NaN (quiet NaN bits)
+        ]);
+        for _ in 0..21 {
+            expected.extend(zero); // the other 21 metrics, 0.0
+        }
+        #[rustfmt::skip]
+        expected.extend([
+            0x01, 0, 0, 0,                          // not_computed: one element
+            0x12, 0, 0, 0,                          // "sdnn_ms:undefined" (17 + NUL)
+        ]);
+        expected.extend(b"sdnn_ms:undefined\0");
+        #[rustfmt::skip]
+        expected.extend([
+            0x00, 0x00,                             // pad 298 -> 300
+            0x0a, 0, 0, 0,                          // "neurokit2" (9 + NUL)
+        ]);
+        expected.extend(b"neurokit2\0");
+        #[rustfmt::skip]
+        expected.extend([
+            0x00, 0x00,                             // pad 314 -> 316
+            0x02, 0, 0, 0, b's', 0x00,              // method_summary "s"
+            0, 0, 0, 0, 0, 0,                       // pad 322 -> 328
+            0, 0, 0, 0, 0, 0, 0x10, 0x40,           // interpolation_rate_hz 4.0
+            0x01,                                   // artefact_correction
+        ]);
+        let bytes = to_cdr(&metrics).unwrap();
+        assert_eq!(bytes, expected);
+        let decoded: HrvMetrics = from_cdr(&bytes).unwrap();
+        assert!(decoded.sdnn_ms.is_nan());
+        assert_eq!(to_cdr(&decoded).unwrap(), bytes);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! A serde serializer that records the top-level field names of a struct and the kind of each
-//! field (`float64`, `uint64`, `bool`, `string`, ... or a nested struct's name), so a test can
-//! compare a Rust struct with its `.msg` file without listing the fields a second time.
+//! field (`float64`, `uint64`, `bool`, `string`, ... or a nested struct's name; a sequence is its
+//! first element's kind followed by `[]`, or `?[]` when empty), so a test can compare a Rust
+//! struct with its `.msg` file without listing the fields a second time.
 
 use serde::ser::{self, Impossible, Serialize};
 
@@ -189,7 +190,7 @@ struct KindOf;
 impl ser::Serializer for KindOf {
     type Ok = String;
     type Error = Unsupported;
-    type SerializeSeq = Impossible<String, Unsupported>;
+    type SerializeSeq = SequenceKind;
     type SerializeTuple = Impossible<String, Unsupported>;
     type SerializeTupleStruct = Impossible<String, Unsupported>;
     type SerializeTupleVariant = Impossible<String, Unsupported>;
@@ -275,8 +276,8 @@ impl ser::Serializer for KindOf {
     ) -> Result<String, Unsupported> {
         unsupported("an enum")
     }
-    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, Unsupported> {
-        unsupported("a sequence")
+    fn serialize_seq(self, _: Option<usize>) -> Result<SequenceKind, Unsupported> {
+        Ok(SequenceKind(None))
     }
     fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, Unsupported> {
         unsupported("a tuple")
@@ -329,5 +330,22 @@ impl ser::SerializeStruct for NamedStruct {
     }
     fn end(self) -> Result<String, Unsupported> {
         Ok(self.0.to_string())
+    }
+}
+
+/// An unbounded sequence (`T[]`): the kind of its first element, `?` when it has none.
+struct SequenceKind(Option<String>);
+
+impl ser::SerializeSeq for SequenceKind {
+    type Ok = String;
+    type Error = Unsupported;
+    fn serialize_element<T: ?Sized + Serialize>(&mut self, value: &T) -> Result<(), Unsupported> {
+        if self.0.is_none() {
+            self.0 = Some(value.serialize(KindOf)?);
+        }
+        Ok(())
+    }
+    fn end(self) -> Result<String, Unsupported> {
+        Ok(format!("{}[]", self.0.as_deref().unwrap_or("?")))
     }
 }

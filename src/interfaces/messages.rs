@@ -139,6 +139,91 @@ pub struct SimulationStatus {
     pub stamp_lag_s: f64,
 }
 
+/// `sh_cardio_msgs/msg/HrvMetrics` (topic `hrv` of the `sh_cardio hrv` node): the HRV panel of
+/// one window. The metric fields carry the names of [`crate::hrv::HrvMetrics`]; a metric that
+/// was not computed is NaN here and named, with its reason, in `not_computed`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HrvMetrics {
+    /// Stamp: the window end (the newest beat's stamp).
+    pub header: Header,
+    /// Stamp of the oldest beat used.
+    pub window_start: Time,
+    /// Stamp of the newest beat used.
+    pub window_end: Time,
+    /// Configured window length [s].
+    pub window_s: f64,
+    /// Newest minus oldest beat onset of the beats used [s].
+    pub window_covered_s: f64,
+    /// Beats the metrics were computed from.
+    pub beats_used: u32,
+    /// Of those, beats changed by artefact correction.
+    pub beats_corrected: u32,
+    /// Gaps in `beat_index` since the source (re)started.
+    pub beats_missing: u64,
+    /// Beats refused since the source (re)started.
+    pub beats_refused: u64,
+    /// Heartbeat messages received since the node started.
+    pub beats_received: u64,
+    /// Source restarts seen (each empties the window).
+    pub source_restarts: u32,
+    /// Mean NN interval [ms].
+    pub mean_rr_ms: f64,
+    /// SDNN [ms].
+    pub sdnn_ms: f64,
+    /// RMSSD [ms].
+    pub rmssd_ms: f64,
+    /// SDSD [ms].
+    pub sdsd_ms: f64,
+    /// pNN50 [%].
+    pub pnn50_percent: f64,
+    /// pNN20 [%].
+    pub pnn20_percent: f64,
+    /// Mean heart rate [1/min].
+    pub mean_hr_bpm: f64,
+    /// Standard deviation of the heart rate [1/min].
+    pub sd_hr_bpm: f64,
+    /// VLF power [ms²].
+    pub vlf_power_ms2: f64,
+    /// LF power [ms²].
+    pub lf_power_ms2: f64,
+    /// HF power [ms²].
+    pub hf_power_ms2: f64,
+    /// Total power [ms²].
+    pub total_power_ms2: f64,
+    /// LF / HF.
+    pub lf_hf_ratio: f64,
+    /// LF [n.u.].
+    pub lf_nu: f64,
+    /// HF [n.u.].
+    pub hf_nu: f64,
+    /// LF peak [Hz].
+    pub lf_peak_hz: f64,
+    /// HF peak [Hz].
+    pub hf_peak_hz: f64,
+    /// Poincaré SD1 [ms].
+    pub sd1_ms: f64,
+    /// Poincaré SD2 [ms].
+    pub sd2_ms: f64,
+    /// SD1 / SD2.
+    pub sd1_sd2_ratio: f64,
+    /// DFA α1.
+    pub dfa_alpha1: f64,
+    /// DFA α2.
+    pub dfa_alpha2: f64,
+    /// Sample entropy.
+    pub sample_entropy: f64,
+    /// `field:reason_code` of every metric without a value.
+    pub not_computed: Vec<String>,
+    /// Method preset name.
+    pub method: String,
+    /// One-line description of the method.
+    pub method_summary: String,
+    /// Resampling rate of the spectrum [Hz].
+    pub interpolation_rate_hz: f64,
+    /// Whether artefact correction ran.
+    pub artefact_correction: bool,
+}
+
 macro_rules! message_interface {
     ($rust:ty, $name:literal) => {
         impl ros2_client::Message for $rust {}
@@ -154,6 +239,7 @@ message_interface!(BloodPressure, "BloodPressure");
 message_interface!(NeuralActivity, "NeuralActivity");
 message_interface!(Heartbeat, "Heartbeat");
 message_interface!(SimulationStatus, "SimulationStatus");
+message_interface!(HrvMetrics, "HrvMetrics");
 
 /// Builds a header stamped at `nanos` nanoseconds of ROS time.
 pub fn header_at(nanos: i64) -> Header {

@@ -88,6 +88,24 @@ pub struct StopRecordingResponse {
     pub message_count: u64,
 }
 
+/// `sh_cardio_msgs/srv/ComputeHrv` request (no fields; see the module doc).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ComputeHrvRequest {
+    /// rosidl's placeholder for an empty structure; always 0.
+    pub structure_needs_at_least_one_member: u8,
+}
+
+/// `sh_cardio_msgs/srv/ComputeHrv` response.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ComputeHrvResponse {
+    /// True when the window held beats and the metrics were computed and published.
+    pub success: bool,
+    /// What was done, or why not.
+    pub message: String,
+    /// The metrics (default, all zero, when `success` is false).
+    pub metrics: super::messages::HrvMetrics,
+}
+
 /// A service type of `sh_cardio_msgs`: its name, `.srv` text and Rust request/response types.
 pub trait RosService {
     /// Rust mirror of the request half.
@@ -155,6 +173,13 @@ service_interface!(
     StopRecordingResponse
 );
 
+service_interface!(
+    ComputeHrv,
+    "ComputeHrv",
+    ComputeHrvRequest,
+    ComputeHrvResponse
+);
+
 impl ros2_client::Message for SetDelaysRequest {}
 impl ros2_client::Message for SetNoiseRequest {}
 impl ros2_client::Message for ResetRequest {}
@@ -163,3 +188,5 @@ impl ros2_client::Message for StartRecordingRequest {}
 impl ros2_client::Message for StartRecordingResponse {}
 impl ros2_client::Message for StopRecordingRequest {}
 impl ros2_client::Message for StopRecordingResponse {}
+impl ros2_client::Message for ComputeHrvRequest {}
+impl ros2_client::Message for ComputeHrvResponse {}
