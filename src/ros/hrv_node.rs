@@ -1,0 +1,21 @@
+//! The live HRV node (`sh_cardio hrv`): subscribes `heartbeat`, keeps a sliding window of
+//! beats, and publishes the HRV panel on `hrv` (`sh_cardio_msgs/msg/HrvMetrics`) every
+//! `update_period_s` of the source's time and on request (service `compute_hrv`).
+//!
+//! Both names are relative, so the node's namespace (`--namespace`, `-r __ns:=/patient_a`) or a
+//! remap (`-r heartbeat:=/patient_a/heartbeat`) selects the patient. Heartbeats are read on a
+//! tokio task that only moves them onto a channel; the window and the analysis run on a
+//! thread of their own, so a slow update never holds up reading DDS, and a burst of beats
+//! waits in the channel instead of the subscription's history.
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`settings`] | the analysis settings and their ROS parameters: one table, one check |
+//! | [`config`] | `config/hrv.yaml` and the command-line overrides over it |
+//! | [`driver`] | the pure part: beats in, a message out when due (source time) |
+//! | [`message`] | an analysis result as the wire message's metric fields and `not_computed` |
+
+pub mod config;
+pub mod driver;
+pub mod message;
+pub mod settings;
