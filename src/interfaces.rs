@@ -21,9 +21,10 @@ pub mod services;
 pub use builtin::{Clock, Header, Time};
 pub use messages::{BloodPressure, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus};
 pub use services::{
-    CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest, RosService, SetDelays, SetDelaysRequest, SetNoise,
-    SetNoiseRequest, StartRecording, StartRecordingRequest, StartRecordingResponse, StopRecording,
-    StopRecordingRequest, StopRecordingResponse,
+    CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest,
+    RosService, SetDelays, SetDelaysRequest, SetNoise, SetNoiseRequest, StartRecording,
+    StartRecordingRequest, StartRecordingResponse, StopRecording, StopRecordingRequest,
+    StopRecordingResponse,
 };
 
 /// The ROS 2 package name of the interfaces in `msg/`.

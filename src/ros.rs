@@ -22,10 +22,12 @@
 //! | [`sink`] | the [`MessageSink`] hook for the recorder (every published message, typed) |
 //! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
 //! | [`runner`] | ROS entities, service tasks and the simulation thread: [`run_node`] |
+//! | [`hrv_node`] | the live HRV node (`sh_cardio hrv`): `heartbeat` in, `hrv` out |
 
 pub mod commands;
 pub mod convert;
 pub mod dds_threads;
+pub mod hrv_node;
 pub mod network;
 pub mod node_config;
 pub mod pacer;

@@ -14,8 +14,12 @@
 //! | [`config`] | `config/hrv.yaml` and the command-line overrides over it |
 //! | [`driver`] | the pure part: beats in, a message out when due (source time) |
 //! | [`message`] | an analysis result as the wire message's metric fields and `not_computed` |
+//! | [`runner`] | ROS entities, the heartbeat reader, the driver thread: [`run_hrv_node`] |
 
 pub mod config;
 pub mod driver;
 pub mod message;
+pub mod runner;
 pub mod settings;
+
+pub use runner::{run_hrv_node, HrvNodeError, HrvNodeSetup, HrvRunReport};

@@ -1,0 +1,472 @@
+//! The HRV node's ROS entities and threads: the `heartbeat` subscription (a tokio task that
+//! only hands beats on), the driver thread (window, analysis, `hrv` publisher), the
+//! `compute_hrv` service and the parameters. Everything that changes the driver is a
+//! [`Command`] on one channel into its thread.
+
+use std::future::Future;
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Instant;
+
+use futures::FutureExt;
+use ros2_client::{Name, NodeOptions, ParameterValue, Publisher};
+use tokio::sync::oneshot;
+
+use crate::interfaces::{
+    ComputeHrv, ComputeHrvResponse, Heartbeat, HrvMetrics as HrvMetricsMessage, RosInterface,
+    RosService,
+};
+use crate::ros::dds_threads::{self, DdsThreadsDied};
+use crate::ros::network::{self, NetworkError};
+use crate::ros::node_config::{NodeConfig, ServiceMappingName};
+use crate::ros::parameter_services::ParameterServers;
+use crate::ros::qos::{self, TopicQos};
+use crate::ros::stats::Quantiles;
+
+use super::config::HrvNodeConfig;
+use super::driver::{Analyser, BeatStore, DriverCounts, HrvDriver, StoreCounts};
+use super::settings::{self, SettingChange, PARAMETERS};
+
+/// QoS of `hrv`: reliable like `heartbeat` (every update matters to a recorder), volatile,
+/// keep-last 10 (a reader that falls behind by more than ten updates loses the oldest).
+pub const HRV_QOS: TopicQos = TopicQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+
+/// Everything the HRV node needs to start.
+#[derive(Debug, Clone)]
+pub struct HrvNodeSetup {
+    /// Configuration after every override.
+    pub config: HrvNodeConfig,
+    /// Read `ROS_DOMAIN_ID` and the discovery-range variables (the command line does; tests
+    /// pass `false` so that a stray variable cannot open them to the network).
+    pub honour_environment: bool,
+}
+
+/// Why the HRV node could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum HrvNodeError {
+    /// The settings are invalid. Fix the config or the `-p`.
+    #[error(transparent)]
+    Settings(#[from] settings::SettingError),
+    /// The environment or the DDS participant.
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+    /// The participant's threads ended: the node was deaf and stopped. Restart it.
+    #[error(transparent)]
+    DdsThreadsDied(#[from] DdsThreadsDied),
+    /// The driver thread ended without handing back its figures (it panicked; see stderr).
+    #[error("the HRV driver thread stopped unexpectedly")]
+    DriverThread,
+    /// ros2-client refused to create an entity.
+    #[error("cannot create {what}: {reason}")]
+    Create {
+        /// Which entity.
+        what: String,
+        /// ros2-client's error.
+        reason: String,
+    },
+}
+
+fn create_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> HrvNodeError + '_ {
+    move |e| HrvNodeError::Create {
+        what: what.to_string(),
+        reason: format!("{e:?}"),
+    }
+}
+
+/// What the HRV node did, reported at shutdown.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HrvRunReport {
+    /// Heartbeats received, accepted, and updates computed.
+    pub received: u64,
+    /// Accepted by the window.
+    pub accepted: u64,
+    /// Updates computed (periodic and on request).
+    pub updates: u64,
+    /// Updates DDS refused to send.
+    pub publish_failures: u64,
+    /// The window's counters at the end.
+    pub missing: u64,
+    /// Refused beats since the source's last (re)start.
+    pub refused: u64,
+    /// Source restarts.
+    pub restarts: u32,
+    /// From a beat read off DDS to its update published (periodic updates only), µs.
+    pub beat_to_publish: Quantiles,
+    /// The analysis alone, of the same updates, µs.
+    pub analysis: Quantiles,
+}
+
+impl HrvRunReport {
+    /// One line for the log.
+    pub fn summary(&self) -> String {
+        format!(
+            "{} heartbeats received ({} accepted, {} refused, {} missing, {} restarts), {} updates \
+             ({} not sent); beat→hrv published p50 {} µs, p99 {} µs, max {} µs (analysis p50 {} µs, \
+             p99 {} µs)",
+            self.received,
+            self.accepted,
+            self.refused,
+            self.missing,
+            self.restarts,
+            self.updates,
+            self.publish_failures,
+            self.beat_to_publish.p50_us,
+            self.beat_to_publish.p99_us,
+            self.beat_to_publish.max_us,
+            self.analysis.p50_us,
+            self.analysis.p99_us,
+        )
+    }
+}
+
+type Reply<T> = oneshot::Sender<T>;
+
+/// A request to the driver thread.
+enum Command {
+    /// A heartbeat, with the instant it was read off DDS.
+    Beat(Box<Heartbeat>, Instant),
+    /// `compute_hrv`.
+    Compute(Reply<ComputeHrvResponse>),
+    /// A checked parameter change.
+    Set(SettingChange),
+    /// Finish.
+    Stop,
+}
+
+/// The driver thread's state.
+struct Worker<S, A> {
+    driver: HrvDriver<S, A>,
+    publisher: Publisher<HrvMetricsMessage>,
+    publish_failures: u64,
+    beat_to_publish_us: Vec<u32>,
+    analysis_us: Vec<u32>,
+}
+
+fn micros(d: std::time::Duration) -> u32 {
+    u32::try_from(d.as_micros()).unwrap_or(u32::MAX)
+}
+
+impl<S: BeatStore, A: Analyser> Worker<S, A> {
+    fn publish(&mut self, message: HrvMetricsMessage) {
+        if let Err(e) = self.publisher.publish(message) {
+            self.publish_failures += 1;
+            log::warn!("hrv not published: {e:?}");
+        }
+    }
+
+    fn run(&mut self, commands: &mpsc::Receiver<Command>) {
+        while let Ok(command) = commands.recv() {
+            match command {
+                Command::Beat(beat, received) => {
+                    let started = Instant::now();
+                    if let Some(message) = self.driver.on_heartbeat(&beat) {
+                        let analysed = started.elapsed();
+                        self.publish(message);
+                        self.beat_to_publish_us.push(micros(received.elapsed()));
+                        self.analysis_us.push(micros(analysed));
+                    }
+                }
+                Command::Compute(reply) => {
+                    let response = match self.driver.compute() {
+                        Ok(message) => {
+                            self.publish(message.clone());
+                            ComputeHrvResponse {
+                                success: true,
+                                message: format!(
+                                    "computed from {} beats and published on hrv",
+                                    message.beats_used
+                                ),
+                                metrics: message,
+                            }
+                        }
+                        Err(e) => ComputeHrvResponse {
+                            success: false,
+                            message: e.to_string(),
+                            metrics: HrvMetricsMessage::default(),
+                        },
+                    };
+                    let _ = reply.send(response);
+                }
+                Command::Set(change) => {
+                    log::info!("parameter change: {change:?}");
+                    self.driver.apply(&change);
+                }
+                Command::Stop => break,
+            }
+        }
+    }
+
+    fn report(&self) -> HrvRunReport {
+        let DriverCounts {
+            received,
+            accepted,
+            updates,
+        } = self.driver.counts();
+        let StoreCounts {
+            missing,
+            refused,
+            restarts,
+        } = self.driver.store_counts();
+        HrvRunReport {
+            received,
+            accepted,
+            updates,
+            publish_failures: self.publish_failures,
+            missing,
+            refused,
+            restarts,
+            beat_to_publish: Quantiles::of(&self.beat_to_publish_us),
+            analysis: Quantiles::of(&self.analysis_us),
+        }
+    }
+}
+
+/// The parameter options: declarations with descriptors, a validator and a set action that
+/// sends the checked change to the driver thread.
+fn parameter_options(config: &HrvNodeConfig, commands: mpsc::Sender<Command>) -> NodeOptions {
+    let mut options = NodeOptions::new()
+        .enable_rosout(config.node.rosout)
+        .start_parameter_services(config.node.service_mapping == ServiceMappingName::Fastdds);
+    for (name, value) in config.settings.declarations() {
+        options = options.declare_parameter(name, value);
+    }
+    for parameter in &PARAMETERS {
+        options = options.parameter_descriptor(parameter.descriptor());
+    }
+    options = options.parameter_validator(Box::new(|name: &str, value: &ParameterValue| {
+        settings::check(name, value)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }));
+    let commands = Mutex::new(commands);
+    options.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+        let change = settings::check(name, value).map_err(|e| e.to_string())?;
+        commands
+            .lock()
+            .expect("command channel lock")
+            .send(Command::Set(change))
+            .map_err(|_| "the HRV driver has stopped".to_string())
+    }))
+}
+
+/// Reads heartbeats off DDS as fast as they come and hands them to the driver thread.
+fn spawn_heartbeat_reader(
+    subscription: ros2_client::Subscription<Heartbeat>,
+    commands: mpsc::Sender<Command>,
+) {
+    tokio::spawn(async move {
+        loop {
+            match subscription.async_take().await {
+                Ok((beat, _info)) => {
+                    let received = Instant::now();
+                    if commands
+                        .send(Command::Beat(Box::new(beat), received))
+                        .is_err()
+                    {
+                        break;
+                    }
+                }
+                Err(e) => log::warn!("heartbeat not read: {e:?}"),
+            }
+        }
+    });
+}
+
+/// Serves `compute_hrv`: each request becomes a command, its answer the response.
+fn spawn_compute_service(
+    server: ros2_client::Server<
+        <ComputeHrv as RosService>::Request,
+        <ComputeHrv as RosService>::Response,
+    >,
+    commands: mpsc::Sender<Command>,
+) {
+    tokio::spawn(async move {
+        loop {
+            match server.async_receive_request().await {
+                Ok((id, _request)) => {
+                    let (tx, rx) = oneshot::channel();
+                    if commands.send(Command::Compute(tx)).is_err() {
+                        break;
+                    }
+                    let Ok(response) = rx.await else { break };
+                    if let Err(e) = server.async_send_response(id, response).await {
+                        log::warn!("compute_hrv response not sent: {e:?}");
+                    }
+                }
+                Err(e) => log::warn!("compute_hrv request not read: {e:?}"),
+            }
+        }
+    });
+}
+
+/// Runs the HRV node with `store` and `analyser` until `shutdown` resolves; returns what it
+/// did. Must be called inside a multi-threaded tokio runtime.
+pub async fn run_hrv_node<S, A>(
+    setup: HrvNodeSetup,
+    store: S,
+    analyser: A,
+    shutdown: impl Future<Output = ()>,
+) -> Result<HrvRunReport, HrvNodeError>
+where
+    S: BeatStore + Send + 'static,
+    A: Analyser + Send + 'static,
+{
+    let config = setup.config;
+    config.settings.validate()?;
+    let honour = setup.honour_environment;
+    let transport = NodeConfig {
+        network: config.node.network,
+        domain_id: config.node.domain_id,
+        ..NodeConfig::default()
+    };
+    let choice = network::choose_network(&transport, |k| {
+        honour.then(|| std::env::var(k).ok()).flatten()
+    })?;
+    let (context, threads) = network::build_watched_context(&choice)?;
+    let (command_tx, command_rx) = mpsc::channel::<Command>();
+
+    let options = parameter_options(&config, command_tx.clone());
+    let node_name = ros2_client::NodeName::new(&config.node.namespace, &config.node.name)
+        .map_err(create_err("the node name"))?;
+    let mut node = context
+        .new_node(node_name.clone(), options)
+        .map_err(create_err("the ROS 2 node"))?;
+
+    let heartbeat_name = config.node.resolved_name("heartbeat");
+    let hrv_name = config.node.resolved_name("hrv");
+    let heartbeat_qos = TopicQos {
+        reliable: true,
+        transient_local: false,
+        depth: config.node.heartbeat_depth,
+    };
+    let topic = |node: &ros2_client::Node, name: &str, type_name, qos: TopicQos| {
+        node.create_topic(
+            &Name::parse(name).map_err(create_err(name))?,
+            type_name,
+            &qos.profile(ros2_client::qos::WhenFull::DEFAULT),
+        )
+        .map_err(create_err(name))
+    };
+    let heartbeat_topic = topic(
+        &node,
+        &heartbeat_name,
+        Heartbeat::TYPE.message_type_name(),
+        heartbeat_qos,
+    )?;
+    let hrv_topic = topic(
+        &node,
+        &hrv_name,
+        HrvMetricsMessage::TYPE.message_type_name(),
+        HRV_QOS,
+    )?;
+    let subscription = node
+        .create_subscription::<Heartbeat>(
+            &heartbeat_topic,
+            Some(heartbeat_qos.profile(ros2_client::qos::WhenFull::DEFAULT)),
+        )
+        .map_err(create_err("heartbeat subscription"))?;
+    let publisher = node
+        .create_publisher::<HrvMetricsMessage>(
+            &hrv_topic,
+            Some(HRV_QOS.profile(qos::HEARTBEAT_WHEN_FULL)),
+        )
+        .map_err(create_err("hrv publisher"))?;
+    let mapping = config.node.service_mapping.mapping();
+    let compute_name = config.node.resolved_name("compute_hrv");
+    let server = node
+        .create_server::<<ComputeHrv as RosService>::Request, <ComputeHrv as RosService>::Response>(
+            mapping,
+            &Name::parse(&compute_name).map_err(create_err("compute_hrv"))?,
+            &ComputeHrv::service_type_name(),
+            qos::service(),
+            qos::service(),
+        )
+        .map_err(create_err("service compute_hrv"))?;
+    let parameter_servers = match config.node.service_mapping {
+        ServiceMappingName::Fastdds => None,
+        ServiceMappingName::Cyclonedds => Some(
+            ParameterServers::create(&mut node, mapping)
+                .map_err(create_err("parameter services"))?,
+        ),
+    };
+    let spinner = node.spinner().map_err(create_err("the node spinner"))?;
+    tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("ROS 2 spinner stopped: {e:?}");
+        }
+    });
+    let node = Arc::new(node);
+    if let Some(servers) = parameter_servers {
+        servers.spawn(Arc::clone(&node));
+    }
+    spawn_heartbeat_reader(subscription, command_tx.clone());
+    spawn_compute_service(server, command_tx.clone());
+
+    let s = &config.settings;
+    log::info!(
+        "{} on domain {} ({}): {} → {}, window {} s, update every {} s of source time, method {}, \
+         artefact correction {}",
+        node_name.fully_qualified_name(),
+        choice.domain_id,
+        choice.reason,
+        heartbeat_name,
+        hrv_name,
+        s.window_s,
+        s.update_period_s,
+        s.method,
+        s.artefact_correction
+    );
+    let mut worker = Worker {
+        driver: HrvDriver::new(config.settings.clone(), store, analyser),
+        publisher,
+        publish_failures: 0,
+        beat_to_publish_us: Vec::new(),
+        analysis_us: Vec::new(),
+    };
+    let (done_tx, done_rx) = oneshot::channel::<HrvRunReport>();
+    std::thread::Builder::new()
+        .name("sh_cardio-hrv".into())
+        .spawn(move || {
+            worker.run(&command_rx);
+            let _ = done_tx.send(worker.report());
+        })
+        .map_err(create_err("the HRV driver thread"))?;
+    finish(command_tx, done_rx, threads, shutdown).await
+}
+
+/// Waits for `shutdown`, the DDS watch or the driver's end; stops the driver; returns its report.
+async fn finish(
+    stop: mpsc::Sender<Command>,
+    done: oneshot::Receiver<HrvRunReport>,
+    threads: dds_threads::DdsThreads,
+    shutdown: impl Future<Output = ()>,
+) -> Result<HrvRunReport, HrvNodeError> {
+    let shutdown = shutdown.fuse();
+    futures::pin_mut!(shutdown);
+    let watch = dds_threads::watch(threads, dds_threads::WATCH_PERIOD).fuse();
+    futures::pin_mut!(watch);
+    let mut done = done;
+    let mut deaf = None;
+    let report = tokio::select! {
+        _ = &mut shutdown => {
+            let _ = stop.send(Command::Stop);
+            (&mut done).await
+        }
+        died = &mut watch => {
+            log::error!("{died}");
+            deaf = Some(died);
+            let _ = stop.send(Command::Stop);
+            (&mut done).await
+        }
+        ended = &mut done => ended,
+    }
+    .map_err(|_| HrvNodeError::DriverThread)?;
+    log::info!("shutting down: {}", report.summary());
+    match deaf {
+        Some(died) => Err(HrvNodeError::DdsThreadsDied(died)),
+        None => Ok(report),
+    }
+}
