@@ -24,15 +24,15 @@ float64 window_covered_s
 uint32 beats_used
 # Of those, beats changed by artefact correction (0 when artefact_correction is off).
 uint32 beats_corrected
-# Beats lost since the source started or restarted: gaps in beat_index.
+# Beats lost since this node started: the sum of the gaps in beat_index.
 uint64 beats_missing
-# Beats refused since the source started or restarted (non-finite, zero, negative or
-# out-of-range RR, duplicate or out-of-order beat_index).
+# Beats refused since this node started (non-finite, zero or negative RR, RR outside
+# 0.2-3 s, duplicate or out-of-order beat_index, onset not after the previous beat's).
 uint64 beats_refused
 # Heartbeat messages received by this node since it started (accepted or not).
 uint64 beats_received
-# Times the source restarted (beat_index back to 0 or down, e.g. after a `reset`); each
-# restart empties the window.
+# Times the source restarted since this node started (beat_index back to 0 or far down,
+# e.g. after a `reset`); each restart empties the window and restarts the update schedule.
 uint32 source_restarts
 
 # --- time domain ---

@@ -158,13 +158,13 @@ pub struct HrvMetrics {
     pub beats_used: u32,
     /// Of those, beats changed by artefact correction.
     pub beats_corrected: u32,
-    /// Gaps in `beat_index` since the source (re)started.
+    /// Beats lost (gaps in `beat_index`) since the node started.
     pub beats_missing: u64,
-    /// Beats refused since the source (re)started.
+    /// Beats refused since the node started.
     pub beats_refused: u64,
     /// Heartbeat messages received since the node started.
     pub beats_received: u64,
-    /// Source restarts seen (each empties the window).
+    /// Source restarts since the node started (each empties the window).
     pub source_restarts: u32,
     /// Mean NN interval [ms].
     pub mean_rr_ms: f64,

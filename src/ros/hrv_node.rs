@@ -13,11 +13,13 @@
 //! | [`settings`] | the analysis settings and their ROS parameters: one table, one check |
 //! | [`config`] | `config/hrv.yaml` and the command-line overrides over it |
 //! | [`driver`] | the pure part: beats in, a message out when due (source time) |
+//! | [`live_window`] | the window the node uses: [`crate::hrv::window::BeatWindow`] cut to `window_s` |
 //! | [`message`] | an analysis result as the wire message's metric fields and `not_computed` |
 //! | [`runner`] | ROS entities, the heartbeat reader, the driver thread: [`run_hrv_node`] |
 
 pub mod config;
 pub mod driver;
+pub mod live_window;
 pub mod message;
 pub mod runner;
 pub mod settings;

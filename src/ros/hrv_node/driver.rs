@@ -27,7 +27,7 @@ pub enum Admission {
     Refused,
 }
 
-/// The window's counters since the source started or restarted, and restarts since creation.
+/// The window's counters since it was made.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct StoreCounts {
     /// Beats missing: gaps in `beat_index`.
@@ -242,10 +242,7 @@ mod tests {
                 }
                 if index < last {
                     self.beats.clear();
-                    self.counts = StoreCounts {
-                        restarts: self.counts.restarts + 1,
-                        ..StoreCounts::default()
-                    };
+                    self.counts.restarts += 1;
                     admission = Admission::Restarted;
                 } else {
                     self.counts.missing += index - last - 1;
@@ -376,7 +373,7 @@ mod tests {
         let first = &updates[0];
         assert_eq!(first.source_restarts, 1);
         assert_eq!(first.beats_used, 6);
-        assert_eq!(first.beats_missing, 0);
+        assert_eq!(first.beats_missing, 0, "a restart is not a gap");
     }
 
     #[test]
