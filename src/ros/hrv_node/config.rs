@@ -12,6 +12,7 @@ use serde_yaml::{Mapping, Value};
 
 use crate::config::{yaml_input, ConfigError, Origin};
 use crate::ros::node_config::{NetworkRange, ServiceMappingName};
+use crate::ros::ros_args::{self, RosArgs, RosArgsError};
 
 use super::settings::{self, HrvSettings};
 
@@ -77,6 +78,17 @@ pub struct HrvNodeConfig {
     pub settings: HrvSettings,
     /// The ROS side (`node:`).
     pub node: HrvRosConfig,
+}
+
+/// Why the ROS arguments could not be applied. Nothing has started.
+#[derive(Debug, thiserror::Error)]
+pub enum HrvArgsError {
+    /// A params file that cannot be read, or a bad rule.
+    #[error(transparent)]
+    RosArgs(#[from] RosArgsError),
+    /// A value refused by the configuration's checks (names the `-p` or the file and key).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
 }
 
 const SECTIONS: [&str; 2] = ["hrv", "node"];
@@ -193,6 +205,43 @@ impl HrvNodeConfig {
             Some(("node", name)) => self.set_node(name, key, value, origin),
             _ => Err(unknown(origin, key, &SECTIONS)),
         }
+    }
+
+    /// Puts the ROS arguments over the configuration: `-r __node`/`-r __ns` (after any
+    /// `--name`/`--namespace` the caller set), topic and service remaps, the rosout switch, and
+    /// the parameter assignments (params files, then `-p`) for this node as `hrv.<name>`, each
+    /// checked like the file and blamed on its own origin. `use_sim_time` is accepted and has no
+    /// effect (the node runs on the source's time); any other name is refused.
+    pub fn apply_ros_args(&mut self, ros: &RosArgs) -> Result<(), HrvArgsError> {
+        let original_name = self.node.name.clone();
+        let (name, namespace) = ros.node_identity(&self.node.name, &self.node.namespace);
+        let origin = Origin::RosArgument("-r".into());
+        self.set("node.name", &Value::from(name), &origin)?;
+        self.set("node.namespace", &Value::from(namespace), &origin)?;
+        for (from, to) in ros.name_remaps(&original_name) {
+            self.node.remap.insert(from, to);
+        }
+        if let Some(rosout) = ros.rosout {
+            self.node.rosout = rosout;
+        }
+        let fully_qualified = ros_args::resolve(&self.node.namespace, &self.node.name);
+        for assignment in ros.assignments(&fully_qualified)? {
+            if assignment.name == "use_sim_time" {
+                log::info!(
+                    "ROS parameter use_sim_time ({}) accepted and ignored: the hrv node runs on \
+                     the source's time",
+                    assignment.origin
+                );
+                continue;
+            }
+            let key = format!("hrv.{}", assignment.name);
+            self.set(
+                &key,
+                &assignment.value,
+                &Origin::RosArgument(assignment.origin.clone()),
+            )?;
+        }
+        Ok(())
     }
 
     fn set_node(
@@ -338,6 +387,52 @@ mod tests {
         }
         let syntax = HrvNodeConfig::from_yaml("hrv: [", &file()).unwrap_err();
         assert!(matches!(syntax, ConfigError::Syntax { .. }));
+    }
+
+    fn ros(tokens: &[&str]) -> RosArgs {
+        RosArgs::parse(&tokens.iter().map(|t| t.to_string()).collect::<Vec<_>>()).unwrap()
+    }
+
+    #[test]
+    fn ros_arguments_select_the_patient_and_set_parameters() {
+        let mut config = HrvNodeConfig::default();
+        config
+            .apply_ros_args(&ros(&[
+                "-r",
+                "__ns:=/patient_b",
+                "-r",
+                "heartbeat:=/patient_a/heartbeat",
+                "-p",
+                "window_s:=60",
+                "-p",
+                "use_sim_time:=true",
+            ]))
+            .unwrap();
+        assert_eq!(config.node.namespace, "/patient_b");
+        assert_eq!(
+            config.node.resolved_name("heartbeat"),
+            "/patient_a/heartbeat"
+        );
+        assert_eq!(config.node.resolved_name("hrv"), "/patient_b/hrv");
+        assert_eq!(config.settings.window_s, 60.0);
+    }
+
+    #[test]
+    fn a_bad_or_unknown_ros_parameter_is_refused_by_its_origin() {
+        for (rule, needle) in [
+            (
+                "update_period_s:=0",
+                "-p update_period_s:=0: key `hrv.update_period_s`",
+            ),
+            (
+                "theta_cna_s:=2",
+                "-p theta_cna_s:=2: key `hrv.theta_cna_s`: unknown key",
+            ),
+        ] {
+            let mut config = HrvNodeConfig::default();
+            let err = config.apply_ros_args(&ros(&["-p", rule])).unwrap_err();
+            assert!(err.to_string().starts_with(needle), "{err}");
+        }
     }
 
     #[test]
