@@ -1,4 +1,4 @@
-"""ROS 2 launch file for the sh_cardio node.
+"""ROS 2 launch file for the sh_cardio node (and, with hrv:=true, the live HRV node beside it).
 
 sh_cardio is a plain Rust binary (no ROS package to `ros2 run`), so this launch file starts it
 with ExecuteProcess, passing the namespace and the params file as ROS arguments
@@ -11,9 +11,15 @@ file and key).
     ros2 launch launch_scripts/sh_cardio.launch.py params_file:=my_params.yaml namespace:=patient1
     ros2 launch launch_scripts/sh_cardio.launch.py time_scale:=10.0 service_mapping:=cyclonedds
 
+    ros2 launch launch_scripts/sh_cardio.launch.py hrv:=true namespace:=patient1 hrv_window_s:=60
+
 Arguments: binary (default: `sh_cardio` on PATH, else target/release/sh_cardio next to this
 directory), config (YAML config file, optional), params_file, namespace, time_scale,
-service_mapping (fastdds | cyclonedds).
+service_mapping (fastdds | cyclonedds); hrv (true: also start `sh_cardio hrv` in the same
+namespace, so it reads this node's heartbeat and publishes hrv there), hrv_config
+(config/hrv.yaml-style file), hrv_params_file (its own params file: the node's params file
+sets the simulator's parameters, which the hrv node does not have), hrv_window_s,
+hrv_update_period_s, hrv_method.
 """
 
 import os
@@ -59,6 +65,33 @@ def launch_node(context):
     return [ExecuteProcess(cmd=command, output="screen", sigterm_timeout="10")]
 
 
+def launch_hrv(context):
+    """The `sh_cardio hrv` process when hrv:=true (none otherwise)."""
+    if LaunchConfiguration("hrv").perform(context).lower() not in ("true", "1", "yes"):
+        return []
+    binary = LaunchConfiguration("binary").perform(context)
+    config = LaunchConfiguration("hrv_config").perform(context)
+    params_file = LaunchConfiguration("hrv_params_file").perform(context)
+    namespace = LaunchConfiguration("namespace").perform(context)
+    mapping = LaunchConfiguration("service_mapping").perform(context)
+    command = [binary, "hrv"]
+    if config:
+        command += ["--config", config]
+    if mapping:
+        command += ["--service-mapping", mapping]
+    command += ["--ros-args"]
+    if namespace:
+        command += ["-r", "__ns:=" + (namespace if namespace.startswith("/") else "/" + namespace)]
+    if params_file:
+        command += ["--params-file", params_file]
+    for name in ("window_s", "update_period_s", "method"):
+        value = LaunchConfiguration("hrv_" + name).perform(context)
+        if value:
+            command += ["-p", f"{name}:={value}"]
+    command += ["--"]
+    return [ExecuteProcess(cmd=command, output="screen", sigterm_timeout="10")]
+
+
 def generate_launch_description():
     return LaunchDescription(
         [
@@ -70,6 +103,13 @@ def generate_launch_description():
             DeclareLaunchArgument("namespace", default_value=""),
             DeclareLaunchArgument("time_scale", default_value=""),
             DeclareLaunchArgument("service_mapping", default_value=""),
+            DeclareLaunchArgument("hrv", default_value="false"),
+            DeclareLaunchArgument("hrv_config", default_value=""),
+            DeclareLaunchArgument("hrv_params_file", default_value=""),
+            DeclareLaunchArgument("hrv_window_s", default_value=""),
+            DeclareLaunchArgument("hrv_update_period_s", default_value=""),
+            DeclareLaunchArgument("hrv_method", default_value=""),
             OpaqueFunction(function=launch_node),
+            OpaqueFunction(function=launch_hrv),
         ]
     )

@@ -3,7 +3,9 @@ the `launch` package is replaced by minimal stand-ins that record what the launc
 for, then `launch_node` is evaluated with the given launch arguments. Prints the command the
 launch file would execute, as JSON.
 
-Usage: python check_launch_file.py LAUNCH_FILE key:=value ...
+Usage: python check_launch_file.py LAUNCH_FILE [--function NAME] key:=value ...
+(default function launch_node, whose one process's command is printed; with --function, e.g.
+launch_hrv, the commands of every process it returns are printed as a list.)
 """
 
 import json
@@ -42,6 +44,10 @@ def _install_stand_ins():
 def main():
     _install_stand_ins()
     path = sys.argv[1]
+    arguments = sys.argv[2:]
+    function = None
+    if arguments[:1] == ["--function"]:
+        function, arguments = arguments[1], arguments[2:]
     namespace = {"__file__": path, "__name__": "sh_cardio_launch"}
     with open(path, encoding="utf-8") as f:
         exec(compile(f.read(), path, "exec"), namespace)
@@ -51,9 +57,12 @@ def main():
     for entity in description.args[0]:
         if entity.args and isinstance(entity.args[0], str):
             context[entity.args[0]] = entity.kwargs.get("default_value", "")
-    for assignment in sys.argv[2:]:
+    for assignment in arguments:
         key, value = assignment.split(":=", 1)
         context[key] = value
+    if function is not None:
+        print(json.dumps([p.kwargs["cmd"] for p in namespace[function](context)]))
+        return
     (process,) = namespace["launch_node"](context)
     print(json.dumps(process.kwargs["cmd"]))
 
