@@ -10,14 +10,13 @@ OUT.json, per case:
   first        one detection pass (the private `_find_artifacts`) on the bare intervals'
                peaks, nk.intervals_to_peaks(rr_ms): indices per class ("ectopic", "missed",
                "extra", "longshort"); peak index k is beat k - 1, 0 the leading peak
-  subspaces    that pass's rr, drrs, mrrs, s12, s22 (NaN as null)
+  subspaces    that pass's rr, drrs, mrrs, s12, s22, as float64 bit patterns
   peaks        the peaks of the timed series, nk.intervals_to_peaks(rr_ms, time_s)
   clean        signal_fixpeaks(peaks, sampling_rate, iterative=True, method="kubios")
   last         the artefact indices signal_fixpeaks returns (its last applied pass)
 """
 
 import json
-import math
 import sys
 
 import neurokit2 as nk
@@ -27,8 +26,9 @@ from neurokit2.signal.signal_fixpeaks import _find_artifacts
 CLASSES = ("ectopic", "missed", "extra", "longshort")
 
 
-def plain(values):
-    return [None if (isinstance(v, float) and math.isnan(v)) else v for v in np.asarray(values, dtype=float).tolist()]
+def bits(values):
+    """float64 values as their IEEE bit patterns (u64): exact through any JSON parser."""
+    return [int(b) for b in np.asarray(values, dtype=np.float64).view(np.uint64)]
 
 
 def run(case, sampling_rate):
@@ -46,7 +46,7 @@ def run(case, sampling_rate):
         "name": case["name"],
         "peaks": [int(p) for p in peaks],
         "first": {c: [int(i) for i in first[c]] for c in CLASSES},
-        "subspaces": {k: plain(sub[k]) for k in ("rr", "drrs", "mrrs", "s12", "s22")},
+        "subspaces": {k: bits(sub[k]) for k in ("rr", "drrs", "mrrs", "s12", "s22")},
         "clean": [int(p) for p in clean],
         "last": {c: [int(i) for i in info[c]] for c in CLASSES},
     }
