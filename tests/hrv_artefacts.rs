@@ -174,7 +174,11 @@ fn assert_same_correction(case: &str, ours: &RrSeries, clean: &Value) -> f64 {
         .iter()
         .map(|v| v.as_i64().unwrap())
         .collect();
-    assert_eq!(ours.time_s.len(), clean.len() - 1, "{case}: corrected beats");
+    assert_eq!(
+        ours.time_s.len(),
+        clean.len() - 1,
+        "{case}: corrected beats"
+    );
     let mut worst: f64 = 0.0;
     for (i, (&t, &rr)) in ours.time_s.iter().zip(&ours.rr_ms).enumerate() {
         let sample = (t * 1000.0).round_ties_even() as i64;
@@ -219,12 +223,30 @@ fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
         // Iterated correction: NeuroKit2's peaks, and its last pass's flags (counts).
         let fixed = artefacts::correct(series).unwrap();
         worst_rr_ms = worst_rr_ms.max(assert_same_correction(name, &fixed.series, &nk2["clean"]));
+        let c = first.counts();
+        eprintln!(
+            "{name}: {} beats; first pass ectopic {} long {} short {} missed {} extra {}; \
+             {} passes, {} corrections, {} beats out",
+            series.rr_ms.len(),
+            c.ectopic,
+            c.long,
+            c.short,
+            c.missed,
+            c.extra,
+            fixed.passes.len(),
+            fixed.corrected,
+            fixed.series.rr_ms.len()
+        );
         let last = fixed.passes.last().unwrap();
         let len = |k: &str| nk2["last"][k].as_array().unwrap().len();
         assert_eq!(last.ectopic, len("ectopic"), "{name}: last pass ectopic");
         assert_eq!(last.missed, len("missed"), "{name}: last pass missed");
         assert_eq!(last.extra, len("extra"), "{name}: last pass extra");
-        assert_eq!(last.long + last.short, len("longshort"), "{name}: last pass long/short");
+        assert_eq!(
+            last.long + last.short,
+            len("longshort"),
+            "{name}: last pass long/short"
+        );
     }
     // The injected artefacts are found (the comparison above would also pass if neither
     // toolbox flagged anything).
@@ -234,6 +256,10 @@ fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
             .iter()
             .filter(|(k, kind)| expected_flag(&first.classes, *k, *kind))
             .count();
+        eprintln!(
+            "{name}: {found} of {} injected artefacts flagged as injected",
+            at.len()
+        );
         assert!(
             found * 10 >= at.len() * 9,
             "{name}: only {found} of {} injected artefacts flagged as injected",

@@ -84,7 +84,11 @@ impl ArtefactConfig {
         let finite = [("c1", self.c1), ("c2", self.c2), ("alpha", self.alpha)];
         for (name, value) in finite {
             if !value.is_finite() {
-                return Err(ArtefactError::InvalidConfig { name, value, reason: "not finite" });
+                return Err(ArtefactError::InvalidConfig {
+                    name,
+                    value,
+                    reason: "not finite",
+                });
             }
         }
         if !(self.sampling_rate_hz.is_finite() && self.sampling_rate_hz > 0.0) {
@@ -128,13 +132,21 @@ pub enum ArtefactError {
     NonFiniteTime { index: usize, value_s: f64 },
     /// Beat times do not increase.
     #[error("beat time {index} is {time_s} s, not after the previous {previous_s} s")]
-    TimeNotIncreasing { index: usize, time_s: f64, previous_s: f64 },
+    TimeNotIncreasing {
+        index: usize,
+        time_s: f64,
+        previous_s: f64,
+    },
     /// `time_s` and `rr_ms` differ in length.
     #[error("the series has {time_s} beat times but {rr_ms} intervals")]
     LengthMismatch { time_s: usize, rr_ms: usize },
     /// A parameter is unusable.
     #[error("artefact parameter {name} = {value}: {reason}")]
-    InvalidConfig { name: &'static str, value: f64, reason: &'static str },
+    InvalidConfig {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
 }
 
 /// The class of one beat (of the interval ending at it).
@@ -248,7 +260,11 @@ impl Artefacts {
 
     /// The beats of one class, ascending.
     pub fn indices(&self, class: BeatClass) -> Vec<usize> {
-        let found = self.classes.iter().enumerate().filter(|(_, c)| **c == class);
+        let found = self
+            .classes
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c == class);
         found.map(|(i, _)| i).collect()
     }
 }
@@ -310,7 +326,10 @@ pub fn correct_with(series: &RrSeries, cfg: &ArtefactConfig) -> Result<Corrected
         series: RrSeries::default(),
         corrected: 0,
         corrections: Corrections::default(),
-        classes: Artefacts { classes: vec![BeatClass::Normal; n], leading: Vec::new() },
+        classes: Artefacts {
+            classes: vec![BeatClass::Normal; n],
+            leading: Vec::new(),
+        },
         passes: Vec::new(),
         unchecked_beats: 0,
     };
@@ -318,7 +337,9 @@ pub fn correct_with(series: &RrSeries, cfg: &ArtefactConfig) -> Result<Corrected
     for seg in segments(series) {
         if seg.len() < MIN_INTERVALS {
             out.unchecked_beats += seg.len();
-            out.series.time_s.extend_from_slice(&series.time_s[seg.clone()]);
+            out.series
+                .time_s
+                .extend_from_slice(&series.time_s[seg.clone()]);
             out.series.rr_ms.extend_from_slice(&series.rr_ms[seg]);
             continue;
         }
@@ -355,7 +376,10 @@ impl Work {
         let mut peaks: Vec<Peak> = times
             .iter()
             .enumerate()
-            .map(|(i, &t)| Peak { sample: to_sample(t, cfg), origin: Some(i) })
+            .map(|(i, &t)| Peak {
+                sample: to_sample(t, cfg),
+                origin: Some(i),
+            })
             .collect();
         self.samples.clear();
         self.samples.extend(peaks.iter().map(|p| p.sample));
@@ -369,7 +393,8 @@ impl Work {
         out.classes.leading.extend(first.leading);
         let mut n_current = self.found.len();
         out.passes.push(counts_of(&self.found));
-        out.corrections.add(fix::correct_pass(&self.found, &mut peaks));
+        out.corrections
+            .add(fix::correct_pass(&self.found, &mut peaks));
         // Nothing found means nothing changed: another pass would find nothing again.
         while cfg.iterative && n_current > 0 && peaks.len() > MIN_INTERVALS {
             self.samples.clear();
@@ -383,7 +408,8 @@ impl Work {
                 break;
             }
             out.passes.push(counts_of(&self.found));
-            out.corrections.add(fix::correct_pass(&self.found, &mut peaks));
+            out.corrections
+                .add(fix::correct_pass(&self.found, &mut peaks));
         }
         write_segment(series, seg, &times, &peaks, cfg, &mut out.series);
     }
@@ -399,7 +425,10 @@ fn counts_of(found: &Found) -> ArtefactCounts {
 
 /// Peak-space findings (index 0 = leading peak) as classes of `len` beats starting at `first`.
 fn to_beats(found: &Found, first: usize, len: usize) -> Artefacts {
-    let mut a = Artefacts { classes: vec![BeatClass::Normal; len], leading: Vec::new() };
+    let mut a = Artefacts {
+        classes: vec![BeatClass::Normal; len],
+        leading: Vec::new(),
+    };
     for &(k, class) in found {
         match k {
             0 => a.leading.push((first, class)),
@@ -467,7 +496,10 @@ fn peaks_of_intervals(rr_ms: &[f64], cfg: &ArtefactConfig) -> Result<Vec<i64>, A
 
 fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
     if rr_ms.len() < MIN_INTERVALS {
-        return Err(ArtefactError::TooFewBeats { beats: rr_ms.len(), min: MIN_INTERVALS });
+        return Err(ArtefactError::TooFewBeats {
+            beats: rr_ms.len(),
+            min: MIN_INTERVALS,
+        });
     }
     for (index, &value_ms) in rr_ms.iter().enumerate() {
         if !value_ms.is_finite() {
@@ -483,7 +515,10 @@ fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
 fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
     let (t, rr) = (&series.time_s, &series.rr_ms);
     if t.len() != rr.len() {
-        return Err(ArtefactError::LengthMismatch { time_s: t.len(), rr_ms: rr.len() });
+        return Err(ArtefactError::LengthMismatch {
+            time_s: t.len(),
+            rr_ms: rr.len(),
+        });
     }
     check_intervals(rr)?;
     for (index, &value_s) in t.iter().enumerate() {
@@ -492,8 +527,265 @@ fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
         }
         if index > 0 && value_s <= t[index - 1] {
             let previous_s = t[index - 1];
-            return Err(ArtefactError::TimeNotIncreasing { index, time_s: value_s, previous_s });
+            return Err(ArtefactError::TimeNotIncreasing {
+                index,
+                time_s: value_s,
+                previous_s,
+            });
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sinus-like series: 800 ms, a 10-beat respiratory swing of ±30 ms and ±8 ms of
+    /// deterministic noise, so the quartile thresholds are not zero.
+    fn clean_rr(n: usize) -> Vec<f64> {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        (0..n)
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = ((state >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 16.0;
+                let phase = i as f64 * std::f64::consts::TAU / 10.0;
+                800.0 + 30.0 * phase.sin() + noise
+            })
+            .collect()
+    }
+
+    fn series_of(rr_ms: &[f64]) -> RrSeries {
+        let mut t_s = 10.0;
+        let time_s = rr_ms
+            .iter()
+            .map(|r| {
+                t_s += r / 1000.0;
+                t_s
+            })
+            .collect();
+        RrSeries {
+            time_s,
+            rr_ms: rr_ms.to_vec(),
+        }
+    }
+
+    /// The beats flagged, with their classes.
+    fn flagged(a: &Artefacts) -> Vec<(usize, BeatClass)> {
+        let found = a
+            .classes
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c != BeatClass::Normal);
+        found.map(|(i, c)| (i, *c)).collect()
+    }
+
+    const K: usize = 150;
+
+    #[test]
+    fn a_clean_series_has_no_artefacts_and_comes_back_unchanged() {
+        let s = series_of(&clean_rr(300));
+        assert!(flagged(&detect(&s.rr_ms).unwrap()).is_empty());
+        let c = correct(&s).unwrap();
+        assert_eq!(c.corrected, 0);
+        assert_eq!(c.series, s, "untouched beats keep their exact values");
+        assert_eq!(c.passes, vec![ArtefactCounts::default()]);
+    }
+
+    #[test]
+    fn an_ectopic_beat_is_flagged_and_smoothed_out() {
+        let clean = clean_rr(300);
+        let mut rr = clean.clone();
+        rr[K] -= 240.0;
+        rr[K + 1] += 240.0;
+        // NeuroKit2's flow: the premature (short) interval is a short beat (eq5: S22 high),
+        // the compensatory pause the ectopic one (eq1: both neighbouring dRRs negative).
+        let a = detect(&rr).unwrap();
+        assert_eq!(
+            flagged(&a),
+            vec![(K, BeatClass::Short), (K + 1, BeatClass::Ectopic)]
+        );
+        let c = correct(&series_of(&rr)).unwrap();
+        assert_eq!(c.series.rr_ms.len(), rr.len());
+        assert_eq!(c.corrections.ectopic_moved, 1);
+        // The 240 ms excursions are gone (NeuroKit2 moves the ectopic beat using its premature
+        // neighbour, and a second pass evens out what that leaves: within ±70 ms now).
+        for (got, want) in c.series.rr_ms[K - 1..K + 4]
+            .iter()
+            .zip(&clean[K - 1..K + 4])
+        {
+            assert!((got - want).abs() < 70.0, "{got} vs {want}");
+        }
+        // Iteration stops when the count stops falling, so a milder leftover may stay.
+        let left = detect(&c.series.rr_ms).unwrap().counts().total();
+        assert!(left < a.counts().total(), "{left} artefacts left");
+        // Beats away from the artefact are untouched; the total time is kept.
+        assert_eq!(c.series.rr_ms[..K - 1], rr[..K - 1]);
+        assert_eq!(c.series.rr_ms[K + 4..], rr[K + 4..]);
+        let span = |x: &[f64]| x[K - 1..K + 4].iter().sum::<f64>();
+        assert!((span(&c.series.rr_ms) - span(&rr)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_missed_beat_is_split_in_two() {
+        let clean = clean_rr(300);
+        let mut rr = clean.clone();
+        let merged = rr[K] + rr[K + 1];
+        rr.splice(K..K + 2, [merged]);
+        let a = detect(&rr).unwrap();
+        assert_eq!(flagged(&a), vec![(K, BeatClass::Missed)]);
+        let c = correct(&series_of(&rr)).unwrap();
+        assert_eq!(c.corrections.missed_inserted, 1);
+        assert_eq!(c.series.rr_ms.len(), rr.len() + 1);
+        for rr_ms in &c.series.rr_ms[K..=K + 1] {
+            assert!(
+                (rr_ms - merged / 2.0).abs() <= 1.0,
+                "{rr_ms} vs {}",
+                merged / 2.0
+            );
+        }
+        assert_eq!(c.series.rr_ms[K + 2..], rr[K + 1..]);
+    }
+
+    #[test]
+    fn an_extra_beat_is_merged_away() {
+        let clean = clean_rr(300);
+        let mut rr = clean.clone();
+        rr.splice(K..K + 1, [0.4 * clean[K], 0.6 * clean[K]]);
+        let a = detect(&rr).unwrap();
+        // The second part is also far below the median: NeuroKit2 flags it short as well.
+        assert_eq!(
+            flagged(&a),
+            vec![(K, BeatClass::Extra), (K + 1, BeatClass::Short)]
+        );
+        let c = correct(&series_of(&rr)).unwrap();
+        assert_eq!(c.corrections.extra_deleted, 1);
+        assert_eq!(c.series.rr_ms.len(), clean.len());
+        // The extra peak is gone and the short flag (re-indexed) evens the merged interval
+        // with the next one; their outer beats are untouched.
+        let pair = c.series.rr_ms[K] + c.series.rr_ms[K + 1];
+        assert!((pair - (clean[K] + clean[K + 1])).abs() < 1e-6);
+        for got in &c.series.rr_ms[K..=K + 1] {
+            assert!((got - pair / 2.0).abs() <= 1.0, "{got} vs {}", pair / 2.0);
+        }
+        assert_eq!(c.series.rr_ms[K + 2..], clean[K + 2..]);
+        assert!(flagged(&detect(&c.series.rr_ms).unwrap()).is_empty());
+    }
+
+    #[test]
+    fn a_long_and_a_short_interval_are_told_apart_from_missed_and_extra() {
+        let mut rr = clean_rr(300);
+        rr[K] *= 1.5;
+        rr[K + 60] *= 0.6;
+        let a = detect(&rr).unwrap();
+        assert_eq!(a.classes[K], BeatClass::Long);
+        assert_eq!(a.classes[K + 60], BeatClass::Short);
+        let counts = a.counts();
+        assert_eq!((counts.missed, counts.extra), (0, 0));
+        let c = correct(&series_of(&rr)).unwrap();
+        assert!(c.corrections.long_short_moved >= 2);
+        assert_eq!(c.series.rr_ms.len(), rr.len());
+    }
+
+    #[test]
+    fn a_gap_is_not_an_artefact_segments_are_corrected_apart() {
+        let mut s = series_of(&clean_rr(300));
+        // Two lost beats: the onsets jump, the intervals stay those of their own beats.
+        s.time_s.drain(K..K + 2);
+        s.rr_ms.drain(K..K + 2);
+        assert_eq!(segments(&s).len(), 2);
+        let c = correct(&s).unwrap();
+        assert_eq!(c.corrected, 0);
+        assert_eq!(c.series, s);
+        // An artefact in the second segment is still found there.
+        s.rr_ms[K + 50] *= 1.5;
+        for t in &mut s.time_s[K + 50..] {
+            *t += s.rr_ms[K + 50] / 3000.0;
+        }
+        let c = correct(&s).unwrap();
+        assert_eq!(c.classes.classes[K + 50], BeatClass::Long);
+    }
+
+    #[test]
+    fn short_segments_pass_through_unchecked() {
+        let mut s = series_of(&clean_rr(40));
+        // Lose beat 3: the first segment has 3 beats, fewer than MIN_INTERVALS.
+        s.time_s.remove(3);
+        s.rr_ms.remove(3);
+        let c = correct(&s).unwrap();
+        assert_eq!(c.unchecked_beats, 3);
+        assert_eq!(c.series, s);
+    }
+
+    #[test]
+    fn unusable_input_is_refused_with_the_numbers() {
+        assert_eq!(
+            detect(&[800.0, 810.0, 790.0]),
+            Err(ArtefactError::TooFewBeats {
+                beats: 3,
+                min: MIN_INTERVALS
+            })
+        );
+        let mut rr = clean_rr(20);
+        rr[4] = f64::NAN;
+        assert!(matches!(
+            detect(&rr),
+            Err(ArtefactError::NonFiniteRr { index: 4, .. })
+        ));
+        rr[4] = 0.0;
+        assert_eq!(
+            detect(&rr),
+            Err(ArtefactError::NonPositiveRr {
+                index: 4,
+                value_ms: 0.0
+            })
+        );
+        let mut s = series_of(&clean_rr(20));
+        s.time_s.pop();
+        assert_eq!(
+            correct(&s).unwrap_err(),
+            ArtefactError::LengthMismatch {
+                time_s: 19,
+                rr_ms: 20
+            }
+        );
+        let mut s = series_of(&clean_rr(20));
+        s.time_s[7] = s.time_s[6];
+        assert!(matches!(
+            correct(&s),
+            Err(ArtefactError::TimeNotIncreasing { index: 7, .. })
+        ));
+        s.time_s[7] = f64::INFINITY;
+        assert!(matches!(
+            correct(&s),
+            Err(ArtefactError::NonFiniteTime { index: 7, .. })
+        ));
+        let cfg = ArtefactConfig {
+            median_window_beats: 10,
+            ..ArtefactConfig::default()
+        };
+        assert!(matches!(
+            detect_with(&clean_rr(20), &cfg),
+            Err(ArtefactError::InvalidConfig {
+                name: "median_window_beats",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn without_iteration_there_is_one_pass() {
+        let mut rr = clean_rr(300);
+        rr[K] -= 240.0;
+        rr[K + 1] += 240.0;
+        let cfg = ArtefactConfig {
+            iterative: false,
+            ..ArtefactConfig::default()
+        };
+        let c = correct_with(&series_of(&rr), &cfg).unwrap();
+        assert_eq!(c.passes.len(), 1);
+        assert_eq!(c.passes[0], c.classes.counts());
+    }
 }
