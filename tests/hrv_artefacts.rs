@@ -6,10 +6,13 @@
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::PathBuf;
 
 use serde_json::{json, Value};
 use sh_cardio::hrv::artefacts::{self, ArtefactConfig, BeatClass};
+use sh_cardio::hrv::window::{Beat, BeatWindow, Push, WindowConfig};
 use sh_cardio::hrv::RrSeries;
 
 /// Corrected intervals may differ from NeuroKit2's by the rounding of an untouched beat onto
@@ -19,6 +22,23 @@ const RR_TOLERANCE_MS: f64 = 1.0 + 1e-9;
 
 /// Every this many beats an artefact is injected, cycling ectopic, missed, extra.
 const INJECT_EVERY: usize = 500;
+
+/// Short windows checked besides whole files: the live node's default span [s], starting
+/// this far apart in each injected subject [s].
+const WINDOW_S: f64 = 300.0;
+const WINDOW_STARTS_S: [f64; 3] = [1000.0, 6000.0, 12000.0];
+
+/// The beats of `s` whose onset lies in `[from_s, from_s + WINDOW_S)`.
+fn window_of(s: &RrSeries, from_s: f64) -> RrSeries {
+    let keep = |t: &f64| (from_s..from_s + WINDOW_S).contains(t);
+    let idx: Vec<usize> = (0..s.time_s.len())
+        .filter(|&i| keep(&s.time_s[i]))
+        .collect();
+    RrSeries {
+        time_s: idx.iter().map(|&i| s.time_s[i]).collect(),
+        rr_ms: idx.iter().map(|&i| s.rr_ms[i]).collect(),
+    }
+}
 
 /// A committed NSR subject: beat onsets (the offset plus the running sum) and intervals.
 fn subject(path: &PathBuf) -> RrSeries {
@@ -194,12 +214,21 @@ fn assert_same_correction(case: &str, ours: &RrSeries, clean: &Value) -> f64 {
 fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
     let mut cases = Vec::new();
     let mut injections = Vec::new();
+    let mut windows = Vec::new();
     for (name, s) in subjects() {
         let (bad, at) = inject(&s);
+        for from_s in WINDOW_STARTS_S {
+            windows.push((
+                format!("{name}/injected/{from_s}s+300s"),
+                window_of(&bad, from_s),
+            ));
+        }
         cases.push((format!("{name}/raw"), s));
         cases.push((format!("{name}/injected"), bad));
         injections.push(at);
     }
+    let whole_files = cases.len();
+    cases.extend(windows);
     let reference = run_reference(&cases);
     let cfg = ArtefactConfig::default();
     let mut worst_rr_ms: f64 = 0.0;
@@ -250,7 +279,12 @@ fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
     }
     // The injected artefacts are found (the comparison above would also pass if neither
     // toolbox flagged anything).
-    for ((name, series), at) in cases.iter().skip(1).step_by(2).zip(&injections) {
+    for ((name, series), at) in cases[..whole_files]
+        .iter()
+        .skip(1)
+        .step_by(2)
+        .zip(&injections)
+    {
         let first = artefacts::detect(&series.rr_ms).unwrap();
         let found = at
             .iter()
@@ -278,4 +312,87 @@ fn expected_flag(classes: &[BeatClass], k: usize, kind: Injected) -> bool {
         Injected::Missed => classes[k] == BeatClass::Missed,
         Injected::Extra => classes[k] == BeatClass::Extra,
     }
+}
+
+struct Counting;
+
+thread_local! {
+    /// Whether this thread's allocations are counted (other test threads allocate freely).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_of(f: impl FnOnce()) -> usize {
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.with(Cell::get)
+}
+
+/// A burst like a replay at time_scale 100: tens of thousands of beats, some lost, some
+/// refused, pushed into a warm window: no allocation at all, the series buffers reused.
+#[test]
+fn a_warm_beat_window_allocates_nothing_per_beat() {
+    let mut w = BeatWindow::new(WindowConfig::default()).unwrap();
+    let beat = |i: u64| Beat {
+        beat_index: i,
+        time_s: (i + 1) as f64 * 0.5,
+        rr_s: 0.5,
+    };
+    for i in 0..2000 {
+        w.push(beat(i));
+    }
+    let mut series = RrSeries::default();
+    w.fill_series(&mut series);
+    assert_eq!(w.len(), 600);
+    let mut accepted = 0;
+    let n = allocations_of(|| {
+        for i in 2000..60_000u64 {
+            if i % 1000 == 7 {
+                continue; // lost
+            }
+            let b = if i % 997 == 0 {
+                Beat {
+                    rr_s: f64::NAN,
+                    ..beat(i)
+                }
+            } else {
+                beat(i)
+            };
+            if matches!(w.push(b), Push::Accepted { .. }) {
+                accepted += 1;
+            }
+            if i % 10 == 0 {
+                w.fill_series(&mut series);
+            }
+        }
+    });
+    assert_eq!(n, 0, "allocations during 58,000 pushes");
+    assert_eq!(accepted, 58_000 - 58 - 58);
+    assert_eq!(w.counts().missing, 58);
+    assert!(w.summary().unwrap().segments > 1);
 }

@@ -471,3 +471,226 @@ impl BeatWindow {
             .extend(self.beats.iter().map(|s| s.beat.rr_s * 1000.0));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn beat(beat_index: u64, time_s: f64, rr_s: f64) -> Beat {
+        Beat {
+            beat_index,
+            time_s,
+            rr_s,
+        }
+    }
+
+    fn window() -> BeatWindow {
+        BeatWindow::new(WindowConfig::default()).unwrap()
+    }
+
+    /// Beats 0..n at 0.8 s: onset (i + 1) × 0.8 s.
+    fn fill(w: &mut BeatWindow, from: u64, n: u64) {
+        for i in from..from + n {
+            let pushed = w.push(beat(i, (i + 1) as f64 * 0.8, 0.8));
+            assert!(matches!(pushed, Push::Accepted { .. }), "{i}: {pushed:?}");
+        }
+    }
+
+    fn refused(p: Push) -> &'static str {
+        match p {
+            Push::Refused(r) => r.code(),
+            Push::Accepted { .. } => "accepted",
+        }
+    }
+
+    #[test]
+    fn every_unusable_value_is_refused_and_counted_per_reason() {
+        let mut w = window();
+        fill(&mut w, 0, 3); // last onset 2.4 s
+        assert_eq!(refused(w.push(beat(3, f64::NAN, 0.8))), "non_finite");
+        assert_eq!(refused(w.push(beat(4, 4.0, f64::INFINITY))), "non_finite");
+        assert_eq!(refused(w.push(beat(5, 4.8, 0.0))), "non_positive_rr");
+        assert_eq!(refused(w.push(beat(6, 5.6, -0.8))), "non_positive_rr");
+        assert_eq!(refused(w.push(beat(7, 6.4, 0.19))), "rr_out_of_range");
+        assert_eq!(refused(w.push(beat(8, 7.2, 3.01))), "rr_out_of_range");
+        assert_eq!(refused(w.push(beat(9, 2.4, 0.8))), "time_not_increasing");
+        assert_eq!(refused(w.push(beat(9, 8.0, 0.8))), "duplicate_index");
+        assert_eq!(refused(w.push(beat(5, 8.8, 0.8))), "out_of_order_index");
+        let r = w.counts().refused;
+        assert_eq!(
+            r,
+            RefusalCounts {
+                non_finite: 2,
+                non_positive_rr: 2,
+                rr_out_of_range: 2,
+                duplicate_index: 1,
+                out_of_order_index: 1,
+                time_not_increasing: 1,
+            }
+        );
+        assert_eq!(r.total(), 9);
+        // Refused beats were delivered, not lost; the window still holds the first three.
+        assert_eq!(w.counts().missing, 0);
+        assert_eq!(w.len(), 3);
+        // The limits are inclusive.
+        assert_eq!(refused(w.push(beat(10, 8.0, 0.2))), "accepted");
+        assert_eq!(refused(w.push(beat(11, 11.0, 3.0))), "accepted");
+    }
+
+    #[test]
+    fn refusals_carry_the_numbers() {
+        let mut w = window();
+        fill(&mut w, 0, 1);
+        assert_eq!(
+            w.push(beat(1, 2.0, 5.0)),
+            Push::Refused(Refusal::RrOutOfRange {
+                rr_s: 5.0,
+                min_s: 0.2,
+                max_s: 3.0
+            })
+        );
+        // Beat 1 was delivered (refused for its value): sending it again is a duplicate.
+        assert_eq!(
+            w.push(beat(1, 2.0, 0.8)),
+            Push::Refused(Refusal::DuplicateIndex { beat_index: 1 })
+        );
+        let text = Refusal::OutOfOrderIndex {
+            beat_index: 3,
+            last_index: 5,
+        }
+        .to_string();
+        assert_eq!(text, "beat_index 3 arrives after 5");
+    }
+
+    #[test]
+    fn gaps_in_the_index_are_missing_beats_and_split_the_series() {
+        let mut w = window();
+        fill(&mut w, 0, 10);
+        // Beats 10 and 11 lost; 12 arrives at its own time with its own interval.
+        assert_eq!(
+            w.push(beat(12, 13.0 * 0.8, 0.8)),
+            Push::Accepted {
+                missing_before: 2,
+                restarted: false
+            }
+        );
+        fill(&mut w, 13, 5);
+        assert_eq!(w.counts().missing, 2);
+        let sum = w.summary().unwrap();
+        assert_eq!((sum.beats, sum.missing, sum.segments), (16, 2, 2));
+        assert_eq!(w.segments(), vec![0..10, 10..16]);
+        // The series carries the gap the NeuroKit2 way: the time step is not the interval.
+        assert_eq!(segments(&w.series()), w.segments());
+    }
+
+    #[test]
+    fn a_refused_beat_splits_the_series_but_is_not_missing() {
+        let mut w = window();
+        fill(&mut w, 0, 5);
+        assert_eq!(refused(w.push(beat(5, 4.8, 0.1))), "rr_out_of_range");
+        fill(&mut w, 6, 5);
+        assert_eq!(w.counts().missing, 0);
+        assert_eq!(w.segments(), vec![0..5, 5..10]);
+        assert_eq!(w.summary().unwrap().missing, 0);
+    }
+
+    #[test]
+    fn a_restart_starts_a_new_window_and_is_counted() {
+        let mut w = window();
+        fill(&mut w, 0, 50);
+        // The source's reset: index 0 again, time from 0 again.
+        assert_eq!(
+            w.push(beat(0, 0.8, 0.8)),
+            Push::Accepted {
+                missing_before: 0,
+                restarted: true
+            }
+        );
+        assert_eq!(w.len(), 1);
+        fill(&mut w, 1, 39);
+        assert_eq!(w.len(), 40);
+        // A large drop (beat 0 of the new run lost) is a restart too; a small one is not.
+        assert_eq!(
+            w.push(beat(1, 1.6, 0.8)),
+            Push::Accepted {
+                missing_before: 0,
+                restarted: true
+            }
+        );
+        let c = w.counts();
+        assert_eq!((c.restarts, c.accepted, c.missing), (2, 91, 0));
+        assert_eq!(w.summary().unwrap().beats, 1);
+        fill(&mut w, 2, 30);
+        assert_eq!(refused(w.push(beat(20, 100.0, 0.8))), "out_of_order_index");
+    }
+
+    #[test]
+    fn the_window_keeps_the_last_window_s_of_onsets() {
+        let cfg = WindowConfig {
+            window_s: 8.0,
+            ..WindowConfig::default()
+        };
+        let mut w = BeatWindow::new(cfg).unwrap();
+        fill(&mut w, 0, 100); // onsets 0.8 .. 80 s
+        let s = w.summary().unwrap();
+        // (72, 80]: onsets 72.8 .. 80 are 10 beats; 72.0 is exactly window_s old and gone.
+        assert_eq!(s.beats, 10);
+        assert!((s.end_s - 80.0).abs() < 1e-9 && (s.start_s - 72.8).abs() < 1e-9);
+        let series = w.series();
+        assert_eq!(series.rr_ms, vec![800.0; 10]);
+        assert_eq!(series.time_s.len(), 10);
+        // A gap evicted with its beats leaves no missing count in the window.
+        w.push(beat(101, 81.6, 0.8)); // beat 100 lost
+        assert_eq!(w.summary().unwrap().missing, 1);
+        fill(&mut w, 102, 20);
+        let s = w.summary().unwrap();
+        assert_eq!((s.missing, s.segments), (0, 1));
+        assert_eq!(w.counts().missing, 1);
+    }
+
+    #[test]
+    fn a_burst_of_beats_does_not_grow_the_window_beyond_its_span() {
+        let mut w = window();
+        fill(&mut w, 0, 20_000);
+        // 300 s at 0.8 s: 375 beats, whatever came before.
+        assert_eq!(w.len(), 375);
+        let mut series = RrSeries::default();
+        w.fill_series(&mut series);
+        assert_eq!(series.rr_ms.len(), 375);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        for cfg in [
+            WindowConfig {
+                window_s: 0.0,
+                ..WindowConfig::default()
+            },
+            WindowConfig {
+                window_s: f64::NAN,
+                ..WindowConfig::default()
+            },
+            WindowConfig {
+                rr_min_s: -0.1,
+                ..WindowConfig::default()
+            },
+            WindowConfig {
+                rr_max_s: 0.1,
+                ..WindowConfig::default()
+            },
+        ] {
+            assert!(BeatWindow::new(cfg).is_err());
+        }
+    }
+
+    #[test]
+    fn series_segments_follow_neurokit2s_ten_ms_rule() {
+        let s = RrSeries {
+            time_s: vec![1.0, 1.8, 2.609, 3.5],
+            rr_ms: vec![800.0; 4],
+        };
+        // 809 ms step for an 800 ms interval: successive; 891 ms: a gap.
+        assert_eq!(segments(&s), vec![0..3, 3..4]);
+        assert!(segments(&RrSeries::default()).is_empty());
+    }
+}
