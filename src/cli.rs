@@ -4,6 +4,7 @@
 mod bench;
 mod export;
 mod histogram;
+mod hrv;
 mod mcap;
 mod model_args;
 mod node;
@@ -43,13 +44,15 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Export a recording to one CSV file per topic.
     Export(export::ExportArgs),
+    /// Heart-rate variability: the live ROS 2 node (heartbeat in, hrv out).
+    Hrv(hrv::HrvArgs),
 }
 
 /// Runs the parsed command line. `ros_tokens` are the arguments of its `--ros-args`
-/// sections, which only `node` takes.
+/// sections, which only `node` and `hrv` take.
 pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
-    if !ros_tokens.is_empty() && !matches!(cli.command, Command::Node(_)) {
-        anyhow::bail!("--ros-args is only for `sh_cardio node`");
+    if !ros_tokens.is_empty() && !matches!(cli.command, Command::Node(_) | Command::Hrv(_)) {
+        anyhow::bail!("--ros-args is only for `sh_cardio node` and `sh_cardio hrv`");
     }
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
@@ -61,5 +64,6 @@ pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
         Command::Mcap(args) => mcap::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Export(args) => export::run(args),
+        Command::Hrv(args) => hrv::run(args, ros_tokens),
     }
 }

@@ -104,7 +104,7 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
 /// Resolves when SIGINT, SIGTERM or SIGHUP arrives, or after `duration_s`. SIGHUP (the
 /// terminal closing, `nohup`-less ssh logout) stops the node as SIGTERM does, so a recording
 /// is finished rather than cut.
-async fn shutdown_signal(duration_s: Option<f64>) {
+pub(super) async fn shutdown_signal(duration_s: Option<f64>) {
     let deadline = async {
         match duration_s {
             Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s.max(0.0))).await,

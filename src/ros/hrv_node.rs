@@ -21,6 +21,7 @@ pub mod config;
 pub mod driver;
 pub mod live_window;
 pub mod message;
+pub mod panel;
 pub mod runner;
 pub mod settings;
 
