@@ -58,7 +58,16 @@ class Session:
         self.node.create_subscription(HrvMetrics, "/hrv", self.on_hrv, qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
-        threading.Thread(target=self.executor.spin, daemon=True).start()
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        """Stops the spinning thread before the node and the context go: destroying them under
+        a thread still inside rcl's wait aborts the process."""
+        self.executor.shutdown(timeout_sec=5.0)
+        self.thread.join(timeout=5.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown()
 
     def on_hrv(self, msg):
         with self.lock:
@@ -133,8 +142,8 @@ def main():
     out["before_reset"] = before
     out["after_reset"] = s.first(lambda m: m["source_restarts"] > restarts)
     out["samples"] = s.count()
-    print(json.dumps(out))
-    rclpy.shutdown()
+    print(json.dumps(out), flush=True)
+    s.close()
 
 
 if __name__ == "__main__":
