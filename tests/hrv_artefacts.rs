@@ -294,6 +294,12 @@ fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
             "{name}: {found} of {} injected artefacts flagged as injected",
             at.len()
         );
+        for (k, kind) in at
+            .iter()
+            .filter(|(k, kind)| !expected_flag(&first.classes, *k, *kind))
+        {
+            eprintln!("  {kind:?} at {k}: {:?}", &first.classes[k - 2..k + 3]);
+        }
         assert!(
             found * 10 >= at.len() * 9,
             "{name}: only {found} of {} injected artefacts flagged as injected",

@@ -37,8 +37,9 @@ pub fn segments(series: &RrSeries) -> Vec<Range<usize>> {
     let mut start = 0;
     for i in 1..n {
         let step_ms = (t[i] - t[i - 1]) * 1000.0;
-        // Written so that NaN counts as a gap.
-        if !((step_ms - rr[i]).abs() <= SUCCESSIVE_TOLERANCE_MS) {
+        let successive = (step_ms - rr[i]).abs() <= SUCCESSIVE_TOLERANCE_MS;
+        // A NaN step or interval is not successive either.
+        if !successive {
             out.push(start..i);
             start = i;
         }
