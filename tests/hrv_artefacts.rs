@@ -230,84 +230,86 @@ fn nsr_subjects_raw_and_with_injected_artefacts_match_neurokit2() {
     let whole_files = cases.len();
     cases.extend(windows);
     let reference = run_reference(&cases);
-    let cfg = ArtefactConfig::default();
     let mut worst_rr_ms: f64 = 0.0;
     let mut flagged_total = 0;
     for ((name, series), nk2) in cases.iter().zip(&reference) {
-        assert_eq!(nk2["name"], name.as_str());
-        // One pass: identical arithmetic and identical flags.
-        let sub = artefacts::subspaces(&series.rr_ms, &cfg).unwrap();
-        for (what, ours) in [
-            ("rr", &sub.rr_s),
-            ("drrs", &sub.drrs),
-            ("mrrs", &sub.mrrs),
-            ("s12", &sub.s12),
-            ("s22", &sub.s22),
-        ] {
-            assert_same_series(name, what, ours, &nk2["subspaces"][what]);
-        }
-        let first = artefacts::detect(&series.rr_ms).unwrap();
-        assert_eq!(nk2_lists(&first), nk2["first"], "{name}: first-pass flags");
-        flagged_total += first.counts().total();
-        // Iterated correction: NeuroKit2's peaks, and its last pass's flags (counts).
-        let fixed = artefacts::correct(series).unwrap();
-        worst_rr_ms = worst_rr_ms.max(assert_same_correction(name, &fixed.series, &nk2["clean"]));
-        let c = first.counts();
-        eprintln!(
-            "{name}: {} beats; first pass ectopic {} long {} short {} missed {} extra {}; \
-             {} passes, {} corrections, {} beats out",
-            series.rr_ms.len(),
-            c.ectopic,
-            c.long,
-            c.short,
-            c.missed,
-            c.extra,
-            fixed.passes.len(),
-            fixed.corrected,
-            fixed.series.rr_ms.len()
-        );
-        let last = fixed.passes.last().unwrap();
-        let len = |k: &str| nk2["last"][k].as_array().unwrap().len();
-        assert_eq!(last.ectopic, len("ectopic"), "{name}: last pass ectopic");
-        assert_eq!(last.missed, len("missed"), "{name}: last pass missed");
-        assert_eq!(last.extra, len("extra"), "{name}: last pass extra");
-        assert_eq!(
-            last.long + last.short,
-            len("longshort"),
-            "{name}: last pass long/short"
-        );
+        let (worst, flagged) = assert_case_matches(name, series, nk2);
+        worst_rr_ms = worst_rr_ms.max(worst);
+        flagged_total += flagged;
     }
     // The injected artefacts are found (the comparison above would also pass if neither
     // toolbox flagged anything).
-    for ((name, series), at) in cases[..whole_files]
-        .iter()
-        .skip(1)
-        .step_by(2)
-        .zip(&injections)
-    {
-        let first = artefacts::detect(&series.rr_ms).unwrap();
-        let found = at
-            .iter()
-            .filter(|(k, kind)| expected_flag(&first.classes, *k, *kind))
-            .count();
-        eprintln!(
-            "{name}: {found} of {} injected artefacts flagged as injected",
-            at.len()
-        );
-        for (k, kind) in at
-            .iter()
-            .filter(|(k, kind)| !expected_flag(&first.classes, *k, *kind))
-        {
-            eprintln!("  {kind:?} at {k}: {:?}", &first.classes[k - 2..k + 3]);
-        }
-        assert!(
-            found * 10 >= at.len() * 9,
-            "{name}: only {found} of {} injected artefacts flagged as injected",
-            at.len()
-        );
+    let injected = cases[..whole_files].iter().skip(1).step_by(2);
+    for ((name, series), at) in injected.zip(&injections) {
+        assert_injections_found(name, series, at);
     }
     assert!(flagged_total > 0);
     eprintln!("largest corrected-RR difference to NeuroKit2: {worst_rr_ms:.6} ms");
+}
+
+/// One series against NeuroKit2's results: the first pass bit for bit and flag for flag, the
+/// iterated correction peak for peak. Returns the largest RR difference and the flag count.
+fn assert_case_matches(name: &str, series: &RrSeries, nk2: &Value) -> (f64, usize) {
+    assert_eq!(nk2["name"], name);
+    let sub = artefacts::subspaces(&series.rr_ms, &ArtefactConfig::default()).unwrap();
+    for (what, ours) in [
+        ("rr", &sub.rr_s),
+        ("drrs", &sub.drrs),
+        ("mrrs", &sub.mrrs),
+        ("s12", &sub.s12),
+        ("s22", &sub.s22),
+    ] {
+        assert_same_series(name, what, ours, &nk2["subspaces"][what]);
+    }
+    let first = artefacts::detect(&series.rr_ms).unwrap();
+    assert_eq!(nk2_lists(&first), nk2["first"], "{name}: first-pass flags");
+    // Iterated correction: NeuroKit2's peaks, and its last pass's flags (counts).
+    let fixed = artefacts::correct(series).unwrap();
+    let worst = assert_same_correction(name, &fixed.series, &nk2["clean"]);
+    let c = first.counts();
+    eprintln!(
+        "{name}: {} beats; first pass ectopic {} long {} short {} missed {} extra {}; \
+         {} passes, {} corrections, {} beats out",
+        series.rr_ms.len(),
+        c.ectopic,
+        c.long,
+        c.short,
+        c.missed,
+        c.extra,
+        fixed.passes.len(),
+        fixed.corrected,
+        fixed.series.rr_ms.len()
+    );
+    let last = fixed.passes.last().unwrap();
+    let len = |k: &str| nk2["last"][k].as_array().unwrap().len();
+    assert_eq!(last.ectopic, len("ectopic"), "{name}: last pass ectopic");
+    assert_eq!(last.missed, len("missed"), "{name}: last pass missed");
+    assert_eq!(last.extra, len("extra"), "{name}: last pass extra");
+    let long_short = last.long + last.short;
+    assert_eq!(long_short, len("longshort"), "{name}: last pass long/short");
+    (worst, c.total())
+}
+
+/// At least 90 % of the injected artefacts carry the injected class; the others are listed.
+fn assert_injections_found(name: &str, series: &RrSeries, at: &[(usize, Injected)]) {
+    let first = artefacts::detect(&series.rr_ms).unwrap();
+    let (found, missed): (Vec<_>, Vec<_>) = at
+        .iter()
+        .partition(|(k, kind)| expected_flag(&first.classes, *k, *kind));
+    eprintln!(
+        "{name}: {} of {} injected artefacts flagged as injected",
+        found.len(),
+        at.len()
+    );
+    for (k, kind) in missed {
+        eprintln!("  {kind:?} at {k}: {:?}", &first.classes[k - 2..k + 3]);
+    }
+    assert!(
+        found.len() * 10 >= at.len() * 9,
+        "{name}: only {} of {} injected artefacts flagged as injected",
+        found.len(),
+        at.len()
+    );
 }
 
 /// An injected artefact is found if its beat (or, for an ectopic beat, the compensating next
