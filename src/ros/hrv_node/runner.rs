@@ -79,7 +79,7 @@ fn create_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> HrvNodeError 
 /// What the HRV node did, reported at shutdown.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct HrvRunReport {
-    /// Heartbeats received, accepted, and updates computed.
+    /// Heartbeat messages received.
     pub received: u64,
     /// Accepted by the window.
     pub accepted: u64,
@@ -87,9 +87,9 @@ pub struct HrvRunReport {
     pub updates: u64,
     /// Updates DDS refused to send.
     pub publish_failures: u64,
-    /// The window's counters at the end.
+    /// Beats lost (gaps in `beat_index`).
     pub missing: u64,
-    /// Refused beats since the source's last (re)start.
+    /// Beats refused by the window.
     pub refused: u64,
     /// Source restarts.
     pub restarts: u32,
