@@ -25,12 +25,14 @@
 //! | [`driver`] | the [`driver::Driver`]: pacing, what to publish, status, commands; no DDS, the clock passed in |
 //! | [`entities`] | topics, publishers, service servers, `/rosout` logger, the parameter mirror |
 //! | [`runner`] | orchestration: participant, node, entities, the simulation thread: [`run_node`] |
+//! | [`hrv_node`] | the live HRV node (`sh_cardio hrv`): `heartbeat` in, `hrv` out |
 
 pub mod commands;
 pub mod convert;
 pub mod dds_threads;
 pub mod driver;
 pub mod entities;
+pub mod hrv_node;
 pub mod network;
 pub mod node_config;
 pub mod pacer;
