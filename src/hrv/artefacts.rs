@@ -118,7 +118,7 @@ impl ArtefactConfig {
 /// Why a series cannot be checked. Nothing is changed when one is returned.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ArtefactError {
-    /// Fewer intervals than the method needs.
+    /// Fewer intervals (`beats`) than the method needs (`min`).
     #[error("{beats} intervals: artefact detection needs at least {min}")]
     TooFewBeats { beats: usize, min: usize },
     /// An interval is NaN or infinite.
@@ -184,10 +184,15 @@ impl BeatClass {
 /// How many beats of each artefact class one detection pass found.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ArtefactCounts {
+    /// Ectopic beats.
     pub ectopic: usize,
+    /// Long intervals (not missed beats).
     pub long: usize,
+    /// Short intervals (not extra beats).
     pub short: usize,
+    /// Missed beats (an interval to split).
     pub missed: usize,
+    /// Extra beats (two intervals to merge).
     pub extra: usize,
 }
 
@@ -281,7 +286,8 @@ pub struct Corrected {
     pub corrections: Corrections,
     /// The first pass's classes of the input beats.
     pub classes: Artefacts,
-    /// Detections per applied pass (the last one is what NeuroKit2 returns as its `info`).
+    /// Detections per applied pass, segment after segment (for a gap-free series the last one
+    /// is what NeuroKit2 returns as its `info`).
     pub passes: Vec<ArtefactCounts>,
     /// Beats in segments too short to check ([`MIN_INTERVALS`]), passed through unchanged.
     pub unchecked_beats: usize,

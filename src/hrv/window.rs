@@ -92,8 +92,11 @@ impl Default for WindowConfig {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("window parameter {name} = {value}: {reason}")]
 pub struct WindowConfigError {
+    /// The [`WindowConfig`] field.
     pub name: &'static str,
+    /// Its value.
     pub value: f64,
+    /// What is wrong with it.
     pub reason: &'static str,
 }
 
@@ -186,11 +189,17 @@ pub enum Push {
 /// Refused beats per reason, since the window was made.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RefusalCounts {
+    /// [`Refusal::NonFinite`].
     pub non_finite: u64,
+    /// [`Refusal::NonPositiveRr`].
     pub non_positive_rr: u64,
+    /// [`Refusal::RrOutOfRange`].
     pub rr_out_of_range: u64,
+    /// [`Refusal::DuplicateIndex`].
     pub duplicate_index: u64,
+    /// [`Refusal::OutOfOrderIndex`].
     pub out_of_order_index: u64,
+    /// [`Refusal::TimeNotIncreasing`].
     pub time_not_increasing: u64,
 }
 
