@@ -414,11 +414,7 @@ fn merge_override(
 
 /// The merged tree as a typed, validated [`Config`]; a rejected value is blamed on whatever
 /// set it last.
-fn finish(
-    tree: Mapping,
-    origin: &Origin,
-    overlays: &Overlays,
-) -> Result<Config, ConfigError> {
+fn finish(tree: Mapping, origin: &Origin, overlays: &Overlays) -> Result<Config, ConfigError> {
     let config: Config =
         serde_yaml::from_value(Value::Mapping(tree)).map_err(|e| ConfigError::BadValue {
             origin: origin.clone(),
