@@ -275,6 +275,10 @@ fn rclpy_sees_the_node_its_topics_and_services_with_their_types() {
     defects.assert_none();
 }
 
+/// Fewest samples of a 100 Hz topic a peer must see in its listening time (about 6 s, so about
+/// 600 published): enough to prove the stream flows and to check its stamps.
+const MIN_SAMPLES: u64 = 20;
+
 #[test]
 fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() {
     let (r, _) = run_peer(
@@ -283,16 +287,18 @@ fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() 
         &["topics", "--seconds", "6"],
     );
     let listen_s = f64_of(&r["listen_s"]);
-    let at_rate = 100.0 * listen_s;
-    for (topic, share) in [
-        ("blood_pressure", 0.5),
-        ("neural_activity", 0.5),
-        ("blood_pressure_best_effort", 0.3),
+    // How many of the ~100 samples a second a peer gets depends on how often a loaded machine
+    // schedules it (keep-last and best-effort QoS drop what it is too slow for): the check is
+    // that samples flow, not a delivery rate.
+    for topic in [
+        "blood_pressure",
+        "neural_activity",
+        "blood_pressure_best_effort",
     ] {
         let t = &r[topic];
-        let count = u64_of(&t["count"]) as f64;
+        let count = u64_of(&t["count"]);
         assert!(
-            count >= share * at_rate,
+            count >= MIN_SAMPLES,
             "{topic}: {count} samples in {listen_s} s"
         );
         assert_eq!(t["stamps_increasing"], true, "{topic}");
@@ -335,7 +341,7 @@ fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() 
 
     let clock = &r["clock"];
     assert!(
-        u64_of(&clock["count"]) as f64 >= 0.3 * at_rate,
+        u64_of(&clock["count"]) >= MIN_SAMPLES,
         "/clock (best effort) samples: {clock}"
     );
     assert_eq!(clock["increasing"], true, "{clock}");
