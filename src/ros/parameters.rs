@@ -713,6 +713,22 @@ mod tests {
     }
 
     #[test]
+    fn noise_then_a_shorter_delay_in_one_request_refuses_the_delay_that_no_longer_fits() {
+        // ξ̂_cNa = 1.0 s fits the running θ_cNa = 1.65 s; the same request's θ_cNa = 0.5 s
+        // would leave ξ̂ > θ, so the validator refuses it against the noted noise.
+        let action = SetAction::new(running());
+        assert_eq!(action.validate("xi_cna_s", &ParameterValue::Double(1.0)), Ok(()));
+        assert!(action
+            .change("xi_cna_s", &ParameterValue::Double(1.0))
+            .unwrap()
+            .is_some());
+        assert!(matches!(
+            action.validate("theta_cna_s", &ParameterValue::Double(0.5)),
+            Err(ParameterRefusal::Model { .. })
+        ));
+    }
+
+    #[test]
     fn setting_the_value_that_holds_is_no_change_and_needs_no_check() {
         let action = SetAction::new(running());
         for (name, value) in running().declarations() {
