@@ -86,3 +86,111 @@ pub struct HrvMetrics {
     /// Sample entropy (dimensionless).
     pub sample_entropy: Metric,
 }
+
+/// One metric of [`HrvMetrics`] as a table row: its field name (also its CSV column and its
+/// name in a `not_computed` list), its unit, and how to read it. [`FIELDS`] lists them all in
+/// struct order, so every writer of metrics (the offline CSV, the live node's `not_computed`
+/// names) draws the names from one place.
+#[derive(Debug, Clone, Copy)]
+pub struct MetricField {
+    /// The struct field name, e.g. `"rmssd_ms"`.
+    pub name: &'static str,
+    /// Unit as printed in docs and summaries (`"ms"`, `"ms²"`, `"Hz"`, `"%"`, `"n.u."`,
+    /// `"1/min"`, `""` for dimensionless).
+    pub unit: &'static str,
+    /// Reads this metric from a result.
+    pub get: fn(&HrvMetrics) -> Metric,
+}
+
+macro_rules! metric_fields {
+    ($($name:ident : $unit:expr),* $(,)?) => {
+        /// Every metric of [`HrvMetrics`], in struct order.
+        pub const FIELDS: &[MetricField] = &[
+            $(MetricField { name: stringify!($name), unit: $unit, get: |m| m.$name },)*
+        ];
+        // Fails to compile when a field is added to `HrvMetrics` but not to the table above.
+        const _: fn(&HrvMetrics) = |m| {
+            let HrvMetrics { $($name: _,)* } = m;
+        };
+    };
+}
+
+metric_fields! {
+    mean_rr_ms: "ms",
+    sdnn_ms: "ms",
+    rmssd_ms: "ms",
+    sdsd_ms: "ms",
+    pnn50_percent: "%",
+    pnn20_percent: "%",
+    mean_hr_bpm: "1/min",
+    sd_hr_bpm: "1/min",
+    vlf_power_ms2: "ms²",
+    lf_power_ms2: "ms²",
+    hf_power_ms2: "ms²",
+    total_power_ms2: "ms²",
+    lf_hf_ratio: "",
+    lf_nu: "n.u.",
+    hf_nu: "n.u.",
+    lf_peak_hz: "Hz",
+    hf_peak_hz: "Hz",
+    sd1_ms: "ms",
+    sd2_ms: "ms",
+    sd1_sd2_ratio: "",
+    dfa_alpha1: "",
+    dfa_alpha2: "",
+    sample_entropy: "",
+}
+
+/// The metrics of `metrics` that have no value, as `(field name, reason)` in [`FIELDS`] order.
+pub fn not_computed(metrics: &HrvMetrics) -> Vec<(&'static str, NotComputed)> {
+    FIELDS
+        .iter()
+        .filter_map(|f| (f.get)(metrics).err().map(|why| (f.name, why)))
+        .collect()
+}
+
+#[cfg(test)]
+mod field_table_tests {
+    use super::*;
+
+    #[test]
+    fn the_table_names_every_field_once_and_reads_the_named_field() {
+        let mut names: Vec<&str> = FIELDS.iter().map(|f| f.name).collect();
+        assert_eq!(names.len(), 23);
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), 23);
+        let all_missing = NotComputed::TooFewBeats { have: 0, need: 2 };
+        let mut m = HrvMetrics {
+            mean_rr_ms: Err(all_missing),
+            sdnn_ms: Err(all_missing),
+            rmssd_ms: Err(all_missing),
+            sdsd_ms: Err(all_missing),
+            pnn50_percent: Err(all_missing),
+            pnn20_percent: Err(all_missing),
+            mean_hr_bpm: Err(all_missing),
+            sd_hr_bpm: Err(all_missing),
+            vlf_power_ms2: Err(all_missing),
+            lf_power_ms2: Err(all_missing),
+            hf_power_ms2: Err(all_missing),
+            total_power_ms2: Err(all_missing),
+            lf_hf_ratio: Err(all_missing),
+            lf_nu: Err(all_missing),
+            hf_nu: Err(all_missing),
+            lf_peak_hz: Err(all_missing),
+            hf_peak_hz: Err(all_missing),
+            sd1_ms: Err(all_missing),
+            sd2_ms: Err(all_missing),
+            sd1_sd2_ratio: Err(all_missing),
+            dfa_alpha1: Err(all_missing),
+            dfa_alpha2: Err(all_missing),
+            sample_entropy: Err(all_missing),
+        };
+        m.rmssd_ms = Ok(42.0);
+        let rmssd = FIELDS.iter().find(|f| f.name == "rmssd_ms").unwrap();
+        assert_eq!((rmssd.get)(&m), Ok(42.0));
+        let missing = not_computed(&m);
+        assert_eq!(missing.len(), 22);
+        assert!(missing.iter().all(|(name, _)| *name != "rmssd_ms"));
+    }
+}
