@@ -87,31 +87,30 @@ pub struct RealRr {
 }
 
 /// Reads a one-value-per-line RR file (first line an offset, dropped), keeping intervals inside
-/// [`REAL_RR_RANGE_S`].
+/// [`REAL_RR_RANGE_S`]. The parsing is [`crate::hrv_files::rr_text::intervals`], the reader of
+/// `sh_cardio hrv --input`.
 pub fn read_real_rr(path: &Path) -> Result<RealRr, BatchError> {
+    use crate::hrv_files::{rr_text, HrvFileError};
     let text = std::fs::read_to_string(path).map_err(BatchError::io(path))?;
-    let mut rr_s = Vec::new();
-    let mut dropped = 0;
-    let mut first = true;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let value: f64 = line.parse().map_err(|e| BatchError::Parse {
+    let parsed = rr_text::intervals(path, &text).map_err(|e| match e {
+        HrvFileError::Malformed {
+            line, text, reason, ..
+        } => BatchError::Parse {
             path: path.into(),
-            line: i + 1,
-            reason: format!("`{line}` is not a number of seconds: {e}"),
-        })?;
-        if std::mem::take(&mut first) {
-            continue; // the time of the first beat, not an interval
-        }
-        if (REAL_RR_RANGE_S.0..=REAL_RR_RANGE_S.1).contains(&value) {
-            rr_s.push(value);
-        } else {
-            dropped += 1;
-        }
-    }
+            line,
+            reason: format!("`{text}`: {reason}"),
+        },
+        other => BatchError::Parse {
+            path: path.into(),
+            line: 1,
+            reason: other.to_string(),
+        },
+    })?;
+    let (rr_s, dropped): (Vec<f64>, Vec<f64>) = parsed
+        .rr_s
+        .iter()
+        .map(|&(_, rr)| rr)
+        .partition(|rr| (REAL_RR_RANGE_S.0..=REAL_RR_RANGE_S.1).contains(rr));
     if rr_s.is_empty() {
         return Err(BatchError::Parse {
             path: path.into(),
@@ -119,7 +118,10 @@ pub fn read_real_rr(path: &Path) -> Result<RealRr, BatchError> {
             reason: "no RR intervals between 0.3 and 2 s".into(),
         });
     }
-    Ok(RealRr { rr_s, dropped })
+    Ok(RealRr {
+        rr_s,
+        dropped: dropped.len(),
+    })
 }
 
 #[cfg(test)]
