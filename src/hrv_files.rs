@@ -74,7 +74,10 @@ impl InputFormat {
             .next()
             .unwrap_or("")
             .to_string();
-        if first_line.split(',').any(|c| c.trim() == beats_csv::RR_COLUMN) {
+        if first_line
+            .split(',')
+            .any(|c| c.trim() == beats_csv::RR_COLUMN)
+        {
             return Ok(InputFormat::BeatsCsv);
         }
         let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
@@ -147,7 +150,10 @@ pub enum HrvFileError {
         topics: Vec<String>,
     },
     /// More than one `heartbeat` topic (several namespaces) and none chosen.
-    #[error("{path}: several heartbeat topics ({}): choose one with --topic", list(topics))]
+    #[error(
+        "{path}: several heartbeat topics ({}): choose one with --topic",
+        list(topics)
+    )]
     AmbiguousTopic { path: PathBuf, topics: Vec<String> },
 }
 

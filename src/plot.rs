@@ -14,6 +14,7 @@
 //! | [`histograms_png`] | a grid of histogram panels (e.g. 2×2) with a log-scale probability axis |
 //! | [`overlaid_histograms_png`] | several histograms in one panel as coloured step lines with a legend |
 //! | [`time_series_png`] | vertically stacked traces sharing the time axis (the paper's Fig. 3) |
+//! | [`hrv_report_png`] | the HRV report: tachogram, PSD with bands, Poincaré plot, DFA fit (2×2) |
 //!
 //! Common rules: non-finite values (NaN, ±inf) are skipped; if nothing finite remains the call
 //! fails with [`PlotError::EmptyData`] and writes no file. Linear axes get a 5 % margin and
@@ -40,6 +41,7 @@
 
 mod error;
 mod histogram;
+mod hrv_report;
 pub mod range;
 mod scatter;
 mod time_series;
@@ -48,6 +50,9 @@ pub use error::PlotError;
 pub use histogram::{
     histograms_png, histograms_size_px, overlaid_histograms_png, HistogramPanel, HistogramSeries,
     HISTOGRAM_PANEL_SIZE_PX, OVERLAID_HISTOGRAM_SIZE_PX,
+};
+pub use hrv_report::{
+    hrv_report_png, Band, Dfa, DfaFit, HrvReport, Poincare, Spectrum, Tachogram, HRV_REPORT_SIZE_PX,
 };
 pub use scatter::{scatter_png, Scatter, SCATTER_SIZE_PX};
 pub use time_series::{time_series_png, time_series_size_px, TracePanel};

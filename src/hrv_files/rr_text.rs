@@ -59,7 +59,10 @@ pub fn intervals(path: &Path, text: &str) -> Result<Intervals, HrvFileError> {
                 path,
                 line,
                 record,
-                format!("{} values, expected one (the file's first line has one)", f.len()),
+                format!(
+                    "{} values, expected one (the file's first line has one)",
+                    f.len()
+                ),
             ));
         }
         number(f[0], what).map_err(|r| HrvFileError::malformed(path, line, record, r))
