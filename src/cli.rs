@@ -4,6 +4,7 @@
 mod bench;
 mod export;
 mod histogram;
+mod hrv;
 mod mcap;
 mod model_args;
 mod node;
@@ -43,6 +44,9 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Export a recording to one CSV file per topic.
     Export(export::ExportArgs),
+    /// Heart-rate variability: `--input FILE` analyses beats.csv, RR text or an MCAP recording
+    /// window by window.
+    Hrv(hrv::HrvArgs),
 }
 
 /// Runs the parsed command line. `ros_tokens` are the arguments of its `--ros-args`
@@ -61,5 +65,6 @@ pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
         Command::Mcap(args) => mcap::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Export(args) => export::run(args),
+        Command::Hrv(args) => hrv::run(args),
     }
 }

@@ -16,11 +16,13 @@
 //! | [`rr_text`] | RR text: one interval per line in seconds after an offset line (PhysioNet nsr2db as RHRV redistributes it), or two columns `time_s rr_s` |
 //! | [`mcap`] | the `heartbeat` topic (`sh_cardio_msgs/msg/Heartbeat`, CDR) of an MCAP recording, this node's or a rosbag2 bag |
 //! | [`run`] | the windowed run: beats through [`crate::hrv::window::BeatWindow`], one analysis per `step_s`, the window kept for the report |
+//! | [`report`] | the PNG report's data from a run: tachogram, the kept window's PSD, Poincaré and DFA |
 //! | [`table`] | `hrv_windows.csv`: window columns, one column per metric from [`crate::hrv::metrics::FIELDS`], `not_computed` |
 //! | [`summary`] | the text printed on stdout: beats read and refused per reason, windows, the median of each metric |
 
 pub mod beats_csv;
 pub mod mcap;
+pub mod report;
 pub mod rr_text;
 pub mod run;
 pub mod summary;
