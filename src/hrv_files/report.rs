@@ -16,9 +16,8 @@ use crate::plot::{hrv_report_png, Band, HrvReport, PlotError, Poincare, Spectrum
 use super::run::RunResult;
 use super::FileBeat;
 
-/// Why the DFA panel is empty: the analysis does not expose its intermediate data.
-pub const DFA_UNAVAILABLE: &str =
-    "the DFA fluctuation per box size is not exposed by crate::hrv::nonlinear";
+/// Why the DFA panel has no plot: the analysis does not expose its intermediate data.
+pub const DFA_UNAVAILABLE: &str = "fluctuation per box size not exposed by crate::hrv::nonlinear";
 
 /// Writes the report of `result` (its kept window) to `path`.
 pub fn write_report(
@@ -91,6 +90,16 @@ pub fn write_report(
         }),
         None => Err("no window was analysed"),
     };
+    let alpha = |m: Option<crate::hrv::Metric>| match m {
+        Some(Ok(v)) => format!("{v:.3}"),
+        Some(Err(why)) => why.code().to_string(),
+        None => "-".into(),
+    };
+    let dfa_note = format!(
+        "α1 {}, α2 {}; {DFA_UNAVAILABLE}",
+        alpha(metrics.map(|m| m.dfa_alpha1)),
+        alpha(metrics.map(|m| m.dfa_alpha2))
+    );
     hrv_report_png(
         path,
         &HrvReport {
@@ -98,7 +107,7 @@ pub fn write_report(
             tachogram,
             spectrum,
             poincare,
-            dfa: Err(DFA_UNAVAILABLE),
+            dfa: Err(&dfa_note),
         },
     )
 }

@@ -279,6 +279,7 @@ fn draw_tachogram(
         });
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
         .label_font(text(TICK_FONT_PX))
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
@@ -300,7 +301,7 @@ fn draw_spectrum(area: &Area, spectrum: &Spectrum) -> DrawResult {
     let mut chart = ChartBuilder::on(area)
         .caption("Power spectrum of the window", text(CAPTION_FONT_PX))
         .margin(12)
-        .x_label_area_size(50)
+        .x_label_area_size(75)
         .y_label_area_size(90)
         .build_cartesian_2d(0.0..f_hi, 0.0..p_hi)?;
     chart
@@ -320,12 +321,11 @@ fn draw_spectrum(area: &Area, spectrum: &Spectrum) -> DrawResult {
             Some(p) => format!("{} {p:.0} ms²", band.name),
             None => band.name.to_string(),
         };
-        let at = chart.backend_coord(&(band.lo_hz, p_hi));
-        area.draw_text(
-            &label,
-            &text(TICK_FONT_PX).color(&colour),
-            (at.0 + 4, at.1 + 6 + 20 * i as i32),
-        )?;
+        chart.draw_series(std::iter::once(Text::new(
+            label,
+            (band.lo_hz, p_hi * (0.97 - 0.06 * i as f64)),
+            text(TICK_FONT_PX).color(&colour.mix(1.0)),
+        )))?;
     }
     chart.draw_series(std::iter::once(PathElement::new(
         shown().collect::<Vec<_>>(),
@@ -335,7 +335,7 @@ fn draw_spectrum(area: &Area, spectrum: &Spectrum) -> DrawResult {
     area.draw_text(
         spectrum.note,
         &fitted_text(area, spectrum.note, TICK_FONT_PX),
-        (100, h as i32 - 22),
+        (100, h as i32 - 24),
     )?;
     Ok(())
 }
