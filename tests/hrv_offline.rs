@@ -533,3 +533,28 @@ fn artefact_correction_reports_corrected_beats_on_injected_ectopics() {
     let clean = result.windows.first().unwrap();
     assert_eq!(clean.corrected, Some(0));
 }
+
+/// The lines of docs/HRV.md's CSV column tables, generated from the one column table.
+fn documented_columns() -> Vec<String> {
+    let window = table::WINDOW_COLUMNS
+        .iter()
+        .map(|(name, meaning)| format!("| `{name}` | {meaning} |"));
+    let metrics = FIELDS.iter().map(|f| {
+        let unit = if f.unit.is_empty() { "–" } else { f.unit };
+        format!("| `{}` | {unit} |", f.name)
+    });
+    window.chain(metrics).collect()
+}
+
+#[test]
+fn docs_list_every_csv_column_in_table_order() {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/HRV.md")).unwrap();
+    let section = docs.split("## Offline command").nth(1).expect("docs/HRV.md has the section");
+    let mut at = 0;
+    for line in documented_columns() {
+        match section[at..].find(&line) {
+            Some(i) => at += i + line.len(),
+            None => panic!("docs/HRV.md, Offline command: missing or out of order: {line}"),
+        }
+    }
+}
