@@ -84,11 +84,7 @@ impl ArtefactConfig {
         let finite = [("c1", self.c1), ("c2", self.c2), ("alpha", self.alpha)];
         for (name, value) in finite {
             if !value.is_finite() {
-                return Err(ArtefactError::InvalidConfig {
-                    name,
-                    value,
-                    reason: "not finite",
-                });
+                return Err(ArtefactError::InvalidConfig { name, value, reason: "not finite" });
             }
         }
         if !(self.sampling_rate_hz.is_finite() && self.sampling_rate_hz > 0.0) {
@@ -132,21 +128,13 @@ pub enum ArtefactError {
     NonFiniteTime { index: usize, value_s: f64 },
     /// Beat times do not increase.
     #[error("beat time {index} is {time_s} s, not after the previous {previous_s} s")]
-    TimeNotIncreasing {
-        index: usize,
-        time_s: f64,
-        previous_s: f64,
-    },
+    TimeNotIncreasing { index: usize, time_s: f64, previous_s: f64 },
     /// `time_s` and `rr_ms` differ in length.
     #[error("the series has {time_s} beat times but {rr_ms} intervals")]
     LengthMismatch { time_s: usize, rr_ms: usize },
     /// A parameter is unusable.
     #[error("artefact parameter {name} = {value}: {reason}")]
-    InvalidConfig {
-        name: &'static str,
-        value: f64,
-        reason: &'static str,
-    },
+    InvalidConfig { name: &'static str, value: f64, reason: &'static str },
 }
 
 /// The class of one beat (of the interval ending at it).
@@ -260,11 +248,7 @@ impl Artefacts {
 
     /// The beats of one class, ascending.
     pub fn indices(&self, class: BeatClass) -> Vec<usize> {
-        let found = self
-            .classes
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| **c == class);
+        let found = self.classes.iter().enumerate().filter(|(_, c)| **c == class);
         found.map(|(i, _)| i).collect()
     }
 }
@@ -326,10 +310,7 @@ pub fn correct_with(series: &RrSeries, cfg: &ArtefactConfig) -> Result<Corrected
         series: RrSeries::default(),
         corrected: 0,
         corrections: Corrections::default(),
-        classes: Artefacts {
-            classes: vec![BeatClass::Normal; n],
-            leading: Vec::new(),
-        },
+        classes: Artefacts { classes: vec![BeatClass::Normal; n], leading: Vec::new() },
         passes: Vec::new(),
         unchecked_beats: 0,
     };
@@ -337,9 +318,7 @@ pub fn correct_with(series: &RrSeries, cfg: &ArtefactConfig) -> Result<Corrected
     for seg in segments(series) {
         if seg.len() < MIN_INTERVALS {
             out.unchecked_beats += seg.len();
-            out.series
-                .time_s
-                .extend_from_slice(&series.time_s[seg.clone()]);
+            out.series.time_s.extend_from_slice(&series.time_s[seg.clone()]);
             out.series.rr_ms.extend_from_slice(&series.rr_ms[seg]);
             continue;
         }
@@ -376,10 +355,7 @@ impl Work {
         let mut peaks: Vec<Peak> = times
             .iter()
             .enumerate()
-            .map(|(i, &t)| Peak {
-                sample: to_sample(t, cfg),
-                origin: Some(i),
-            })
+            .map(|(i, &t)| Peak { sample: to_sample(t, cfg), origin: Some(i) })
             .collect();
         self.samples.clear();
         self.samples.extend(peaks.iter().map(|p| p.sample));
@@ -393,8 +369,7 @@ impl Work {
         out.classes.leading.extend(first.leading);
         let mut n_current = self.found.len();
         out.passes.push(counts_of(&self.found));
-        out.corrections
-            .add(fix::correct_pass(&self.found, &mut peaks));
+        out.corrections.add(fix::correct_pass(&self.found, &mut peaks));
         // Nothing found means nothing changed: another pass would find nothing again.
         while cfg.iterative && n_current > 0 && peaks.len() > MIN_INTERVALS {
             self.samples.clear();
@@ -408,8 +383,7 @@ impl Work {
                 break;
             }
             out.passes.push(counts_of(&self.found));
-            out.corrections
-                .add(fix::correct_pass(&self.found, &mut peaks));
+            out.corrections.add(fix::correct_pass(&self.found, &mut peaks));
         }
         write_segment(series, seg, &times, &peaks, cfg, &mut out.series);
     }
@@ -425,10 +399,7 @@ fn counts_of(found: &Found) -> ArtefactCounts {
 
 /// Peak-space findings (index 0 = leading peak) as classes of `len` beats starting at `first`.
 fn to_beats(found: &Found, first: usize, len: usize) -> Artefacts {
-    let mut a = Artefacts {
-        classes: vec![BeatClass::Normal; len],
-        leading: Vec::new(),
-    };
+    let mut a = Artefacts { classes: vec![BeatClass::Normal; len], leading: Vec::new() };
     for &(k, class) in found {
         match k {
             0 => a.leading.push((first, class)),
@@ -496,10 +467,7 @@ fn peaks_of_intervals(rr_ms: &[f64], cfg: &ArtefactConfig) -> Result<Vec<i64>, A
 
 fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
     if rr_ms.len() < MIN_INTERVALS {
-        return Err(ArtefactError::TooFewBeats {
-            beats: rr_ms.len(),
-            min: MIN_INTERVALS,
-        });
+        return Err(ArtefactError::TooFewBeats { beats: rr_ms.len(), min: MIN_INTERVALS });
     }
     for (index, &value_ms) in rr_ms.iter().enumerate() {
         if !value_ms.is_finite() {
@@ -515,10 +483,7 @@ fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
 fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
     let (t, rr) = (&series.time_s, &series.rr_ms);
     if t.len() != rr.len() {
-        return Err(ArtefactError::LengthMismatch {
-            time_s: t.len(),
-            rr_ms: rr.len(),
-        });
+        return Err(ArtefactError::LengthMismatch { time_s: t.len(), rr_ms: rr.len() });
     }
     check_intervals(rr)?;
     for (index, &value_s) in t.iter().enumerate() {
@@ -527,11 +492,7 @@ fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
         }
         if index > 0 && value_s <= t[index - 1] {
             let previous_s = t[index - 1];
-            return Err(ArtefactError::TimeNotIncreasing {
-                index,
-                time_s: value_s,
-                previous_s,
-            });
+            return Err(ArtefactError::TimeNotIncreasing { index, time_s: value_s, previous_s });
         }
     }
     Ok(())

@@ -78,12 +78,7 @@ pub struct WindowConfig {
 
 impl Default for WindowConfig {
     fn default() -> Self {
-        WindowConfig {
-            window_s: 300.0,
-            rr_min_s: 0.2,
-            rr_max_s: 3.0,
-            restart_drop_beats: 16,
-        }
+        WindowConfig { window_s: 300.0, rr_min_s: 0.2, rr_max_s: 3.0, restart_drop_beats: 16 }
     }
 }
 
@@ -99,33 +94,15 @@ pub struct WindowConfigError {
 impl WindowConfig {
     /// Checks the parameters: a positive finite window, `0 < rr_min_s < rr_max_s`, finite.
     pub fn validate(&self) -> Result<(), WindowConfigError> {
-        let bad = |name, value, reason| {
-            Err(WindowConfigError {
-                name,
-                value,
-                reason,
-            })
-        };
+        let bad = |name, value, reason| Err(WindowConfigError { name, value, reason });
         if !(self.window_s.is_finite() && self.window_s > 0.0) {
-            return bad(
-                "window_s",
-                self.window_s,
-                "must be a positive number of seconds",
-            );
+            return bad("window_s", self.window_s, "must be a positive number of seconds");
         }
         if !(self.rr_min_s.is_finite() && self.rr_min_s > 0.0) {
-            return bad(
-                "rr_min_s",
-                self.rr_min_s,
-                "must be a positive number of seconds",
-            );
+            return bad("rr_min_s", self.rr_min_s, "must be a positive number of seconds");
         }
         if !(self.rr_max_s.is_finite() && self.rr_max_s > self.rr_min_s) {
-            return bad(
-                "rr_max_s",
-                self.rr_max_s,
-                "must be finite and above rr_min_s",
-            );
+            return bad("rr_max_s", self.rr_max_s, "must be finite and above rr_min_s");
         }
         Ok(())
     }
@@ -336,10 +313,7 @@ impl BeatWindow {
                 self.counts.restarts += 1;
                 restarted = true;
             } else if idx < last {
-                return self.refuse(Refusal::OutOfOrderIndex {
-                    beat_index: idx,
-                    last_index: last,
-                });
+                return self.refuse(Refusal::OutOfOrderIndex { beat_index: idx, last_index: last });
             } else if idx == last {
                 return self.refuse(Refusal::DuplicateIndex { beat_index: idx });
             } else {
@@ -354,10 +328,7 @@ impl BeatWindow {
             return self.refuse(r);
         }
         self.store(beat);
-        Push::Accepted {
-            missing_before: self.beats.back().map_or(0, |s| s.missing_before),
-            restarted,
-        }
+        Push::Accepted { missing_before: self.beats.back().map_or(0, |s| s.missing_before), restarted }
     }
 
     fn refuse(&mut self, r: Refusal) -> Push {
@@ -382,10 +353,7 @@ impl BeatWindow {
         if let Some(last) = self.beats.back() {
             if beat.time_s <= last.beat.time_s {
                 let last_time_s = last.beat.time_s;
-                return Err(Refusal::TimeNotIncreasing {
-                    time_s: beat.time_s,
-                    last_time_s,
-                });
+                return Err(Refusal::TimeNotIncreasing { time_s: beat.time_s, last_time_s });
             }
         }
         Ok(())
@@ -398,19 +366,11 @@ impl BeatWindow {
         }
         let missing_before = std::mem::take(&mut self.lost_since_stored);
         self.missing_stored += missing_before;
-        self.beats.push_back(Stored {
-            beat,
-            missing_before,
-            contiguous,
-        });
+        self.beats.push_back(Stored { beat, missing_before, contiguous });
         self.last_stored = Some(beat.beat_index);
         self.counts.accepted += 1;
         let oldest_s = beat.time_s - self.cfg.window_s;
-        while self
-            .beats
-            .front()
-            .is_some_and(|s| s.beat.time_s <= oldest_s)
-        {
+        while self.beats.front().is_some_and(|s| s.beat.time_s <= oldest_s) {
             let gone = self.beats.pop_front().expect("front exists");
             self.missing_stored -= gone.missing_before;
             // The new front starts a run: its link to the evicted beat no longer counts.
@@ -463,11 +423,7 @@ impl BeatWindow {
     pub fn fill_series(&self, series: &mut RrSeries) {
         series.time_s.clear();
         series.rr_ms.clear();
-        series
-            .time_s
-            .extend(self.beats.iter().map(|s| s.beat.time_s));
-        series
-            .rr_ms
-            .extend(self.beats.iter().map(|s| s.beat.rr_s * 1000.0));
+        series.time_s.extend(self.beats.iter().map(|s| s.beat.time_s));
+        series.rr_ms.extend(self.beats.iter().map(|s| s.beat.rr_s * 1000.0));
     }
 }

@@ -129,15 +129,14 @@ pub(super) fn subspaces(
         .rolling
         .median(&sub.rr_s, cfg.median_window_beats, &mut sub.medrr_s);
     sub.mrrs.clear();
-    sub.mrrs
-        .extend(sub.rr_s.iter().zip(&sub.medrr_s).map(|(r, m)| {
-            let dev = r - m;
-            if dev < 0.0 {
-                dev * 2.0
-            } else {
-                dev
-            }
-        }));
+    sub.mrrs.extend(sub.rr_s.iter().zip(&sub.medrr_s).map(|(r, m)| {
+        let dev = r - m;
+        if dev < 0.0 {
+            dev * 2.0
+        } else {
+            dev
+        }
+    }));
     scratch
         .rolling
         .threshold(&sub.mrrs, alpha, width, &mut scratch.abs, &mut sub.th2_s);

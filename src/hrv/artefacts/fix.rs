@@ -52,9 +52,7 @@ fn update_indices(source: &[usize], update: &mut Vec<usize>, delta: isize) {
     for &s in source {
         for u in update.iter_mut() {
             if *u > s {
-                *u = u
-                    .checked_add_signed(delta)
-                    .expect("index stays non-negative");
+                *u = u.checked_add_signed(delta).expect("index stays non-negative");
             }
         }
     }

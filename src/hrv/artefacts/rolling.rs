@@ -60,10 +60,7 @@ impl Sorted {
 
     fn remove(&mut self, x: f64) {
         let at = self.values.partition_point(|v| *v < x);
-        debug_assert!(
-            self.values.get(at) == Some(&x),
-            "removing a value not in the window"
-        );
+        debug_assert!(self.values.get(at) == Some(&x), "removing a value not in the window");
         self.values.remove(at);
     }
 
