@@ -548,8 +548,12 @@ fn documented_columns() -> Vec<String> {
 
 #[test]
 fn docs_list_every_csv_column_in_table_order() {
-    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/HRV.md")).unwrap();
-    let section = docs.split("## Offline command").nth(1).expect("docs/HRV.md has the section");
+    let docs =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/HRV.md")).unwrap();
+    let section = docs
+        .split("## Offline command")
+        .nth(1)
+        .expect("docs/HRV.md has the section");
     let mut at = 0;
     for line in documented_columns() {
         match section[at..].find(&line) {

@@ -20,8 +20,10 @@ use std::path::Path;
 /// Size of the report figure in pixels (width, height): a 2 × 2 grid of panels.
 pub const HRV_REPORT_SIZE_PX: (u32, u32) = (1600, 1200);
 
-/// Tachogram markers: circles of this radius when there are up to this many beats, else lines only.
+/// Radius of the circles marking corrected beats in the tachogram (px).
 const MARK_CORRECTED_RADIUS_PX: i32 = 4;
+/// The method note in the spectrum panel (px).
+const NOTE_FONT_PX: f64 = 15.0;
 
 /// The RR series against time.
 #[derive(Debug, Clone, Copy)]
@@ -301,7 +303,7 @@ fn draw_spectrum(area: &Area, spectrum: &Spectrum) -> DrawResult {
     let mut chart = ChartBuilder::on(area)
         .caption("Power spectrum of the window", text(CAPTION_FONT_PX))
         .margin(12)
-        .x_label_area_size(75)
+        .x_label_area_size(50)
         .y_label_area_size(90)
         .build_cartesian_2d(0.0..f_hi, 0.0..p_hi)?;
     chart
@@ -331,12 +333,16 @@ fn draw_spectrum(area: &Area, spectrum: &Spectrum) -> DrawResult {
         shown().collect::<Vec<_>>(),
         BLACK.stroke_width(2),
     )))?;
-    let (_, h) = area.dim_in_pixel();
-    area.draw_text(
-        spectrum.note,
-        &fitted_text(area, spectrum.note, TICK_FONT_PX),
-        (100, h as i32 - 24),
-    )?;
+    // The method line, split at its clauses, in the quiet upper right of the spectrum.
+    let note_style = text(NOTE_FONT_PX).color(&RGBColor(60, 60, 60));
+    let lines = spectrum.note.split(", ");
+    for (i, line) in lines.enumerate() {
+        chart.draw_series(std::iter::once(Text::new(
+            line.to_string(),
+            (0.42 * f_hi, p_hi * (0.9 - 0.06 * i as f64)),
+            note_style.clone(),
+        )))?;
+    }
     Ok(())
 }
 
