@@ -44,7 +44,8 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Export a recording to one CSV file per topic.
     Export(export::ExportArgs),
-    /// Heart-rate variability: the live ROS 2 node (heartbeat in, hrv out).
+    /// Heart-rate variability: the live ROS 2 node (heartbeat in, hrv out), or with
+    /// `--input FILE` the offline analysis of beats.csv, RR text or an MCAP recording.
     Hrv(hrv::HrvArgs),
 }
 

@@ -1,9 +1,17 @@
-//! `sh_cardio hrv`: heart-rate variability. Live (the default): a ROS 2 node that subscribes
-//! `heartbeat` and publishes `hrv` until SIGINT/SIGTERM (or `--duration-s`); see docs/HRV.md.
+//! `sh_cardio hrv`: heart-rate variability, two modes with the same analysis (docs/HRV.md).
+//!
+//! - Live (no `--input`): a ROS 2 node that subscribes `heartbeat` and publishes `hrv` until
+//!   SIGINT/SIGTERM (or `--duration-s`): [`run_live`].
+//! - Offline (`--input FILE`): read the beats of a `beats.csv`, an RR text file or an MCAP
+//!   recording, analyse a sliding window every `--step-s`, write `hrv_windows.csv`, print a
+//!   summary and optionally draw the PNG report: [`run_offline`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
+use sh_cardio::hrv::window::WindowConfig;
+use sh_cardio::hrv::{self, Method};
+use sh_cardio::hrv_files::{self, report, run, summary, table, InputFormat};
 use sh_cardio::ros::hrv_node::config::HrvNodeConfig;
 use sh_cardio::ros::hrv_node::live_window::LiveWindow;
 use sh_cardio::ros::hrv_node::panel::Panel;
@@ -11,12 +19,146 @@ use sh_cardio::ros::hrv_node::{run_hrv_node, HrvNodeSetup};
 use sh_cardio::ros::ros_args::RosArgs;
 use sh_cardio::ros::ServiceMappingName;
 
+use super::model_args::progress_bar;
+
 /// Arguments of `sh_cardio hrv`.
 #[derive(Debug, clap::Args)]
 pub struct HrvArgs {
+    /// Analyse this file offline instead of running the live node: `beats.csv` (from
+    /// `sh_cardio simulate`), RR text in seconds (PhysioNet style: an offset line then one
+    /// interval per line, or `time rr` columns) or an MCAP recording with a `heartbeat` topic.
+    #[arg(long, value_name = "FILE")]
+    input: Option<PathBuf>,
+    #[command(flatten)]
+    offline: OfflineArgs,
     /// The live node's flags.
     #[command(flatten)]
     live: LiveArgs,
+}
+
+pub fn run(args: HrvArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
+    match &args.input {
+        Some(input) => {
+            if !ros_tokens.is_empty() {
+                anyhow::bail!("--ros-args is for the live node; with --input use the flags");
+            }
+            run_offline(input, &args.offline)
+        }
+        None => run_live(args.live, ros_tokens),
+    }
+}
+
+/// Offline window length [s]: the Task Force short-term length, as the live node's default.
+const DEFAULT_WINDOW_S: f64 = 300.0;
+/// Offline step between windows [s], the live node's default update period.
+const DEFAULT_STEP_S: f64 = 5.0;
+
+/// The options of the offline command (`--input`).
+#[derive(Debug, clap::Args)]
+struct OfflineArgs {
+    /// Input format; default: detected from the content and the extension.
+    #[arg(long, value_enum, requires = "input")]
+    format: Option<InputFormat>,
+    /// The heartbeat topic of a recording with several (e.g. `/patient1/heartbeat`).
+    #[arg(long, requires = "input")]
+    topic: Option<String>,
+    /// Window length [s] (default 300; the live node takes `window_s` from its config).
+    #[arg(long, value_name = "S", requires = "input")]
+    window_s: Option<f64>,
+    /// Beat time between two windows [s] (default 5, the live node's update period).
+    #[arg(long, value_name = "S", requires = "input")]
+    step_s: Option<f64>,
+    /// How the metrics are computed: `neurokit2` (default: NeuroKit2 0.3.0's defaults) or
+    /// `task_force`.
+    #[arg(long, requires = "input")]
+    method: Option<String>,
+    /// Detect and correct ectopic, missed and extra beats in each window (Lipponen & Tarvainen).
+    #[arg(long, requires = "input")]
+    artefact_correction: bool,
+    /// Directory for `hrv_windows.csv` (created if missing).
+    #[arg(long, value_name = "DIR", requires = "input")]
+    output_dir: Option<PathBuf>,
+    /// Write the windowed metrics to this CSV file (instead of, or besides, `--output-dir`).
+    #[arg(long, value_name = "FILE", requires = "input")]
+    csv: Option<PathBuf>,
+    /// Draw the PNG report (tachogram, PSD, Poincaré, DFA) of one window to this file.
+    #[arg(long, value_name = "FILE.png", requires = "input")]
+    plot: Option<PathBuf>,
+    /// The window the PNG report shows (0-based; default: the last).
+    #[arg(long, value_name = "N", requires = "plot")]
+    plot_window: Option<usize>,
+}
+
+/// The offline command: read, run the windows, write the CSV and report, print the summary.
+fn run_offline(input: &Path, args: &OfflineArgs) -> anyhow::Result<()> {
+    let method = Method::from_name(args.method.as_deref().unwrap_or("neurokit2"))?;
+    let cfg = run::RunConfig {
+        window: WindowConfig {
+            window_s: args.window_s.unwrap_or(DEFAULT_WINDOW_S),
+            ..WindowConfig::default()
+        },
+        step_s: args.step_s.unwrap_or(DEFAULT_STEP_S),
+        artefact_correction: args.artefact_correction,
+        keep_window: args.plot_window,
+    };
+    let file = hrv_files::read(input, args.format, args.topic.as_deref())?;
+    let bar = progress_bar(file.beats.len() as u64, "beats");
+    let result = run::run_windows(
+        &file.beats,
+        &cfg,
+        |series| hrv::analyse(series, &method),
+        |done| bar.set_position(done),
+    )?;
+    bar.finish_and_clear();
+    let mut csv_paths: Vec<PathBuf> = args.csv.iter().cloned().collect();
+    if let Some(dir) = &args.output_dir {
+        csv_paths.push(dir.join(table::FILE_NAME));
+    }
+    for path in &csv_paths {
+        table::write(path, &result.windows)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        if let (Some(k), None) = (args.plot_window, &result.kept) {
+            anyhow::bail!(
+                "--plot-window {k}: the run has {} windows",
+                result.windows.len()
+            );
+        }
+        let title = report_title(input, &result, &method);
+        report::write_report(path, &title, &file.beats, &cfg.window, &result, &method)?;
+    }
+    print!(
+        "{}",
+        summary::summary(
+            &input.display().to_string(),
+            &file,
+            &cfg,
+            &result,
+            &method.summary()
+        )
+    );
+    for path in csv_paths.iter().chain(&args.plot) {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn report_title(input: &Path, result: &run::RunResult, method: &Method) -> String {
+    let name = input.file_name().map_or_else(
+        || input.display().to_string(),
+        |n| n.to_string_lossy().into(),
+    );
+    match &result.kept {
+        Some(k) => {
+            let w = &result.windows[k.index];
+            format!(
+                "{name}: window {} ({:.0}-{:.0} s, {} beats), method {}",
+                k.index, w.start_s, w.end_s, w.beats, method.name
+            )
+        }
+        None => format!("{name}: no window analysed"),
+    }
 }
 
 /// Flags of the live node. `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and
@@ -25,28 +167,24 @@ pub struct HrvArgs {
 #[derive(Debug, clap::Args)]
 pub struct LiveArgs {
     /// Live node configuration (default: the built-in copy of config/hrv.yaml).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "input")]
     config: Option<PathBuf>,
     /// ROS namespace of the node: `heartbeat` and `hrv` are relative, so this selects the
     /// patient (the sim node started with the same --namespace).
-    #[arg(long, value_name = "NS")]
+    #[arg(long, value_name = "NS", conflicts_with = "input")]
     namespace: Option<String>,
     /// ROS node name (default hrv).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", conflicts_with = "input")]
     name: Option<String>,
     /// Service request/reply format: fastdds (ROS 2 default RMW) or cyclonedds.
-    #[arg(long, value_name = "MAPPING")]
+    #[arg(long, value_name = "MAPPING", conflicts_with = "input")]
     service_mapping: Option<ServiceMappingName>,
     /// Stop by itself after this many wall seconds (benchmarks, scripts).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", conflicts_with = "input")]
     duration_s: Option<f64>,
     /// Write the run's figures (counts, beat→hrv latency) as JSON to this file at shutdown.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "input")]
     report: Option<PathBuf>,
-}
-
-pub fn run(args: HrvArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
-    run_live(args.live, ros_tokens)
 }
 
 /// The configuration in layers: the file (or built-in default), the flags, then the ROS
