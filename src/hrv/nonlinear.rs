@@ -129,12 +129,27 @@ fn fluctuation(profile: &[f64], s: usize, overlap: bool) -> Option<f64> {
     Some(mean(&kept).sqrt())
 }
 
-/// The DFA exponent over `which` scales: the slope of log₂ F(s) against log₂ s.
-fn dfa_alpha(rr: &[f64], dfa: &Dfa, which: Scales) -> Metric {
-    let sizes = scales(rr.len(), dfa, which)?;
-    let m = mean(rr);
+/// One DFA exponent with what it was fitted to, for a plot: F(s) at each box size and the
+/// line `log10 F = alpha · log10 s + intercept_log10`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DfaCurve {
+    /// Box sizes [beats].
+    pub scales: Vec<usize>,
+    /// Fluctuation F(s) at each box size [ms].
+    pub fluctuation_ms: Vec<f64>,
+    /// The scaling exponent (the slope; the same in any logarithm base).
+    pub alpha: f64,
+    /// Intercept of the fitted line in log10 units (log10 ms).
+    pub intercept_log10: f64,
+}
+
+/// The DFA exponent over `which` scales and the fluctuations it is the slope of (log₂ F(s)
+/// against log₂ s), for the report's log-log plot. `analyse` reports the same `alpha`.
+pub fn dfa_curve(rr_ms: &[f64], dfa: &Dfa, which: Scales) -> Result<DfaCurve, NotComputed> {
+    let sizes = scales(rr_ms.len(), dfa, which)?;
+    let m = mean(rr_ms);
     let mut acc = 0.0;
-    let profile: Vec<f64> = rr
+    let profile: Vec<f64> = rr_ms
         .iter()
         .map(|r| {
             acc += r - m;
@@ -142,11 +157,27 @@ fn dfa_alpha(rr: &[f64], dfa: &Dfa, which: Scales) -> Metric {
         })
         .collect();
     let mut points = Vec::with_capacity(sizes.len());
+    let mut fluctuation_ms = Vec::with_capacity(sizes.len());
     for &s in &sizes {
         let f = fluctuation(&profile, s, dfa.overlap).ok_or(NotComputed::Undefined)?;
+        fluctuation_ms.push(f);
         points.push(((s as f64).log2(), f.log2()));
     }
-    slope(&points).ok_or(NotComputed::Undefined)
+    let alpha = slope(&points).ok_or(NotComputed::Undefined)?;
+    let n = points.len() as f64;
+    let xm = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let ym = points.iter().map(|p| p.1).sum::<f64>() / n;
+    Ok(DfaCurve {
+        scales: sizes,
+        fluctuation_ms,
+        alpha,
+        intercept_log10: (ym - alpha * xm) * std::f64::consts::LOG10_2,
+    })
+}
+
+/// The DFA exponent over `which` scales: the slope of log₂ F(s) against log₂ s.
+fn dfa_alpha(rr: &[f64], dfa: &Dfa, which: Scales) -> Metric {
+    dfa_curve(rr, dfa, which).map(|c| c.alpha)
 }
 
 /// Least-squares slope of y on x.
@@ -270,6 +301,24 @@ mod tests {
         )
         .unwrap();
         assert!((a_walk - 1.5).abs() < 0.15, "{a_walk}");
+    }
+
+    #[test]
+    fn the_dfa_curve_is_what_alpha_is_fitted_to() {
+        let rr: Vec<f64> = uniform(400, 7).iter().map(|u| 800.0 + 50.0 * u).collect();
+        let dfa = Method::neurokit2().dfa;
+        let curve = dfa_curve(&rr, &dfa, dfa.alpha1).unwrap();
+        assert_eq!(curve.scales, (4..=11).collect::<Vec<_>>());
+        assert_eq!(Ok(curve.alpha), dfa_alpha(&rr, &dfa, dfa.alpha1));
+        // the fitted line lies within the scatter of the points it was fitted to
+        let residuals: Vec<f64> = curve
+            .scales
+            .iter()
+            .zip(&curve.fluctuation_ms)
+            .map(|(&s, &f)| f.log10() - (curve.alpha * (s as f64).log10() + curve.intercept_log10))
+            .collect();
+        assert!(residuals.iter().sum::<f64>().abs() < 1e-9, "{residuals:?}");
+        assert!(residuals.iter().all(|r| r.abs() < 0.2), "{residuals:?}");
     }
 
     #[test]

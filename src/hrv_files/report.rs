@@ -1,23 +1,20 @@
 //! The data of the PNG report ([`crate::plot::hrv_report_png`]) from a run: the tachogram of
 //! every usable beat of the file, and for the kept window its PSD (from
 //! [`crate::hrv::frequency::psd`], the spectrum the band powers were taken from), its
-//! Poincaré pairs with SD1/SD2, and its DFA.
-//!
-//! The DFA panel needs the fluctuation per box size that [`crate::hrv::nonlinear`] computes
-//! internally; until it is public the panel says so rather than recomputing the maths here.
+//! Poincaré pairs with SD1/SD2, and its DFA (from [`crate::hrv::nonlinear::dfa_curve`], the
+//! fluctuations α1 and α2 are the slopes of).
 
 use std::path::Path;
 
-use crate::hrv::frequency;
 use crate::hrv::window::WindowConfig;
 use crate::hrv::Method;
-use crate::plot::{hrv_report_png, Band, HrvReport, PlotError, Poincare, Spectrum, Tachogram};
+use crate::hrv::{frequency, nonlinear};
+use crate::plot::{
+    hrv_report_png, Band, Dfa, DfaFit, HrvReport, PlotError, Poincare, Spectrum, Tachogram,
+};
 
 use super::run::RunResult;
 use super::FileBeat;
-
-/// Why the DFA panel has no plot: the analysis does not expose its intermediate data.
-pub const DFA_UNAVAILABLE: &str = "fluctuation per box size not exposed by crate::hrv::nonlinear";
 
 /// Writes the report of `result` (its kept window) to `path`.
 pub fn write_report(
@@ -90,16 +87,52 @@ pub fn write_report(
         }),
         None => Err("no window was analysed"),
     };
-    let alpha = |m: Option<crate::hrv::Metric>| match m {
-        Some(Ok(v)) => format!("{v:.3}"),
-        Some(Err(why)) => why.code().to_string(),
-        None => "-".into(),
+    // α1 and α2 over their own box sizes, drawn as one set of points with two fits.
+    let curves: Vec<(&str, nonlinear::DfaCurve)> = kept
+        .map(|k| {
+            [("α1", method.dfa.alpha1), ("α2", method.dfa.alpha2)]
+                .into_iter()
+                .filter_map(|(name, which)| {
+                    nonlinear::dfa_curve(&k.analysed.rr_ms, &method.dfa, which)
+                        .ok()
+                        .map(|c| (name, c))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut points: Vec<(f64, f64)> = curves
+        .iter()
+        .flat_map(|(_, c)| {
+            c.scales
+                .iter()
+                .map(|&s| s as f64)
+                .zip(c.fluctuation_ms.iter().copied())
+        })
+        .collect();
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    points.dedup_by(|a, b| a.0 == b.0);
+    let (dfa_scales, dfa_fluctuation): (Vec<f64>, Vec<f64>) = points.into_iter().unzip();
+    let fits: Vec<DfaFit> = curves
+        .iter()
+        .map(|(name, c)| DfaFit {
+            name,
+            alpha: c.alpha,
+            intercept: c.intercept_log10,
+            scales: (
+                c.scales.first().copied().unwrap_or(1) as f64,
+                c.scales.last().copied().unwrap_or(1) as f64,
+            ),
+        })
+        .collect();
+    let dfa = match kept {
+        _ if !fits.is_empty() => Ok(Dfa {
+            scales: &dfa_scales,
+            fluctuation: &dfa_fluctuation,
+            fits: &fits,
+        }),
+        Some(_) => Err("the window is too short for DFA α1"),
+        None => Err("no window was analysed"),
     };
-    let dfa_note = format!(
-        "α1 {}, α2 {}; {DFA_UNAVAILABLE}",
-        alpha(metrics.map(|m| m.dfa_alpha1)),
-        alpha(metrics.map(|m| m.dfa_alpha2))
-    );
     hrv_report_png(
         path,
         &HrvReport {
@@ -107,7 +140,7 @@ pub fn write_report(
             tachogram,
             spectrum,
             poincare,
-            dfa: Err(&dfa_note),
+            dfa,
         },
     )
 }

@@ -717,7 +717,10 @@ mod tests {
         // ξ̂_cNa = 1.0 s fits the running θ_cNa = 1.65 s; the same request's θ_cNa = 0.5 s
         // would leave ξ̂ > θ, so the validator refuses it against the noted noise.
         let action = SetAction::new(running());
-        assert_eq!(action.validate("xi_cna_s", &ParameterValue::Double(1.0)), Ok(()));
+        assert_eq!(
+            action.validate("xi_cna_s", &ParameterValue::Double(1.0)),
+            Ok(())
+        );
         assert!(action
             .change("xi_cna_s", &ParameterValue::Double(1.0))
             .unwrap()
