@@ -166,7 +166,7 @@ pub fn frequency_domain(series: &RrSeries, method: &Method) -> FrequencyDomain {
             need: MIN_BEATS,
         });
     }
-    let duration_s = series.duration_s();
+    let duration_s = series.covered_s();
     let constant = series.rr_ms.iter().all(|&r| r == series.rr_ms[0]);
     let psd = if constant { None } else { psd(series, method) };
     let band = |band: Band, need_s: f64| -> Result<(f64, f64), NotComputed> {

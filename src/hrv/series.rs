@@ -121,6 +121,17 @@ impl RrSeries {
         }
     }
 
+    /// The time the intervals span [s]: from the start of the first interval (its onset minus
+    /// its RR) to the last onset. A window of `window_s` holding the beats whose onsets fall in
+    /// it spans about `window_s`, where [`RrSeries::duration_s`] is one interval short; the
+    /// band minima are judged on this, so a 60-s window can report HF.
+    pub fn covered_s(&self) -> f64 {
+        match (self.time_s.first(), self.rr_ms.first(), self.time_s.last()) {
+            (Some(first), Some(rr_ms), Some(last)) => last - (first - rr_ms / 1000.0),
+            _ => 0.0,
+        }
+    }
+
     /// Whether beat `i` (≥ 1) directly follows beat `i − 1`: its onset is its RR after the
     /// previous onset, within `tolerance_ms`.
     pub fn is_successive(&self, i: usize, tolerance_ms: f64) -> bool {
@@ -138,6 +149,7 @@ mod tests {
         let s = RrSeries::from_rr_ms(vec![800.0, 1000.0, 900.0]).unwrap();
         assert_eq!(s.time_s, vec![0.8, 1.8, 2.7]);
         assert!((s.duration_s() - 1.9).abs() < 1e-12);
+        assert!((s.covered_s() - (1.9 + s.rr_ms[0] / 1000.0)).abs() < 1e-12);
         assert!(s.is_successive(1, 10.0) && s.is_successive(2, 10.0));
     }
 
