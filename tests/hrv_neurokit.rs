@@ -45,31 +45,10 @@ const NSR_RR_RANGE_S: std::ops::RangeInclusive<f64> = 0.3..=2.0;
 /// The model's transient before beats are used [s].
 const TRANSIENT_S: f64 = 500.0;
 
-const METRICS: [&str; 23] = [
-    "mean_rr_ms",
-    "sdnn_ms",
-    "rmssd_ms",
-    "sdsd_ms",
-    "pnn50_percent",
-    "pnn20_percent",
-    "mean_hr_bpm",
-    "sd_hr_bpm",
-    "vlf_power_ms2",
-    "lf_power_ms2",
-    "hf_power_ms2",
-    "total_power_ms2",
-    "lf_hf_ratio",
-    "lf_nu",
-    "hf_nu",
-    "lf_peak_hz",
-    "hf_peak_hz",
-    "sd1_ms",
-    "sd2_ms",
-    "sd1_sd2_ratio",
-    "dfa_alpha1",
-    "dfa_alpha2",
-    "sample_entropy",
-];
+/// Every metric of the panel, by name (the one table the CSV, the message and the docs use).
+fn metrics() -> impl Iterator<Item = &'static str> {
+    sh_cardio::hrv::metrics::FIELDS.iter().map(|f| f.name)
+}
 
 fn metric(m: &HrvMetrics, name: &str) -> Metric {
     match name {
@@ -289,7 +268,7 @@ fn comparison() -> &'static Comparison {
         let mut preset_spread: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
         for (i, (w, theirs)) in windows.iter().zip(&reference).enumerate() {
             let ours = analyse(&w.series, &nk);
-            for name in METRICS {
+            for name in metrics() {
                 let entry = by_set.entry((name.to_string(), w.set.clone())).or_default();
                 match (metric(&ours, name), theirs[name]) {
                     (Ok(a), Some(b)) => entry.relative.push(relative(a, b)),
@@ -358,7 +337,7 @@ fn print_table(c: &Comparison) {
             .join(" | ")
     );
     println!("|---|---|---|---|{}", "---|".repeat(sets.len()));
-    for name in METRICS {
+    for name in metrics() {
         let all: Vec<f64> = sets
             .iter()
             .flat_map(|set| {

@@ -29,32 +29,10 @@ const NODE_DURATION_S: &str = "300";
 /// Longest a peer may take.
 const PEER_TIMEOUT: Duration = Duration::from_secs(240);
 
-/// The 23 metric fields of the message.
-const METRICS: [&str; 23] = [
-    "mean_rr_ms",
-    "sdnn_ms",
-    "rmssd_ms",
-    "sdsd_ms",
-    "pnn50_percent",
-    "pnn20_percent",
-    "mean_hr_bpm",
-    "sd_hr_bpm",
-    "vlf_power_ms2",
-    "lf_power_ms2",
-    "hf_power_ms2",
-    "total_power_ms2",
-    "lf_hf_ratio",
-    "lf_nu",
-    "hf_nu",
-    "lf_peak_hz",
-    "hf_peak_hz",
-    "sd1_ms",
-    "sd2_ms",
-    "sd1_sd2_ratio",
-    "dfa_alpha1",
-    "dfa_alpha2",
-    "sample_entropy",
-];
+/// Every metric of the panel, by name (the one table the CSV, the message and the docs use).
+fn metrics() -> impl Iterator<Item = &'static str> {
+    sh_cardio::hrv::metrics::FIELDS.iter().map(|f| f.name)
+}
 
 /// `sh_cardio hrv ARGS` on `domain_id`, like [`spawn_node`].
 fn spawn_hrv(domain_id: u16, args: &[&str]) -> Child {
@@ -182,7 +160,7 @@ fn listed(message: &Value) -> Vec<String> {
 /// Every metric is finite unless listed in `not_computed`, and NaN (null) when listed.
 fn assert_values_or_listed(message: &Value) {
     let listed = listed(message);
-    for name in METRICS {
+    for name in metrics() {
         let value = &message[name];
         if listed.iter().any(|l| l == name) {
             assert!(value.is_null(), "{name} listed but {value}");
