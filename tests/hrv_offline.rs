@@ -8,10 +8,18 @@ use sh_cardio::batch::csv::BEAT_COLUMNS;
 use sh_cardio::hrv::metrics::FIELDS;
 use sh_cardio::hrv::{self, Method};
 use sh_cardio::hrv_files::{self, run, summary, table, FileBeat, HrvFileError, InputFormat};
-use sh_cardio::interfaces::{ros2msg_schema, Heartbeat, NeuralActivity, RosInterface};
+use sh_cardio::interfaces::messages::header_at;
+use sh_cardio::interfaces::{
+    ros2msg_schema, Heartbeat, HrvMetrics as HrvMetricsMessage, NeuralActivity, RosInterface,
+};
 use sh_cardio::record::profile::serialize_cdr;
 use sh_cardio::record::writer::WriterOptions;
 use sh_cardio::record::{QosProfile, Ros2Writer, TopicSpec};
+use sh_cardio::ros::hrv_node::driver::HrvDriver;
+use sh_cardio::ros::hrv_node::live_window::LiveWindow;
+use sh_cardio::ros::hrv_node::message::fill_metrics;
+use sh_cardio::ros::hrv_node::panel::Panel;
+use sh_cardio::ros::hrv_node::settings::HrvSettings;
 
 const NSR001: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -524,10 +532,13 @@ fn artefact_correction_reports_corrected_beats_on_injected_ectopics() {
         "{:?}",
         result.correction_failed.1
     );
+    // Windows that hold the ectopic pair with a beat after it: at a window's very end the
+    // compensating interval is the last one, and the detection (NeuroKit2's too) needs the
+    // beats around it.
     let with_ectopic = result
         .windows
         .iter()
-        .filter(|w| w.start_s <= beats[500].time_s && beats[501].time_s <= w.end_s);
+        .filter(|w| w.start_s <= beats[500].time_s && beats[502].time_s <= w.end_s);
     assert!(with_ectopic.clone().count() > 0);
     assert!(with_ectopic.clone().all(|w| w.corrected.unwrap() > 0));
     let clean = result.windows.first().unwrap();
@@ -561,4 +572,129 @@ fn docs_list_every_csv_column_in_table_order() {
             None => panic!("docs/HRV.md, Offline command: missing or out of order: {line}"),
         }
     }
+}
+
+/// A stream with what a real one carries: an ectopic beat, three lost messages, and a source
+/// reset (index and onset start over) after 700 beats.
+fn eventful_stream() -> Vec<FileBeat> {
+    let mut beats: Vec<FileBeat> = oscillating(700, 0.0)
+        .into_iter()
+        .chain(
+            oscillating(500, 2.0)
+                .into_iter()
+                .map(|(i, t, rr)| (i - 1, t, rr)),
+        )
+        .map(|(i, t, rr)| FileBeat {
+            beat_index: i,
+            time_s: t,
+            rr_s: rr,
+        })
+        .collect();
+    beats[300].rr_s -= 0.3;
+    beats[300].time_s -= 0.3;
+    beats[301].rr_s += 0.3;
+    beats.drain(400..403);
+    beats
+}
+
+/// The live node's driver, with the node's own window and analysis, fed `beats` as heartbeat
+/// messages stamped at their onsets.
+fn live_messages(beats: &[FileBeat], settings: HrvSettings) -> Vec<HrvMetricsMessage> {
+    let mut driver = HrvDriver::new(settings, LiveWindow::new(), Panel);
+    beats
+        .iter()
+        .filter_map(|b| {
+            let stamp_ns = 1_000_000_000_000 + (b.time_s * 1e9).round() as i64;
+            driver.on_heartbeat(&Heartbeat {
+                header: header_at(stamp_ns),
+                ..heartbeat(b.beat_index, b.time_s, b.rr_s)
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn with_partial_windows_the_rows_are_the_live_nodes_messages_bit_for_bit() {
+    let beats = eventful_stream();
+    for (method, correction) in [
+        ("neurokit2", false),
+        ("neurokit2", true),
+        ("task_force", false),
+    ] {
+        let settings = HrvSettings {
+            window_s: 120.0,
+            update_period_s: 5.0,
+            method: method.into(),
+            artefact_correction: correction,
+        };
+        let cfg = run::RunConfig {
+            window: hrv::window::WindowConfig {
+                window_s: settings.window_s,
+                ..Default::default()
+            },
+            step_s: settings.update_period_s,
+            artefact_correction: correction,
+            partial_windows: true,
+            keep_window: None,
+        };
+        let m = Method::from_name(method).unwrap();
+        let rows = run::run_windows(&beats, &cfg, |s| hrv::analyse(s, &m), |_| {}).unwrap();
+        let live = live_messages(&beats, settings);
+        assert!(live.len() > 150, "{} updates", live.len());
+        assert_eq!(rows.windows.len(), live.len(), "{method} {correction}");
+        for (row, message) in rows.windows.iter().zip(&live) {
+            let mut expected = message.clone();
+            fill_metrics(&row.metrics, &mut expected);
+            // Debug text: equal values, NaN for NaN (a metric not computed) included.
+            assert_eq!(format!("{expected:?}"), format!("{message:?}"));
+            assert_eq!(message.window_covered_s, row.end_s - row.start_s);
+            let end_ns = 1_000_000_000_000 + (row.end_s * 1e9).round() as i64;
+            assert_eq!(message.window_end.to_nanos(), end_ns);
+            assert_eq!(message.beats_corrected as usize, row.corrected.unwrap_or(0));
+        }
+        if correction {
+            assert!(
+                live.iter().any(|m| m.beats_corrected > 0),
+                "the ectopic beat"
+            );
+        }
+        assert_eq!(live.last().unwrap().source_restarts, 1);
+        assert!(live.iter().any(|m| m.beats_missing == 3));
+    }
+}
+
+#[test]
+fn by_default_only_full_windows_are_kept_and_they_are_a_tail_of_each_stretch() {
+    let beats = eventful_stream();
+    let cfg = |partial_windows| run::RunConfig {
+        window: hrv::window::WindowConfig {
+            window_s: 120.0,
+            ..Default::default()
+        },
+        partial_windows,
+        ..Default::default()
+    };
+    let m = Method::neurokit2();
+    let run = |partial| run::run_windows(&beats, &cfg(partial), |s| hrv::analyse(s, &m), |_| {});
+    let (all, full) = (run(true).unwrap().windows, run(false).unwrap().windows);
+    // Each stretch (before and after the reset) loses the updates of its first 120 s: 23 at
+    // 5-s steps (due at 5 ... 115 s from its first beat).
+    assert_eq!(all.len() - full.len(), 2 * 23);
+    // The full windows are those due 120 s or more after their stretch's first beat.
+    let restart = beats.iter().position(|b| b.beat_index == 0).unwrap();
+    let mut stretch_start_s = beats[0].time_s;
+    let mut previous_end_s = f64::MIN;
+    let mut expected = Vec::new();
+    for row in &all {
+        if row.end_s < previous_end_s {
+            stretch_start_s = beats[restart].time_s;
+        }
+        previous_end_s = row.end_s;
+        if row.end_s - stretch_start_s >= 120.0 {
+            expected.push(format!("{row:?}"));
+        }
+    }
+    let full_rows: Vec<String> = full.iter().map(|r| format!("{r:?}")).collect();
+    assert_eq!(full_rows, expected);
+    assert!(full.iter().all(|r| r.end_s - r.start_s > 110.0));
 }

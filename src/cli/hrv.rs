@@ -75,6 +75,10 @@ struct OfflineArgs {
     /// Detect and correct ectopic, missed and extra beats in each window (Lipponen & Tarvainen).
     #[arg(long, requires = "input")]
     artefact_correction: bool,
+    /// Also write the windows due before the first `window_s` of beats had passed (shorter than
+    /// `window_s`): then the rows are exactly the messages the live node publishes.
+    #[arg(long, requires = "input")]
+    partial_windows: bool,
     /// Directory for `hrv_windows.csv` (created if missing).
     #[arg(long, value_name = "DIR", requires = "input")]
     output_dir: Option<PathBuf>,
@@ -99,6 +103,7 @@ fn run_offline(input: &Path, args: &OfflineArgs) -> anyhow::Result<()> {
         },
         step_s: args.step_s.unwrap_or(DEFAULT_STEP_S),
         artefact_correction: args.artefact_correction,
+        partial_windows: args.partial_windows,
         keep_window: args.plot_window,
     };
     let file = hrv_files::read(input, args.format, args.topic.as_deref())?;

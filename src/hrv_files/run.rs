@@ -1,16 +1,19 @@
 //! The windowed run over a file's beats: the beats go one by one into the same
-//! [`BeatWindow`] the live node fills, and the window is analysed every `step_s` of beat time,
-//! as the node publishes every `update_period_s`.
+//! [`BeatWindow`] the live node fills, and the window is analysed when the same
+//! [`UpdateSchedule`] the node follows makes an update due: at the first beat at or after each
+//! `step_s` of beat time from the first accepted beat (the node's `update_period_s`), the
+//! window then holding the `window_s` up to and including that beat. So the rows of a
+//! recording are the messages the node publishes when the recording is replayed to it.
 //!
-//! Window `k` of a run ends at the last beat before `t0 + window_s + k · step_s`, `t0` the
-//! first accepted beat; it holds the beats of the `window_s` up to its end. A step in which
-//! no beat arrived (a gap) gives no window of its own, so no window is a copy of the one
-//! before. A source restart (index back to 0) empties the window and starts the timing
-//! again. When the last stretch never filled one window (a recording shorter than `window_s`)
-//! it gives one window of all it holds; an earlier stretch that short (reset again within
-//! `window_s`) gives none, as it gives the live node none.
+//! By default only full windows are kept: those due at least `window_s` after their stretch
+//! began (the first beat, or the beat a source restart began with). With
+//! [`RunConfig::partial_windows`] the earlier, shorter ones are kept too, exactly as the node
+//! publishes them. A step in which no beat arrived (a gap) gives no window of its own, so no
+//! window is a copy of the one before. When a recording's last stretch gave no window (it is
+//! shorter than `window_s`) it gives one of all it holds at its end, as `compute_hrv` would.
 
 use crate::hrv::artefacts::{self, BeatClass};
+use crate::hrv::schedule::UpdateSchedule;
 use crate::hrv::window::{Beat, BeatWindow, Push, StreamCounts, WindowConfig, WindowConfigError};
 use crate::hrv::{HrvMetrics, RrSeries};
 
@@ -25,6 +28,9 @@ pub struct RunConfig {
     pub step_s: f64,
     /// Correct artefacts ([`artefacts::correct`]) in each window before the analysis.
     pub artefact_correction: bool,
+    /// Keep the windows due before `window_s` of a stretch had passed (shorter than
+    /// `window_s`), as the live node publishes them.
+    pub partial_windows: bool,
     /// The window whose series is kept for the report: `None` the last, `Some(k)` window `k`.
     pub keep_window: Option<usize>,
 }
@@ -35,6 +41,7 @@ impl Default for RunConfig {
             window: WindowConfig::default(),
             step_s: 5.0,
             artefact_correction: false,
+            partial_windows: false,
             keep_window: None,
         }
     }
@@ -106,48 +113,38 @@ pub fn run_windows(
         return Err(RunConfigError::Step { step_s: cfg.step_s });
     }
     let mut window = BeatWindow::new(cfg.window.clone())?;
+    let mut schedule = UpdateSchedule::new(cfg.step_s);
     let mut out = RunResult {
         windows: Vec::new(),
         counts: StreamCounts::default(),
         correction_failed: (0, None),
         kept: None,
     };
-    // Start of the current stretch's timing, the next window end, and whether the window
-    // holds beats no window has reported yet.
-    let mut clock: Option<(f64, u64)> = None;
-    let mut fresh = false;
-    let mut windows_this_stretch = 0usize;
+    // Whether the current stretch gave a window yet.
+    let mut stretch_reported = false;
     for (done, b) in beats.iter().enumerate() {
-        if let Some((t0, k)) = clock {
-            let end_s = t0 + cfg.window.window_s + k as f64 * cfg.step_s;
-            if b.time_s > end_s && fresh {
-                analyse_window(&window, cfg, &mut analyse, &mut out);
-                windows_this_stretch += 1;
-                fresh = false;
-            }
-            if b.time_s > end_s {
-                // The first end at or after this beat: skip the steps a gap spans.
-                let steps = ((b.time_s - t0 - cfg.window.window_s) / cfg.step_s).ceil();
-                clock = Some((t0, (steps.max(0.0) as u64).max(k + 1)));
-            }
-        }
         let beat = Beat {
             beat_index: b.beat_index,
             time_s: b.time_s,
             rr_s: b.rr_s,
         };
         if let Push::Accepted { restarted, .. } = window.push(beat) {
-            if restarted || clock.is_none() {
-                clock = Some((b.time_s, 0));
-                windows_this_stretch = 0;
+            if restarted {
+                stretch_reported = false;
             }
-            fresh = true;
+            let due = schedule.on_beat(b.time_s, restarted);
+            let kept =
+                |since_start_s: f64| cfg.partial_windows || since_start_s >= cfg.window.window_s;
+            if due.is_some_and(|d| kept(d.since_start_s)) {
+                analyse_window(&window, cfg, &mut analyse, &mut out);
+                stretch_reported = true;
+            }
         }
         if done % 4096 == 4095 {
             progress(done as u64 + 1);
         }
     }
-    if fresh && windows_this_stretch == 0 && !window.is_empty() {
+    if !stretch_reported && !window.is_empty() {
         analyse_window(&window, cfg, &mut analyse, &mut out);
     }
     progress(beats.len() as u64);

@@ -1,14 +1,15 @@
 //! The HRV driver: beats in, an `hrv` message out when one is due. Pure: no DDS, no threads,
-//! no clocks. Time is the source's own (each beat's onset), so an update is due at the first
-//! beat at or after the previous update + `update_period_s`, on a grid that starts at the
-//! first beat of a run. The same stream therefore gives the same windows live, replayed, or
-//! offline, whatever the wall clock did.
+//! no clocks. Time is the source's own (each beat's onset): updates follow the
+//! [`UpdateSchedule`] the offline command uses too, a grid of `update_period_s` from the first
+//! beat of a run. The same stream therefore gives the same windows live, replayed, or offline,
+//! whatever the wall clock did.
 //!
 //! The driver decides when; the window ([`BeatStore`], [`crate::hrv::window::BeatWindow`] in
 //! the node) holds beats and counts refusals, gaps and restarts; the analyser ([`Analyser`],
 //! [`crate::hrv::analyse`] in the node) computes the numbers. Both are traits so the timing
 //! and message logic is tested here with simple stand-ins.
 
+use crate::hrv::schedule::UpdateSchedule;
 use crate::hrv::{HrvMetrics, RrSeries};
 use crate::interfaces::{Heartbeat, HrvMetrics as HrvMetricsMessage, Time};
 
@@ -88,8 +89,8 @@ pub struct HrvDriver<S, A> {
     settings: HrvSettings,
     store: S,
     analyser: A,
-    /// Source time of the next periodic update [s]; `None` until the first beat of a run.
-    next_due_s: Option<f64>,
+    /// When the periodic updates are due (source time).
+    schedule: UpdateSchedule,
     /// ROS time of source time 0 in the current run [ns]: a beat's stamp minus its onset.
     stamp_origin_ns: i64,
     counts: DriverCounts,
@@ -108,10 +109,10 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
     pub fn new(settings: HrvSettings, mut store: S, analyser: A) -> Self {
         store.set_window_s(settings.window_s);
         HrvDriver {
+            schedule: UpdateSchedule::new(settings.update_period_s),
             settings,
             store,
             analyser,
-            next_due_s: None,
             stamp_origin_ns: 0,
             counts: DriverCounts::default(),
         }
@@ -136,28 +137,16 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
     pub fn on_heartbeat(&mut self, beat: &Heartbeat) -> Option<HrvMetricsMessage> {
         self.counts.received += 1;
         let time_s = beat.beat_time_s;
-        match self.store.push(beat.beat_index, time_s, beat.rr_interval_s) {
+        let restarted = match self.store.push(beat.beat_index, time_s, beat.rr_interval_s) {
             Admission::Refused => return None,
-            Admission::Restarted => self.next_due_s = None,
-            Admission::Accepted => {}
-        }
+            Admission::Restarted => true,
+            Admission::Accepted => false,
+        };
         self.counts.accepted += 1;
         // Accepted beats have a finite onset (the window refuses the rest).
         self.stamp_origin_ns = beat.header.stamp.to_nanos() - (time_s * 1e9).round() as i64;
-        let period_s = self.settings.update_period_s;
-        match self.next_due_s {
-            None => {
-                self.next_due_s = Some(time_s + period_s);
-                None
-            }
-            Some(due_s) if time_s >= due_s => {
-                // The next grid point after this beat (several periods may have passed in a gap).
-                let periods = ((time_s - due_s) / period_s).floor() + 1.0;
-                self.next_due_s = Some(due_s + periods * period_s);
-                self.compute().ok()
-            }
-            Some(_) => None,
-        }
+        self.schedule.on_beat(time_s, restarted)?;
+        self.compute().ok()
     }
 
     /// The current window's message now (the on-demand update).
@@ -203,8 +192,10 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
     /// update; a new window length at once (the window keeps the beats that fit).
     pub fn apply(&mut self, change: &SettingChange) {
         self.settings.apply(change);
-        if let SettingChange::WindowS(window_s) = change {
-            self.store.set_window_s(*window_s);
+        match change {
+            SettingChange::WindowS(window_s) => self.store.set_window_s(*window_s),
+            SettingChange::UpdatePeriodS(period_s) => self.schedule.set_period_s(*period_s),
+            _ => {}
         }
     }
 }
