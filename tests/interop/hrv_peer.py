@@ -4,8 +4,12 @@ rt/<ns>/heartbeat (sh_cardio_msgs::msg::dds_::Heartbeat_) and rt/<ns>/hrv
 (sh_cardio_msgs::msg::dds_::HrvMetrics_), final structs in XCDR1 (plain CDR).
 
 Modes:
-  listen DOMAIN SECONDS --heartbeat TOPIC... --hrv TOPIC...
+  listen DOMAIN SECONDS --heartbeat TOPIC... --hrv TOPIC... [--ready] [--until-idle S]
       records every heartbeat and hrv sample on the given ROS topic names for SECONDS;
+      --ready: first waits (up to 60 s) until every hrv reader has matched a writer, then
+      prints the line "ready" (so a test starts its source only once nothing can be missed);
+      --until-idle S: ends earlier, S seconds after the last hrv sample once one arrived;
+      --count N: ends earlier, 1 s after the N-th hrv sample (to catch any beyond N);
   inject DOMAIN SECONDS --heartbeat-out TOPIC --hrv TOPIC
       is the source itself: publishes a crafted heartbeat stream (good beats with bad ones
       mixed in: NaN, zero and negative RR, RR of 5 s, a duplicate and an out-of-order index, a
@@ -194,6 +198,23 @@ def injected_stream(count):
     return beats, {"refused": sum(bad.values()), "per_reason": bad, "missing": missing}
 
 
+def wait_for(seconds, idle_s, expected, hrv):
+    """Sleeps `seconds`, or less: with `idle_s`, until `idle_s` passed without a new hrv sample
+    after the first; with `expected`, until 1 s after that many hrv samples arrived."""
+    end = time.monotonic() + seconds
+    last_count, last_change = 0, time.monotonic()
+    while time.monotonic() < end:
+        time.sleep(0.05)
+        count = sum(len(samples) for samples in hrv.values())
+        if expected is not None and count >= expected:
+            time.sleep(1.0)
+            return
+        if count != last_count:
+            last_count, last_change = count, time.monotonic()
+        elif idle_s is not None and count and time.monotonic() - last_change > idle_s:
+            return
+
+
 def main():
     check_against_msg_file()
     mode, domain_id, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
@@ -219,6 +240,12 @@ def main():
         hrv[name] = []
         topic = Topic(participant, dds_topic(name), HrvMetrics_, qos=qos(10_000))
         readers.append(DataReader(participant, topic, qos=qos(10_000), listener=Collect(hrv[name])))
+    if "--ready" in args:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not all(
+                r.get_matched_publications() for r in readers[len(heartbeats):]):
+            time.sleep(0.05)
+        print("ready", flush=True)
     injected = None
     if mode == "inject":
         out = names("--heartbeat-out")[0]
@@ -238,7 +265,9 @@ def main():
                                     3.0, 3.0, 0.0, 0.0, 3.0, 3.0))
         injected["sent"] = len(beats)
         injected["good"] = len(beats) - injected["refused"]
-    time.sleep(seconds)
+    idle_s = float(names("--until-idle")[0]) if names("--until-idle") else None
+    count = int(names("--count")[0]) if names("--count") else None
+    wait_for(seconds, idle_s, count, hrv)
     result = {
         "heartbeats": {
             name: [[s.beat_index, s.beat_time_s if math.isfinite(s.beat_time_s) else None,
