@@ -529,6 +529,24 @@ fn rclpy_reads_hrv_sets_and_refuses_parameters_computes_on_request_and_follows_a
         0,
         "a restart is not a loss"
     );
+    // The node's log reaches ROS 2 tools on /rosout: start-up, the accepted change, the reset.
+    let rosout: Vec<(u64, &str)> = array_of(&r["rosout"])
+        .iter()
+        .map(|l| (u64_of(&l["level"]), l["msg"].as_str().unwrap()))
+        .collect();
+    let logged = |text: &str| rosout.iter().find(|(_, m)| m.contains(text));
+    let info = 20; // rcl_interfaces/msg/Log INFO
+    assert_eq!(
+        logged("update every 5 s").map(|l| l.0),
+        Some(info),
+        "{rosout:?}"
+    );
+    assert_eq!(
+        logged("parameter change: window_s = 60 s").map(|l| l.0),
+        Some(info),
+        "{rosout:?}"
+    );
+    assert!(logged("the source restarted").is_some(), "{rosout:?}");
 }
 
 #[test]

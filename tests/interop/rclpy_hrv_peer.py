@@ -10,7 +10,8 @@ in tests/hrv_node.rs):
   2. /hrv parameters: get, set window_s 60 (accepted), then refusals (window_s 5, method
      kubios, update_period_s "fast"), get again; the first sample after the change;
   3. /compute_hrv: the current window on request;
-  4. /reset of the simulator: the first sample that shows the source restart.
+  4. /reset of the simulator: the first sample that shows the source restart;
+  5. what the hrv node logged on /rosout (its start, the parameter change, the restart).
 """
 
 import json
@@ -19,6 +20,7 @@ import threading
 import time
 
 import rclpy
+from rcl_interfaces.msg import Log
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -56,6 +58,11 @@ class Session:
         qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                          history=HistoryPolicy.KEEP_LAST, depth=100)
         self.node.create_subscription(HrvMetrics, "/hrv", self.on_hrv, qos)
+        # /rosout as rcl offers it: reliable, transient-local, keep-last 1000 (so the node's
+        # start-up line, logged before we joined, arrives too).
+        self.rosout = []
+        rosout_qos = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.node.create_subscription(Log, "/rosout", self.on_rosout, rosout_qos)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -72,6 +79,21 @@ class Session:
     def on_hrv(self, msg):
         with self.lock:
             self.samples.append(plain(msg))
+
+    def on_rosout(self, msg):
+        if msg.name == "hrv":
+            with self.lock:
+                self.rosout.append({"level": int(msg.level), "msg": msg.msg})
+
+    def logged(self, text):
+        """Waits (at most TIMEOUT_S) until a /rosout record of the hrv node contains `text`."""
+        deadline = time.monotonic() + TIMEOUT_S
+        while time.monotonic() < deadline:
+            with self.lock:
+                if any(text in r["msg"] for r in self.rosout):
+                    return True
+            time.sleep(0.05)
+        return False
 
     def first(self, predicate, after=0):
         """The first sample (index >= after) meeting `predicate`, waiting at most TIMEOUT_S."""
@@ -142,6 +164,9 @@ def main():
     out["before_reset"] = before
     out["after_reset"] = s.first(lambda m: m["source_restarts"] > restarts)
     out["samples"] = s.count()
+    s.logged("the source restarted")
+    with s.lock:
+        out["rosout"] = list(s.rosout)
     print(json.dumps(out), flush=True)
     s.close()
 

@@ -16,6 +16,7 @@ use crate::interfaces::{
     RosService,
 };
 use crate::ros::dds_threads::{self, DdsThreadsDied};
+use crate::ros::entities::Logger;
 use crate::ros::network::{self, NetworkError};
 use crate::ros::node_config::{NodeConfig, ServiceMappingName};
 use crate::ros::parameter_services::ParameterServers;
@@ -143,6 +144,8 @@ struct Worker<S, A> {
     publish_failures: u64,
     beat_to_publish_us: Vec<u32>,
     analysis_us: Vec<u32>,
+    /// stderr and `/rosout`.
+    logger: Logger,
 }
 
 fn micros(d: std::time::Duration) -> u32 {
@@ -153,7 +156,7 @@ impl<S: BeatStore, A: Analyser> Worker<S, A> {
     fn publish(&mut self, message: HrvMetricsMessage) {
         if let Err(e) = self.publisher.publish(message) {
             self.publish_failures += 1;
-            log::warn!("hrv not published: {e:?}");
+            self.logger.warn(&format!("hrv not published: {e:?}"));
         }
     }
 
@@ -162,7 +165,16 @@ impl<S: BeatStore, A: Analyser> Worker<S, A> {
             match command {
                 Command::Beat(beat, received) => {
                     let started = Instant::now();
-                    if let Some(message) = self.driver.on_heartbeat(&beat) {
+                    let restarts = self.driver.store_counts().restarts;
+                    let update = self.driver.on_heartbeat(&beat);
+                    if self.driver.store_counts().restarts > restarts {
+                        self.logger.info(&format!(
+                            "the source restarted (beat_index {} at {} s): window emptied, \
+                             update grid restarted",
+                            beat.beat_index, beat.beat_time_s
+                        ));
+                    }
+                    if let Some(message) = update {
                         let analysed = started.elapsed();
                         self.publish(message);
                         self.beat_to_publish_us.push(micros(received.elapsed()));
@@ -191,7 +203,7 @@ impl<S: BeatStore, A: Analyser> Worker<S, A> {
                     let _ = reply.send(response);
                 }
                 Command::Set(change) => {
-                    log::info!("parameter change: {change:?}");
+                    self.logger.info(&format!("parameter change: {change}"));
                     self.driver.apply(&change);
                 }
                 Command::Stop => break,
@@ -398,6 +410,7 @@ where
             log::error!("ROS 2 spinner stopped: {e:?}");
         }
     });
+    let logger = Logger::new(&node, config.node.rosout);
     let node = Arc::new(node);
     if let Some(servers) = parameter_servers {
         servers.spawn(Arc::clone(&node));
@@ -406,7 +419,7 @@ where
     spawn_compute_service(server, command_tx.clone());
 
     let s = &config.settings;
-    log::info!(
+    logger.info(&format!(
         "{} on domain {} ({}): {} → {}, window {} s, update every {} s of source time, method {}, \
          artefact correction {}",
         node_name.fully_qualified_name(),
@@ -418,13 +431,14 @@ where
         s.update_period_s,
         s.method,
         s.artefact_correction
-    );
+    ));
     let mut worker = Worker {
         driver: HrvDriver::new(config.settings.clone(), store, analyser),
         publisher,
         publish_failures: 0,
         beat_to_publish_us: Vec::new(),
         analysis_us: Vec::new(),
+        logger: logger.clone(),
     };
     let (done_tx, done_rx) = oneshot::channel::<HrvRunReport>();
     std::thread::Builder::new()
@@ -434,7 +448,7 @@ where
             let _ = done_tx.send(worker.report());
         })
         .map_err(create_err("the HRV driver thread"))?;
-    finish(command_tx, done_rx, threads, shutdown).await
+    finish(command_tx, done_rx, threads, shutdown, &logger).await
 }
 
 /// Waits for `shutdown`, the DDS watch or the driver's end; stops the driver; returns its report.
@@ -443,6 +457,7 @@ async fn finish(
     done: oneshot::Receiver<HrvRunReport>,
     threads: dds_threads::DdsThreads,
     shutdown: impl Future<Output = ()>,
+    logger: &Logger,
 ) -> Result<HrvRunReport, HrvNodeError> {
     let shutdown = shutdown.fuse();
     futures::pin_mut!(shutdown);
@@ -456,7 +471,7 @@ async fn finish(
             (&mut done).await
         }
         died = &mut watch => {
-            log::error!("{died}");
+            logger.error(&died.to_string());
             deaf = Some(died);
             let _ = stop.send(Command::Stop);
             (&mut done).await
@@ -464,7 +479,7 @@ async fn finish(
         ended = &mut done => ended,
     }
     .map_err(|_| HrvNodeError::DriverThread)?;
-    log::info!("shutting down: {}", report.summary());
+    logger.info(&format!("shutting down: {}", report.summary()));
     match deaf {
         Some(died) => Err(HrvNodeError::DdsThreadsDied(died)),
         None => Ok(report),

@@ -105,6 +105,18 @@ pub enum SettingChange {
     ArtefactCorrection(bool),
 }
 
+/// As a log line shows it: the parameter name and its new value.
+impl std::fmt::Display for SettingChange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SettingChange::WindowS(v) => write!(f, "window_s = {v} s"),
+            SettingChange::UpdatePeriodS(v) => write!(f, "update_period_s = {v} s"),
+            SettingChange::Method(m) => write!(f, "method = {m}"),
+            SettingChange::ArtefactCorrection(on) => write!(f, "artefact_correction = {on}"),
+        }
+    }
+}
+
 /// One ROS parameter of the node: its documentation and range, from the constants the check uses.
 #[derive(Debug, Clone, Copy)]
 pub struct HrvParameter {
