@@ -32,7 +32,7 @@ use std::ops::Range;
 
 use thiserror::Error;
 
-use super::series::RrSeries;
+use super::series::{self, RrSeries, SeriesError};
 use super::window::segments;
 use classify::{Found, Scratch};
 use fix::Peak;
@@ -121,25 +121,10 @@ pub enum ArtefactError {
     /// Fewer intervals (`beats`) than the method needs (`min`).
     #[error("{beats} intervals: artefact detection needs at least {min}")]
     TooFewBeats { beats: usize, min: usize },
-    /// An interval is NaN or infinite.
-    #[error("RR interval {index} is {value_ms} ms: not a finite number")]
-    NonFiniteRr { index: usize, value_ms: f64 },
-    /// An interval is zero or negative.
-    #[error("RR interval {index} is {value_ms} ms: must be positive")]
-    NonPositiveRr { index: usize, value_ms: f64 },
-    /// A beat time is NaN or infinite.
-    #[error("beat time {index} is {value_s} s: not a finite number")]
-    NonFiniteTime { index: usize, value_s: f64 },
-    /// Beat times do not increase.
-    #[error("beat time {index} is {time_s} s, not after the previous {previous_s} s")]
-    TimeNotIncreasing {
-        index: usize,
-        time_s: f64,
-        previous_s: f64,
-    },
-    /// `time_s` and `rr_ms` differ in length.
-    #[error("the series has {time_s} beat times but {rr_ms} intervals")]
-    LengthMismatch { time_s: usize, rr_ms: usize },
+    /// The series itself is unusable: unequal lengths, an interval not a positive finite
+    /// number, an onset not finite or not after the one before.
+    #[error(transparent)]
+    Series(#[from] SeriesError),
     /// A parameter is unusable.
     #[error("artefact parameter {name} = {value}: {reason}")]
     InvalidConfig {
@@ -500,47 +485,26 @@ fn peaks_of_intervals(rr_ms: &[f64], cfg: &ArtefactConfig) -> Result<Vec<i64>, A
     Ok(times.iter().map(|&t| to_sample(t, cfg)).collect())
 }
 
-fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
-    if rr_ms.len() < MIN_INTERVALS {
+/// Enough intervals for the detector's windows.
+fn check_count(intervals: usize) -> Result<(), ArtefactError> {
+    if intervals < MIN_INTERVALS {
         return Err(ArtefactError::TooFewBeats {
-            beats: rr_ms.len(),
+            beats: intervals,
             min: MIN_INTERVALS,
         });
-    }
-    for (index, &value_ms) in rr_ms.iter().enumerate() {
-        if !value_ms.is_finite() {
-            return Err(ArtefactError::NonFiniteRr { index, value_ms });
-        }
-        if value_ms <= 0.0 {
-            return Err(ArtefactError::NonPositiveRr { index, value_ms });
-        }
     }
     Ok(())
 }
 
-fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
-    let (t, rr) = (&series.time_s, &series.rr_ms);
-    if t.len() != rr.len() {
-        return Err(ArtefactError::LengthMismatch {
-            time_s: t.len(),
-            rr_ms: rr.len(),
-        });
-    }
-    check_intervals(rr)?;
-    for (index, &value_s) in t.iter().enumerate() {
-        if !value_s.is_finite() {
-            return Err(ArtefactError::NonFiniteTime { index, value_s });
-        }
-        if index > 0 && value_s <= t[index - 1] {
-            let previous_s = t[index - 1];
-            return Err(ArtefactError::TimeNotIncreasing {
-                index,
-                time_s: value_s,
-                previous_s,
-            });
-        }
-    }
+fn check_intervals(rr_ms: &[f64]) -> Result<(), ArtefactError> {
+    check_count(rr_ms.len())?;
+    series::check_intervals(rr_ms)?;
     Ok(())
+}
+
+fn check_series(series: &RrSeries) -> Result<(), ArtefactError> {
+    series.check()?;
+    check_count(series.rr_ms.len())
 }
 
 #[cfg(test)]
@@ -738,35 +702,41 @@ mod tests {
         rr[4] = f64::NAN;
         assert!(matches!(
             detect(&rr),
-            Err(ArtefactError::NonFiniteRr { index: 4, .. })
+            Err(ArtefactError::Series(SeriesError::BadInterval {
+                index: 4,
+                ..
+            }))
         ));
         rr[4] = 0.0;
         assert_eq!(
             detect(&rr),
-            Err(ArtefactError::NonPositiveRr {
+            Err(ArtefactError::Series(SeriesError::BadInterval {
                 index: 4,
-                value_ms: 0.0
-            })
+                rr_ms: 0.0
+            }))
         );
         let mut s = series_of(&clean_rr(20));
         s.time_s.pop();
         assert_eq!(
             correct(&s).unwrap_err(),
-            ArtefactError::LengthMismatch {
-                time_s: 19,
-                rr_ms: 20
-            }
+            ArtefactError::Series(SeriesError::LengthMismatch {
+                times: 19,
+                intervals: 20
+            })
         );
         let mut s = series_of(&clean_rr(20));
         s.time_s[7] = s.time_s[6];
         assert!(matches!(
             correct(&s),
-            Err(ArtefactError::TimeNotIncreasing { index: 7, .. })
+            Err(ArtefactError::Series(SeriesError::NotIncreasing {
+                index: 7,
+                ..
+            }))
         ));
         s.time_s[7] = f64::INFINITY;
         assert!(matches!(
             correct(&s),
-            Err(ArtefactError::NonFiniteTime { index: 7, .. })
+            Err(ArtefactError::Series(SeriesError::BadTime { index: 7, .. }))
         ));
         let cfg = ArtefactConfig {
             median_window_beats: 10,

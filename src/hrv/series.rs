@@ -85,10 +85,8 @@ impl RrSeries {
                 intervals: self.rr_ms.len(),
             });
         }
-        for (index, (&time_s, &rr_ms)) in self.time_s.iter().zip(&self.rr_ms).enumerate() {
-            if !(rr_ms.is_finite() && rr_ms > 0.0) {
-                return Err(SeriesError::BadInterval { index, rr_ms });
-            }
+        check_intervals(&self.rr_ms)?;
+        for (index, &time_s) in self.time_s.iter().enumerate() {
             if !time_s.is_finite() {
                 return Err(SeriesError::BadTime { index, time_s });
             }
@@ -137,6 +135,18 @@ impl RrSeries {
     pub fn is_successive(&self, i: usize, tolerance_ms: f64) -> bool {
         let gap_ms = (self.time_s[i] - self.time_s[i - 1]) * 1000.0;
         (gap_ms - self.rr_ms[i]).abs() <= tolerance_ms
+    }
+}
+
+/// Every interval a positive finite number [ms] (the part of [`RrSeries::check`] a bare
+/// interval list, without onsets, can fail).
+pub fn check_intervals(rr_ms: &[f64]) -> Result<(), SeriesError> {
+    match rr_ms.iter().position(|&rr| !(rr.is_finite() && rr > 0.0)) {
+        Some(index) => Err(SeriesError::BadInterval {
+            index,
+            rr_ms: rr_ms[index],
+        }),
+        None => Ok(()),
     }
 }
 
