@@ -3,13 +3,14 @@
 //! ectopic, missed and extra beats injected at known positions, the same beats are flagged per
 //! class, every intermediate series is bit-identical, and the corrected series is NeuroKit2's.
 
+#[path = "alloc_support/mod.rs"]
+mod alloc_support;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
+use alloc_support::allocations_of;
 use serde_json::{json, Value};
 use sh_cardio::hrv::artefacts::{self, ArtefactConfig, BeatClass};
 use sh_cardio::hrv::window::{Beat, BeatWindow, Push, WindowConfig};
@@ -320,45 +321,6 @@ fn expected_flag(classes: &[BeatClass], k: usize, kind: Injected) -> bool {
         Injected::Missed => classes[k] == BeatClass::Missed,
         Injected::Extra => classes[k] == BeatClass::Extra,
     }
-}
-
-struct Counting;
-
-thread_local! {
-    /// Whether this thread's allocations are counted (other test threads allocate freely).
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    if COUNTING.try_with(Cell::get).unwrap_or(false) {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_of(f: impl FnOnce()) -> usize {
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.with(Cell::get)
 }
 
 /// A burst like a replay at time_scale 100: tens of thousands of beats, some lost, some
