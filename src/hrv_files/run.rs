@@ -12,9 +12,13 @@
 //! window is a copy of the one before. When a recording's last stretch gave no window (it is
 //! shorter than `window_s`) it gives one of all it holds at its end, as `compute_hrv` would.
 
+use rayon::prelude::*;
+
 use crate::hrv::artefacts::{self, BeatClass};
 use crate::hrv::schedule::UpdateSchedule;
-use crate::hrv::window::{Beat, BeatWindow, Push, StreamCounts, WindowConfig, WindowConfigError};
+use crate::hrv::window::{
+    Beat, BeatWindow, Push, StreamCounts, WindowConfig, WindowConfigError, WindowSummary,
+};
 use crate::hrv::{HrvMetrics, RrSeries};
 
 use super::FileBeat;
@@ -101,12 +105,35 @@ pub struct RunResult {
     pub kept: Option<KeptWindow>,
 }
 
+/// Windows waiting for their analysis: their beats and extent, analysed [`BATCH`] at a time
+/// on all cores.
+#[derive(Debug, Default)]
+struct Pending {
+    windows: Vec<(WindowSummary, RrSeries)>,
+}
+
+/// Windows analysed together: enough to keep every core busy, few enough that their series
+/// (a few hundred beats each) stay small.
+const BATCH: usize = 64;
+
+/// One window's analysis, as [`analyse_one`] returns it.
+struct Analysed {
+    metrics: HrvMetrics,
+    /// The series analysed (corrected when correction ran).
+    analysed: RrSeries,
+    corrected: Option<usize>,
+    corrected_times_s: Vec<f64>,
+    /// Why the correction could not run, when it could not.
+    correction_error: Option<String>,
+}
+
 /// Runs the windows over `beats`, analysing each with `analyse`; `progress` is called with
-/// the number of beats done, now and then.
+/// the number of beats done, now and then. The windows are cut in order and analysed in
+/// batches on all cores (rayon); the result does not depend on the number of threads.
 pub fn run_windows(
     beats: &[FileBeat],
     cfg: &RunConfig,
-    mut analyse: impl FnMut(&RrSeries) -> HrvMetrics,
+    analyse: impl Fn(&RrSeries) -> HrvMetrics + Sync,
     mut progress: impl FnMut(u64),
 ) -> Result<RunResult, RunConfigError> {
     if !(cfg.step_s.is_finite() && cfg.step_s > 0.0) {
@@ -120,6 +147,7 @@ pub fn run_windows(
         correction_failed: (0, None),
         kept: None,
     };
+    let mut pending = Pending::default();
     // Whether the current stretch gave a window yet.
     let mut stretch_reported = false;
     for (done, b) in beats.iter().enumerate() {
@@ -136,8 +164,11 @@ pub fn run_windows(
             let kept =
                 |since_start_s: f64| cfg.partial_windows || since_start_s >= cfg.window.window_s;
             if due.is_some_and(|d| kept(d.since_start_s)) {
-                analyse_window(&window, cfg, &mut analyse, &mut out);
+                pending.take(&window);
                 stretch_reported = true;
+                if pending.windows.len() == BATCH {
+                    pending.analyse(cfg, &analyse, &mut out);
+                }
             }
         }
         if done % 4096 == 4095 {
@@ -145,59 +176,93 @@ pub fn run_windows(
         }
     }
     if !stretch_reported && !window.is_empty() {
-        analyse_window(&window, cfg, &mut analyse, &mut out);
+        pending.take(&window);
     }
+    pending.analyse(cfg, &analyse, &mut out);
     progress(beats.len() as u64);
     out.counts = *window.counts();
     Ok(out)
 }
 
-fn analyse_window(
-    window: &BeatWindow,
-    cfg: &RunConfig,
-    analyse: &mut impl FnMut(&RrSeries) -> HrvMetrics,
-    out: &mut RunResult,
-) {
-    let summary = window.summary().expect("a window with beats is analysed");
-    let raw = window.series();
-    let (analysed, corrected, corrected_times_s) = if cfg.artefact_correction {
-        match artefacts::correct(&raw) {
-            Ok(c) => {
-                let times = c
-                    .classes
-                    .classes
-                    .iter()
-                    .zip(&raw.time_s)
-                    .filter(|(class, _)| **class != BeatClass::Normal)
-                    .map(|(_, t)| *t)
-                    .collect();
-                (c.series, Some(c.corrected), times)
-            }
-            Err(e) => {
+impl Pending {
+    /// Queues the window as it is now.
+    fn take(&mut self, window: &BeatWindow) {
+        let summary = window.summary().expect("a window with beats is analysed");
+        self.windows.push((summary, window.series()));
+    }
+
+    /// Analyses the queued windows in parallel and appends their rows in order.
+    fn analyse(
+        &mut self,
+        cfg: &RunConfig,
+        analyse: &(impl Fn(&RrSeries) -> HrvMetrics + Sync),
+        out: &mut RunResult,
+    ) {
+        let analysed: Vec<Analysed> = self
+            .windows
+            .par_iter()
+            .map(|(_, raw)| analyse_one(raw, cfg.artefact_correction, analyse))
+            .collect();
+        for ((summary, raw), a) in self.windows.drain(..).zip(analysed) {
+            if let Some(e) = a.correction_error {
                 out.correction_failed.0 += 1;
-                out.correction_failed.1.get_or_insert_with(|| e.to_string());
-                (raw.clone(), None, Vec::new())
+                out.correction_failed.1.get_or_insert(e);
+            }
+            let index = out.windows.len();
+            out.windows.push(WindowRow {
+                start_s: summary.start_s,
+                end_s: summary.end_s,
+                beats: summary.beats,
+                missing: summary.missing,
+                corrected: a.corrected,
+                metrics: a.metrics,
+            });
+            if cfg.keep_window.is_none_or(|k| k == index) {
+                out.kept = Some(KeptWindow {
+                    index,
+                    raw,
+                    analysed: a.analysed,
+                    corrected_times_s: a.corrected_times_s,
+                });
             }
         }
-    } else {
-        (raw.clone(), None, Vec::new())
+    }
+}
+
+/// Corrects `raw` (when `correction` is on) and analyses it.
+fn analyse_one(
+    raw: &RrSeries,
+    correction: bool,
+    analyse: &(impl Fn(&RrSeries) -> HrvMetrics + Sync),
+) -> Analysed {
+    let uncorrected = |correction_error| Analysed {
+        metrics: analyse(raw),
+        analysed: raw.clone(),
+        corrected: None,
+        corrected_times_s: Vec::new(),
+        correction_error,
     };
-    let metrics = analyse(&analysed);
-    let index = out.windows.len();
-    out.windows.push(WindowRow {
-        start_s: summary.start_s,
-        end_s: summary.end_s,
-        beats: summary.beats,
-        missing: summary.missing,
-        corrected,
-        metrics,
-    });
-    if cfg.keep_window.is_none_or(|k| k == index) {
-        out.kept = Some(KeptWindow {
-            index,
-            raw,
-            analysed,
-            corrected_times_s,
-        });
+    if !correction {
+        return uncorrected(None);
+    }
+    match artefacts::correct(raw) {
+        Ok(c) => {
+            let corrected_times_s = c
+                .classes
+                .classes
+                .iter()
+                .zip(&raw.time_s)
+                .filter(|(class, _)| **class != BeatClass::Normal)
+                .map(|(_, t)| *t)
+                .collect();
+            Analysed {
+                metrics: analyse(&c.series),
+                corrected: Some(c.corrected),
+                analysed: c.series,
+                corrected_times_s,
+                correction_error: None,
+            }
+        }
+        Err(e) => uncorrected(Some(e.to_string())),
     }
 }
