@@ -403,8 +403,12 @@ pub fn python_env() -> &'static PythonEnv {
         let dir = ensure(
             "py",
             "scripts/setup-venv.sh",
-            &["tests/requirements.txt", "scripts/setup-venv.sh"],
-            "the Python venv (Cyclone DDS, MCAP readers)",
+            &[
+                "tests/requirements.txt",
+                "tests/requirements-nodeps.txt",
+                "scripts/setup-venv.sh",
+            ],
+            "the Python venv (Cyclone DDS, MCAP readers, NeuroKit2, pyHRV)",
         );
         PythonEnv {
             python: dir.join("bin/python"),
