@@ -337,13 +337,16 @@ fn comparison() -> &'static Comparison {
 }
 
 /// The relative differences of pairing `p` on the data sets `only` picks.
-fn differences(c: &Comparison, p: usize, only: fn(&str) -> bool) -> Vec<f64> {
+fn differences(c: &Comparison, p: usize, only: SetFilter) -> Vec<f64> {
     c.by_set
         .iter()
         .filter(|((q, set), _)| *q == p && only(set))
         .flat_map(|(_, a)| a.relative.clone())
         .collect()
 }
+
+/// Picks the data sets a check or a table column covers.
+type SetFilter = fn(&str) -> bool;
 
 fn every_set(_: &str) -> bool {
     true
@@ -361,7 +364,7 @@ fn is_model(set: &str) -> bool {
 /// largest relative difference over all windows, and the largest on NSR and on each model
 /// regime.
 fn print_table(c: &Comparison) {
-    let columns: [(&str, fn(&str) -> bool); 4] = [
+    let columns: [(&str, SetFilter); 4] = [
         ("NSR", is_nsr),
         ("stochastic", |s| s == "model stochastic"),
         ("oscillating", |s| s == "model oscillating"),
@@ -392,7 +395,7 @@ fn print_table(c: &Comparison) {
 
 /// Fails with every data set where a pairing of `theirs` keys exceeds its tolerance; `only`
 /// picks the data sets held to it.
-fn assert_within(theirs: &[&str], only: fn(&str) -> bool) {
+fn assert_within(theirs: &[&str], only: SetFilter) {
     let c = comparison();
     let mut failures = Vec::new();
     let mut checked = 0;
