@@ -51,16 +51,16 @@ const DFA_ALPHA2_RANSAC_REL: f64 = 0.2;
 /// says the two estimate the same band powers (ms², one-sided, the same bands): a factor of
 /// 10⁶ or a band shifted by its width breaks it.
 const WELCH_MAX_REL: f64 = 1.0;
-/// The median of those differences over all windows, measured 2-17 %: the typical spread of two standard
-/// Welch set-ups; a systematic error (a window's power not normalised, a factor of 2) moves
-/// every window and breaks it.
+/// The median of those differences over all windows, measured 2-17 %: the typical spread of
+/// two standard Welch set-ups; a systematic error (a window's power not normalised, a factor
+/// of 2) moves every window and breaks it.
 const WELCH_MEDIAN_REL: f64 = 0.3;
 
 /// The data sets the DFA RANSAC bounds hold on: NSR and the stochastic model, whose RR
 /// fluctuates broadband. The oscillating regime is periodic, its F(n) is no power law and
 /// RANSAC and least squares put different lines through it (α2 99 % apart); the regular
 /// regime's RR varies by microseconds. Both are printed.
-fn bounded(set: &str) -> bool {
+fn broadband(set: &str) -> bool {
     set.starts_with("nsr") || set == "model stochastic"
 }
 
@@ -499,7 +499,7 @@ fn dfa_alpha1_on_nsr_differs_only_by_the_straight_boxes_we_drop() {
 
 #[test]
 fn pyhrvs_ransac_dfa_alphas_stay_within_the_measured_bound() {
-    assert_within(&["dfa_alpha1", "dfa_alpha2"], bounded);
+    assert_within(&["dfa_alpha1", "dfa_alpha2"], broadband);
 }
 
 #[test]
