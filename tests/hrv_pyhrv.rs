@@ -23,6 +23,7 @@ use compare::{max, median, metric, reference, relative, Reference};
 use sh_cardio::hrv::method::Scales;
 use sh_cardio::hrv::{analyse, HrvMetrics, Method, RrSeries};
 use windows::{all_windows, MODEL_REGIMES, NSR_SUBJECTS, WINDOWS_PER_SERIES};
+use Ours::{Neurokit2, PopulationSd, PyhrvParameters, SdOfAbsoluteDifferences, TaskForce};
 
 /// Issue 10: what agrees by definition agrees within 0.1 %.
 const SAME_DEFINITION_REL: f64 = 1e-3;
@@ -96,123 +97,70 @@ const fn pair(theirs: &'static str, ours: Ours, tolerance: Option<f64>) -> Pairi
     }
 }
 
+/// Tolerances of the rows, by kind.
+const DEFINITION: Option<f64> = Some(SAME_DEFINITION_REL);
+const ALGORITHM: Option<f64> = Some(SAME_ALGORITHM_REL);
+const WELCH: Option<f64> = Some(WELCH_MAX_REL);
+/// A row that is printed for the record and bounds nothing.
+const PRINTED: Option<f64> = None;
+
 /// Every comparison, in table order.
 const PAIRINGS: &[Pairing] = &[
-    pair(
-        "mean_rr_ms",
-        Ours::TaskForce("mean_rr_ms"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "sdnn_ms",
-        Ours::TaskForce("sdnn_ms"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "rmssd_ms",
-        Ours::TaskForce("rmssd_ms"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "sdsd_ms",
-        Ours::SdOfAbsoluteDifferences,
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair("sdsd_ms", Ours::TaskForce("sdsd_ms"), None),
-    pair(
-        "pnn50_percent",
-        Ours::TaskForce("pnn50_percent"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "pnn20_percent",
-        Ours::TaskForce("pnn20_percent"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair("pnn50_percent", Ours::Neurokit2("pnn50_percent"), None),
-    pair(
-        "mean_hr_bpm",
-        Ours::TaskForce("mean_hr_bpm"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "sd_hr_bpm",
-        Ours::TaskForce("sd_hr_bpm"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "sd1_ms",
-        Ours::PopulationSd("sd1_ms"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair(
-        "sd2_ms",
-        Ours::PopulationSd("sd2_ms"),
-        Some(SAME_DEFINITION_REL),
-    ),
-    pair("sd1_ms", Ours::TaskForce("sd1_ms"), None),
-    pair(
-        "sd1_sd2_ratio",
-        Ours::TaskForce("sd1_sd2_ratio"),
-        Some(SAME_DEFINITION_REL),
-    ),
+    pair("mean_rr_ms", TaskForce("mean_rr_ms"), DEFINITION),
+    pair("sdnn_ms", TaskForce("sdnn_ms"), DEFINITION),
+    pair("rmssd_ms", TaskForce("rmssd_ms"), DEFINITION),
+    pair("sdsd_ms", SdOfAbsoluteDifferences, DEFINITION),
+    pair("sdsd_ms", TaskForce("sdsd_ms"), PRINTED),
+    pair("pnn50_percent", TaskForce("pnn50_percent"), DEFINITION),
+    pair("pnn20_percent", TaskForce("pnn20_percent"), DEFINITION),
+    pair("pnn50_percent", Neurokit2("pnn50_percent"), PRINTED),
+    pair("mean_hr_bpm", TaskForce("mean_hr_bpm"), DEFINITION),
+    pair("sd_hr_bpm", TaskForce("sd_hr_bpm"), DEFINITION),
+    pair("sd1_ms", PopulationSd("sd1_ms"), DEFINITION),
+    pair("sd2_ms", PopulationSd("sd2_ms"), DEFINITION),
+    pair("sd1_ms", TaskForce("sd1_ms"), PRINTED),
+    pair("sd1_sd2_ratio", TaskForce("sd1_sd2_ratio"), DEFINITION),
     pair(
         "sample_entropy",
-        Ours::PyhrvParameters("sample_entropy"),
-        Some(SAME_ALGORITHM_REL),
+        PyhrvParameters("sample_entropy"),
+        ALGORITHM,
     ),
-    pair("sample_entropy", Ours::TaskForce("sample_entropy"), None),
+    pair("sample_entropy", TaskForce("sample_entropy"), PRINTED),
     pair(
         "pyhrv_dfa_alpha1_lstsq",
-        Ours::PyhrvParameters("dfa_alpha1"),
-        Some(SAME_ALGORITHM_REL),
+        PyhrvParameters("dfa_alpha1"),
+        ALGORITHM,
     ),
     pair(
         "pyhrv_dfa_alpha2_lstsq",
-        Ours::PyhrvParameters("dfa_alpha2"),
-        Some(SAME_ALGORITHM_REL),
+        PyhrvParameters("dfa_alpha2"),
+        ALGORITHM,
     ),
     pair(
         "dfa_alpha1",
-        Ours::PyhrvParameters("dfa_alpha1"),
+        PyhrvParameters("dfa_alpha1"),
         Some(DFA_ALPHA1_RANSAC_REL),
     ),
     pair(
         "dfa_alpha2",
-        Ours::PyhrvParameters("dfa_alpha2"),
+        PyhrvParameters("dfa_alpha2"),
         Some(DFA_ALPHA2_RANSAC_REL),
     ),
-    pair("vlf_power_ms2", Ours::TaskForce("vlf_power_ms2"), None),
-    pair(
-        "lf_power_ms2",
-        Ours::TaskForce("lf_power_ms2"),
-        Some(WELCH_MAX_REL),
-    ),
-    pair(
-        "hf_power_ms2",
-        Ours::TaskForce("hf_power_ms2"),
-        Some(WELCH_MAX_REL),
-    ),
-    pair("total_power_ms2", Ours::TaskForce("total_power_ms2"), None),
-    pair(
-        "lf_hf_ratio",
-        Ours::TaskForce("lf_hf_ratio"),
-        Some(WELCH_MAX_REL),
-    ),
-    pair("lf_nu", Ours::TaskForce("lf_nu"), Some(WELCH_MAX_REL)),
-    pair("hf_nu", Ours::TaskForce("hf_nu"), Some(WELCH_MAX_REL)),
-    pair("lf_peak_hz", Ours::TaskForce("lf_peak_hz"), None),
-    pair("hf_peak_hz", Ours::TaskForce("hf_peak_hz"), None),
-    pair("lf_power_ms2", Ours::Neurokit2("lf_power_ms2"), None),
-    pair("hf_power_ms2", Ours::Neurokit2("hf_power_ms2"), None),
-    pair("lf_hf_ratio", Ours::Neurokit2("lf_hf_ratio"), None),
-    pair(
-        "pyhrv_lomb_lf_hf_ratio",
-        Ours::TaskForce("lf_hf_ratio"),
-        None,
-    ),
-    pair("pyhrv_lomb_lf_peak_hz", Ours::TaskForce("lf_peak_hz"), None),
-    pair("pyhrv_lomb_hf_peak_hz", Ours::TaskForce("hf_peak_hz"), None),
+    pair("vlf_power_ms2", TaskForce("vlf_power_ms2"), PRINTED),
+    pair("lf_power_ms2", TaskForce("lf_power_ms2"), WELCH),
+    pair("hf_power_ms2", TaskForce("hf_power_ms2"), WELCH),
+    pair("total_power_ms2", TaskForce("total_power_ms2"), PRINTED),
+    pair("lf_hf_ratio", TaskForce("lf_hf_ratio"), WELCH),
+    pair("lf_nu", TaskForce("lf_nu"), WELCH),
+    pair("hf_nu", TaskForce("hf_nu"), WELCH),
+    pair("lf_peak_hz", TaskForce("lf_peak_hz"), PRINTED),
+    pair("hf_peak_hz", TaskForce("hf_peak_hz"), PRINTED),
+    pair("lf_power_ms2", Neurokit2("lf_power_ms2"), PRINTED),
+    pair("hf_power_ms2", Neurokit2("hf_power_ms2"), PRINTED),
+    pair("lf_hf_ratio", Neurokit2("lf_hf_ratio"), PRINTED),
+    pair("pyhrv_lomb_lf_hf_ratio", TaskForce("lf_hf_ratio"), PRINTED),
+    pair("pyhrv_lomb_lf_peak_hz", TaskForce("lf_peak_hz"), PRINTED),
+    pair("pyhrv_lomb_hf_peak_hz", TaskForce("hf_peak_hz"), PRINTED),
 ];
 
 impl Pairing {
@@ -514,7 +462,7 @@ fn welch_band_powers_differ_from_task_force_within_the_measured_bounds() {
     assert_within(&keys, every_set);
     let c = comparison();
     for (p, pairing) in PAIRINGS.iter().enumerate() {
-        if keys.contains(&pairing.theirs) && matches!(pairing.ours, Ours::TaskForce(_)) {
+        if keys.contains(&pairing.theirs) && matches!(pairing.ours, TaskForce(_)) {
             let d = differences(c, p, every_set);
             assert!(d.len() >= 20, "{}: {} windows", pairing.label(), d.len());
             let m = median(&d);
