@@ -8,6 +8,7 @@
 //! Powers are in ms² (RR in ms); NeuroKit2's default `normalize=True` would divide the PSD by
 //! its maximum first.
 
+mod czt;
 pub mod detrend;
 pub mod spline;
 pub mod welch;

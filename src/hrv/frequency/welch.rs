@@ -4,14 +4,13 @@
 //! density (×2 except at 0 and Nyquist), mean over segments.
 //!
 //! Only the bins up to the highest frequency asked for are computed, by a chirp-z transform
-//! (Bluestein): the FFT length NeuroKit2 implies changes with every window and is often twice
-//! a large prime (29,966 = 2 · 14,983), which a direct FFT plans and runs slowly; the
-//! transform uses power-of-two FFTs whose plans are made once per process and shared.
-
-use std::sync::{Arc, Mutex, OnceLock};
+//! ([`super::czt`]). When the FFT length is even, one segment's even and odd samples are
+//! packed as the real and imaginary parts of half as many complex samples and the spectra
+//! split again afterwards, which halves the transform.
 
 use rustfft::num_complex::Complex;
-use rustfft::{Fft, FftPlanner};
+
+use super::czt::{Czt, Roots};
 
 /// A one-sided power spectral density, up to a maximum frequency.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -46,28 +45,17 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
     }
     let hop = nperseg - noverlap;
     let count = (signal.len() - noverlap) / hop;
-    let window: Vec<f64> = (0..nperseg)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / nperseg as f64).cos())
-        .collect();
+    let window = hann(nperseg);
     let scale = 1.0 / (fs_hz * window.iter().map(|w| w * w).sum::<f64>());
     // rfftfreq: k · 1 / (nfft · (1 / fs))
     let step_hz = 1.0 / (nfft as f64 * (1.0 / fs_hz));
     let bins = (0..=nfft / 2)
         .take_while(|&k| k as f64 * step_hz <= max_hz)
         .count();
-    let czt = Czt::new(nperseg, bins, nfft);
+    let mut dft = RealDft::new(nperseg, bins, nfft);
     let mut density = vec![0.0; bins];
-    let mut input = vec![0.0; nperseg];
-    let mut out = vec![Complex::new(0.0, 0.0); bins];
     for s in 0..count {
-        let segment = &signal[s * hop..s * hop + nperseg];
-        for ((slot, x), w) in input.iter_mut().zip(segment).zip(&window) {
-            *slot = x * w;
-        }
-        czt.transform(&input, &mut out);
-        for (d, c) in density.iter_mut().zip(&out) {
-            *d += c.norm_sqr();
-        }
+        dft.add_power(&signal[s * hop..s * hop + nperseg], &window, &mut density);
     }
     let nyquist = nfft / 2;
     for (k, d) in density.iter_mut().enumerate() {
@@ -84,77 +72,70 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
     })
 }
 
-/// Power-of-two FFT plans, made once and shared by every analysis.
-fn plan(len: usize, inverse: bool) -> Arc<dyn Fft<f64>> {
-    static PLANNER: OnceLock<Mutex<FftPlanner<f64>>> = OnceLock::new();
-    let mut planner = PLANNER
-        .get_or_init(|| Mutex::new(FftPlanner::new()))
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    if inverse {
-        planner.plan_fft_inverse(len)
-    } else {
-        planner.plan_fft_forward(len)
-    }
+/// SciPy's periodic Hann window of `n` points, `0.5 − 0.5 cos(2π i / n)`.
+fn hann(n: usize) -> Vec<f64> {
+    let roots = Roots::new(n);
+    (0..n).map(|i| 0.5 - 0.5 * roots.at(i).re).collect()
 }
 
-/// The first `bins` bins of the `nfft`-point DFT of `n` real samples (zero-padded), as
-/// `X_k = c_k Σ_j (x_j c_j) conj(c_(k−j))` with the chirp `c_j = exp(−iπ j² / nfft)`: one
-/// circular convolution of length `len ≥ n + bins − 1`, a power of two.
-struct Czt {
-    /// The chirp `c_j`, j < max(n, bins).
-    chirp: Vec<Complex<f64>>,
-    /// FFT of the convolution kernel `conj(c_j)`, j from −(n−1) to bins−1, wrapped.
-    kernel: Vec<Complex<f64>>,
-    forward: Arc<dyn Fft<f64>>,
-    inverse: Arc<dyn Fft<f64>>,
-    bins: usize,
+/// The first `bins` bins of the `nfft`-point DFT of `n ≤ nfft` real samples (zero-padded).
+enum RealDft {
+    /// Even `nfft`: `z_q = x_(2q) + i x_(2q+1)` has the DFT `Z` of period `nfft / 2`, and with
+    /// `E_k = (Z_k + conj(Z_−k)) / 2`, `O_k = (Z_k − conj(Z_−k)) / 2i` (the DFTs of the even and
+    /// odd samples) `X_k = E_k + exp(−2πi k / nfft) O_k`: one transform of `n / 2` samples to
+    /// the bins `−(bins − 1) … bins − 1`.
+    Packed {
+        czt: Czt,
+        /// `exp(−2πi k / nfft)`, `k < bins`.
+        twiddle: Vec<Complex<f64>>,
+    },
+    /// Odd `nfft`: the real samples as complex ones.
+    Direct { czt: Czt },
 }
 
-impl Czt {
-    fn new(n: usize, bins: usize, nfft: usize) -> Czt {
-        let len = (n + bins - 1).next_power_of_two();
-        let period = 2 * nfft as u128;
-        // the angle from j² mod 2·nfft, exact in integers: no precision lost for large j
-        let chirp: Vec<Complex<f64>> = (0..n.max(bins))
-            .map(|j| {
-                let r = (j as u128 * j as u128 % period) as f64;
-                let (sin, cos) = (-std::f64::consts::PI * r / nfft as f64).sin_cos();
-                Complex::new(cos, sin)
-            })
-            .collect();
-        let (forward, inverse) = (plan(len, false), plan(len, true));
-        let mut kernel = vec![Complex::new(0.0, 0.0); len];
-        for (j, c) in chirp.iter().enumerate().take(bins) {
-            kernel[j] = c.conj();
-        }
-        for (j, c) in chirp.iter().enumerate().take(n).skip(1) {
-            kernel[len - j] = c.conj();
-        }
-        forward.process(&mut kernel);
-        Czt {
-            chirp,
-            kernel,
-            forward,
-            inverse,
-            bins,
+impl RealDft {
+    fn new(n: usize, bins: usize, nfft: usize) -> RealDft {
+        if nfft % 2 == 0 {
+            let roots = Roots::new(nfft);
+            RealDft::Packed {
+                czt: Czt::new(n.div_ceil(2), 1 - bins as i64, 2 * bins - 1, nfft / 2),
+                twiddle: (0..bins).map(|k| roots.at(k)).collect(),
+            }
+        } else {
+            RealDft::Direct {
+                czt: Czt::new(n, 0, bins, nfft),
+            }
         }
     }
 
-    fn transform(&self, x: &[f64], out: &mut [Complex<f64>]) {
-        let len = self.kernel.len();
-        let mut buf = vec![Complex::new(0.0, 0.0); len];
-        for ((slot, &v), c) in buf.iter_mut().zip(x).zip(&self.chirp) {
-            *slot = c * v;
-        }
-        self.forward.process(&mut buf);
-        for (b, k) in buf.iter_mut().zip(&self.kernel) {
-            *b *= k;
-        }
-        self.inverse.process(&mut buf);
-        let norm = 1.0 / len as f64;
-        for (k, o) in out.iter_mut().enumerate().take(self.bins) {
-            *o = self.chirp[k] * buf[k] * norm;
+    /// Adds `|X_k|²` of `segment · window` to `power[k]`.
+    fn add_power(&mut self, segment: &[f64], window: &[f64], power: &mut [f64]) {
+        match self {
+            RealDft::Packed { czt, twiddle } => {
+                let pairs = segment.chunks(2).zip(window.chunks(2)).map(|(x, w)| {
+                    let odd = if x.len() == 2 { x[1] * w[1] } else { 0.0 };
+                    Complex::new(x[0] * w[0], odd)
+                });
+                let z = czt.transform(pairs);
+                let zero = twiddle.len() - 1;
+                for (k, (p, t)) in power.iter_mut().zip(twiddle.iter()).enumerate() {
+                    let (plus, minus) = (z[zero + k], z[zero - k].conj());
+                    let even = (plus + minus) * 0.5;
+                    // (plus − minus) / 2i
+                    let d = (plus - minus) * 0.5;
+                    let odd = Complex::new(d.im, -d.re);
+                    *p += (even + t * odd).norm_sqr();
+                }
+            }
+            RealDft::Direct { czt } => {
+                let z = segment
+                    .iter()
+                    .zip(window)
+                    .map(|(x, w)| Complex::new(x * w, 0.0));
+                for (p, v) in power.iter_mut().zip(czt.transform(z)) {
+                    *p += v.norm_sqr();
+                }
+            }
         }
     }
 }
@@ -191,6 +172,68 @@ mod tests {
             (power / (amplitude * amplitude / 2.0) - 1.0).abs() < 0.01,
             "{power}"
         );
+    }
+
+    /// `scipy.signal.welch`'s sum written out: each bin a direct DFT sum, angles reduced exactly.
+    fn direct_welch(signal: &[f64], fs_hz: f64, cut: Segments, bins: usize) -> Vec<f64> {
+        let Segments {
+            nperseg,
+            noverlap,
+            nfft,
+        } = cut;
+        let hop = nperseg - noverlap;
+        let count = (signal.len() - noverlap) / hop;
+        let window: Vec<f64> = (0..nperseg)
+            .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / nperseg as f64).cos())
+            .collect();
+        let scale = 1.0 / (fs_hz * window.iter().map(|w| w * w).sum::<f64>());
+        (0..bins)
+            .map(|k| {
+                let power: f64 = (0..count)
+                    .map(|s| {
+                        let x: Complex<f64> = (0..nperseg)
+                            .map(|j| {
+                                let r = (j * k % nfft) as f64;
+                                let (sin, cos) =
+                                    (-2.0 * std::f64::consts::PI * r / nfft as f64).sin_cos();
+                                Complex::new(cos, sin) * (signal[s * hop + j] * window[j])
+                            })
+                            .sum();
+                        x.norm_sqr()
+                    })
+                    .sum();
+                let one_sided = if k == 0 || (nfft % 2 == 0 && k == nfft / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
+                power * scale * one_sided / count as f64
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_bin_is_the_direct_dft_sum_for_even_and_odd_segments_and_fft_lengths() {
+        let fs = 10.0;
+        let signal: Vec<f64> = (0..701)
+            .map(|i| (i as f64 * 0.173).sin() * 40.0 + (i as f64 * 0.031).cos() * 25.0)
+            .collect();
+        for (nperseg, nfft) in [(350, 700), (351, 702), (233, 233), (200, 401)] {
+            let cut = Segments {
+                nperseg,
+                noverlap: nperseg / 2,
+                nfft,
+            };
+            let psd = welch(&signal, fs, cut, 1.0).unwrap();
+            let want = direct_welch(&signal, fs, cut, psd.density.len());
+            let top = want.iter().copied().fold(0.0, f64::max);
+            for (k, (got, want)) in psd.density.iter().zip(&want).enumerate() {
+                assert!(
+                    (got - want).abs() <= 1e-12 * top,
+                    "nperseg {nperseg} nfft {nfft} bin {k}: {got} vs {want}"
+                );
+            }
+        }
     }
 
     #[test]
