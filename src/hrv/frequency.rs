@@ -13,6 +13,8 @@ pub mod detrend;
 pub mod spline;
 pub mod welch;
 
+use std::cell::RefCell;
+
 use super::method::{Band, Detrending, Method, PsdFloor, Segmenting};
 use super::metrics::{Metric, NotComputed};
 use super::series::RrSeries;
@@ -64,6 +66,13 @@ impl FrequencyDomain {
 /// The evenly resampled RR series [ms] at `method.interpolation_rate_hz`, or `None` with
 /// fewer beats than the spline needs.
 pub fn resample(series: &RrSeries, method: &Method) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    resample_into(series, method, &mut out)?;
+    Some(out)
+}
+
+/// [`resample`] into `out` (cleared first).
+fn resample_into(series: &RrSeries, method: &Method, out: &mut Vec<f64>) -> Option<()> {
     let degree = method.interpolation.degree();
     let spline = spline::Spline::through(&series.time_s, &series.rr_ms, degree)?;
     let step_s = 1.0 / method.interpolation_rate_hz;
@@ -73,9 +82,8 @@ pub fn resample(series: &RrSeries, method: &Method) -> Option<Vec<f64>> {
     // δ = (start + step) − start
     let count = ((stop - t0) / step_s).ceil() as usize;
     let delta = (t0 + step_s) - t0;
-    let mut out = Vec::with_capacity(count);
-    spline.eval_sorted((0..count).map(|i| t0 + i as f64 * delta), &mut out);
-    Some(out)
+    spline.eval_grid(t0, delta, count, out);
+    Some(())
 }
 
 /// Welch segmenting of `n` samples at `fs_hz`, and the PSD floor [Hz].
@@ -114,23 +122,33 @@ fn segments(n: usize, fs_hz: f64, method: &Method) -> (Segments, f64) {
 /// from the floor up to [`PSD_MAX_HZ`]. `None` with too few beats for the spline or a
 /// segment. The offline report plots this.
 pub fn psd(series: &RrSeries, method: &Method) -> Option<Psd> {
-    let mut signal = resample(series, method)?;
-    if let Detrending::SmoothnessPriors { lambda } = method.detrending {
-        signal = detrend::smoothness_priors(&signal, lambda)?;
+    thread_local! {
+        /// The resampled series and the Welch buffers, kept between this thread's window
+        /// updates (about 0.7 MB for a 300-s window at 100 Hz, mapped and faulted in afresh
+        /// when allocated every time). What carries over is capacity and the Hann window of
+        /// the last segment length, a function of that length alone: no result depends on
+        /// what was analysed before.
+        static WORK: RefCell<(Vec<f64>, welch::Workspace)> = RefCell::default();
     }
-    let mean = signal.iter().sum::<f64>() / signal.len() as f64;
-    signal.iter_mut().for_each(|v| *v -= mean);
-    let fs = method.interpolation_rate_hz;
-    let (cut, floor_hz) = segments(signal.len(), fs, method);
-    let mut psd = welch::welch(&signal, fs, cut, PSD_MAX_HZ)?;
-    let first = psd
-        .frequency_hz
-        .iter()
-        .take_while(|&&f| f < floor_hz)
-        .count();
-    psd.frequency_hz.drain(..first);
-    psd.density.drain(..first);
-    Some(psd)
+    WORK.with_borrow_mut(|(signal, work)| {
+        resample_into(series, method, signal)?;
+        if let Detrending::SmoothnessPriors { lambda } = method.detrending {
+            *signal = detrend::smoothness_priors(signal, lambda)?;
+        }
+        let mean = signal.iter().sum::<f64>() / signal.len() as f64;
+        signal.iter_mut().for_each(|v| *v -= mean);
+        let fs = method.interpolation_rate_hz;
+        let (cut, floor_hz) = segments(signal.len(), fs, method);
+        let mut psd = welch::welch_in(work, signal, fs, cut, PSD_MAX_HZ)?;
+        let first = psd
+            .frequency_hz
+            .iter()
+            .take_while(|&&f| f < floor_hz)
+            .count();
+        psd.frequency_hz.drain(..first);
+        psd.density.drain(..first);
+        Some(psd)
+    })
 }
 
 /// Power in `band` (trapezoid over its bins) and the frequency of its largest bin.

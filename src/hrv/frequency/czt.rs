@@ -93,6 +93,11 @@ fn plan(len: usize, inverse: bool) -> Arc<dyn Fft<f64>> {
 /// for `len_in` complex samples `z_q`, by Bluestein's `qk = (q² + k² − (k−q)²) / 2`: with the
 /// chirp `c_j = exp(−iπ j² / period)`, `Z_(first+m) = c_m Σ_q (z_q W^(q·first) c_q) conj(c_(m−q))`,
 /// one circular convolution of a power-of-two length `≥ len_in + bins − 1`.
+///
+/// A transform is prepared for its sizes and then run on any number of inputs; preparing it
+/// again for other sizes reuses its buffers, so that a stream of window updates allocates
+/// nothing once the buffers have grown.
+#[derive(Default)]
 pub(super) struct Czt {
     /// `W^(q·first) c_q`, the input's factor, `q < len_in`.
     pre: Vec<Complex<f64>>,
@@ -100,11 +105,11 @@ pub(super) struct Czt {
     post: Vec<Complex<f64>>,
     /// FFT of the convolution kernel `conj(c_j)`, `j` from `−(len_in − 1)` to `bins − 1`, wrapped.
     kernel: Vec<Complex<f64>>,
-    forward: Arc<dyn Fft<f64>>,
-    inverse: Arc<dyn Fft<f64>>,
+    /// The plans, `None` before the first preparation.
+    plans: Option<(Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>)>,
     /// The convolution, in place.
     buf: Vec<Complex<f64>>,
-    /// The FFTs' scratch, kept so that a transform allocates nothing.
+    /// The FFTs' scratch.
     scratch: Vec<Complex<f64>>,
     /// The bins of the last transform.
     out: Vec<Complex<f64>>,
@@ -112,54 +117,62 @@ pub(super) struct Czt {
 
 impl Czt {
     /// A transform of `len_in ≥ 1` samples to `bins ≥ 1` bins from `first`, of period `period`.
-    pub(super) fn new(len_in: usize, first: i64, bins: usize, period: usize) -> Czt {
+    #[cfg(test)]
+    fn new(len_in: usize, first: i64, bins: usize, period: usize) -> Czt {
+        let mut czt = Czt::default();
+        czt.prepare(len_in, first, bins, period);
+        czt
+    }
+
+    /// Makes this the transform of `len_in ≥ 1` samples to `bins ≥ 1` bins from `first`, of
+    /// period `period`.
+    pub(super) fn prepare(&mut self, len_in: usize, first: i64, bins: usize, period: usize) {
         let len = (len_in + bins - 1).next_power_of_two();
         // every factor is exp(−2πi r / 2·period) for an integer r: c_j at r = j², W^(q·first) at 2q·first
         let circle = 2 * period;
         let roots = Roots::new(circle);
         let shift = (2 * first).rem_euclid(circle as i64) as usize;
         let mut offset = 0;
-        let pre = squares_mod(circle)
-            .take(len_in)
-            .map(|square| {
+        self.pre.clear();
+        self.pre
+            .extend(squares_mod(circle).take(len_in).map(|square| {
                 let r = wrap(square + offset, circle);
                 offset = wrap(offset + shift, circle);
                 roots.at(r)
-            })
-            .collect();
-        let chirp: Vec<Complex<f64>> = squares_mod(circle)
-            .take(len_in.max(bins))
-            .map(|square| roots.at(square))
-            .collect();
+            }));
+        // the chirp, c_j for j < max(len_in, bins), goes into `buf` and from there into `kernel`
+        let zero = Complex::new(0.0, 0.0);
+        self.buf.clear();
+        self.buf.extend(
+            squares_mod(circle)
+                .take(len_in.max(bins))
+                .map(|square| roots.at(square)),
+        );
         let norm = 1.0 / len as f64;
-        let post = chirp[..bins].iter().map(|c| c * norm).collect();
+        self.post.clear();
+        self.post.extend(self.buf[..bins].iter().map(|c| c * norm));
+        self.kernel.clear();
+        self.kernel.resize(len, zero);
+        for (j, c) in self.buf.iter().enumerate().take(bins) {
+            self.kernel[j] = c.conj();
+        }
+        for (j, c) in self.buf.iter().enumerate().take(len_in).skip(1) {
+            self.kernel[len - j] = c.conj();
+        }
         let (forward, inverse) = (plan(len, false), plan(len, true));
-        let mut kernel = vec![Complex::new(0.0, 0.0); len];
-        for (j, c) in chirp.iter().enumerate().take(bins) {
-            kernel[j] = c.conj();
-        }
-        for (j, c) in chirp.iter().enumerate().take(len_in).skip(1) {
-            kernel[len - j] = c.conj();
-        }
         let scratch_len = forward
             .get_inplace_scratch_len()
             .max(inverse.get_inplace_scratch_len());
-        let mut scratch = vec![Complex::new(0.0, 0.0); scratch_len];
-        forward.process_with_scratch(&mut kernel, &mut scratch);
-        Czt {
-            pre,
-            post,
-            kernel,
-            forward,
-            inverse,
-            buf: vec![Complex::new(0.0, 0.0); len],
-            scratch,
-            out: vec![Complex::new(0.0, 0.0); bins],
-        }
+        self.scratch.resize(scratch_len, zero);
+        forward.process_with_scratch(&mut self.kernel, &mut self.scratch);
+        self.buf.resize(len, zero);
+        self.out.resize(bins, zero);
+        self.plans = Some((forward, inverse));
     }
 
     /// The bins of the samples `z` (the first `len_in` are used, missing ones are zero).
     pub(super) fn transform(&mut self, z: impl Iterator<Item = Complex<f64>>) -> &[Complex<f64>] {
+        let (forward, inverse) = self.plans.as_ref().expect("a prepared transform");
         let filled = self
             .buf
             .iter_mut()
@@ -167,13 +180,11 @@ impl Czt {
             .map(|(slot, (v, p))| *slot = v * p)
             .count();
         self.buf[filled..].fill(Complex::new(0.0, 0.0));
-        self.forward
-            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        forward.process_with_scratch(&mut self.buf, &mut self.scratch);
         for (b, k) in self.buf.iter_mut().zip(&self.kernel) {
             *b *= k;
         }
-        self.inverse
-            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        inverse.process_with_scratch(&mut self.buf, &mut self.scratch);
         for ((o, b), p) in self.out.iter_mut().zip(&self.buf).zip(&self.post) {
             *o = b * p;
         }
@@ -208,7 +219,9 @@ mod tests {
             let roots = Roots::new(m);
             for r in (0..m).step_by((m / 97).max(1)) {
                 let (s, c) = (-2.0 * std::f64::consts::PI * r as f64 / m as f64).sin_cos();
-                assert!((roots.at(r) - Complex::new(c, s)).norm() < 1e-15, "{m} {r}");
+                // sin_cos's own argument carries up to half an ulp of 2π (4.4e-16)
+                let error = (roots.at(r) - Complex::new(c, s)).norm();
+                assert!(error < 3e-15, "{m} {r}: {error:e}");
             }
         }
     }
@@ -237,6 +250,19 @@ mod tests {
             // a second transform of other data reuses the buffers
             let got = czt.transform(z.iter().map(|v| v * 2.0)).to_vec();
             assert!((got[0] - want[0] * 2.0).norm() < 1e-10);
+        }
+        // one transform prepared for shrinking and growing sizes in turn
+        let mut czt = Czt::default();
+        for (len_in, first, bins, period) in
+            [(300, -20, 41, 997), (120, 0, 10, 400), (300, 2, 60, 1200)]
+        {
+            czt.prepare(len_in, first, bins, period);
+            let want = direct(&z[..len_in], first, bins, period);
+            let got = czt.transform(z.iter().copied());
+            assert_eq!(got.len(), bins);
+            for (g, w) in got.iter().zip(&want) {
+                assert!((g - w).norm() < 1e-11 * (1.0 + w.norm()), "{g} vs {w}");
+            }
         }
     }
 }

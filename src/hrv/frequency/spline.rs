@@ -127,6 +127,51 @@ impl Spline {
         }
     }
 
+    /// The spline at the grid `t0 + i · step_s`, `i < count`, written into `out` (cleared
+    /// first): the same values as [`Spline::eval_sorted`] of those points, bit for bit, but
+    /// each knot span's points found by bisection and evaluated in one branch-free run, since
+    /// a 100 Hz grid puts tens of points in every span.
+    pub fn eval_grid(&self, t0: f64, step_s: f64, count: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.reserve(count);
+        let k = self.degree;
+        let n = self.coefficients.len();
+        let t = &self.knots;
+        let (x0, x_last) = (t[0], t[t.len() - 1]);
+        let at = |i: usize| t0 + i as f64 * step_s;
+        // the first index from `from` on whose point satisfies `past` (increasing along the grid)
+        let first = |from: usize, past: &dyn Fn(f64) -> bool| {
+            let (mut lo, mut hi) = (from, count);
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if past(at(mid)) {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            lo
+        };
+        let mut i = first(0, &|x| x >= x0);
+        out.resize(i, self.ends.0);
+        for span in k..n {
+            let end = if span < n - 1 {
+                first(i, &|x| x >= t[span + 1])
+            } else {
+                first(i, &|x| x > x_last)
+            };
+            if end > i {
+                let (nodes, d) = self.newton(span);
+                match k {
+                    2 => out.extend((i..end).map(|j| horner::<2>(&nodes, &d, at(j)))),
+                    _ => out.extend((i..end).map(|j| horner::<3>(&nodes, &d, at(j)))),
+                }
+            }
+            i = end;
+        }
+        out.resize(count, self.ends.1);
+    }
+
     /// Nodes and divided differences of the spline's polynomial on `span`.
     fn newton(&self, span: usize) -> ([f64; 4], [f64; 4]) {
         let k = self.degree;
@@ -144,6 +189,16 @@ impl Spline {
         }
         (nodes, d)
     }
+}
+
+/// The Newton form `d₀ + (x − n₀)(d₁ + (x − n₁)(…))` of degree `K` at `x`, in the order
+/// [`Spline::eval_sorted`] sums it.
+fn horner<const K: usize>(nodes: &[f64; 4], d: &[f64; 4], x: f64) -> f64 {
+    let mut v = d[K];
+    for q in (0..K).rev() {
+        v = d[q] + (x - nodes[q]) * v;
+    }
+    v
 }
 
 /// A square band matrix, `w` diagonals either side, solved by Gaussian elimination without
@@ -244,6 +299,31 @@ mod tests {
                     (v - p(*g)).abs() < 1e-9,
                     "degree {degree} at {g}: {v} vs {}",
                     p(*g)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_grid_evaluation_gives_the_sorted_evaluations_bit_for_bit() {
+        let x: Vec<f64> = (0..40)
+            .map(|i| i as f64 * 0.8 + 0.25 * ((i * 5) % 7) as f64)
+            .collect();
+        let y: Vec<f64> = x.iter().map(|v| 900.0 + 40.0 * (0.7 * v).sin()).collect();
+        for degree in [2, 3] {
+            let s = Spline::through(&x, &y, degree).unwrap();
+            // starts before the data and runs past it; one grid point on a data site
+            for (t0, step_s, count) in [(x[0], 0.01, 3300), (x[0] - 0.5, 0.037, 1000)] {
+                let mut grid = Vec::new();
+                s.eval_grid(t0, step_s, count, &mut grid);
+                let mut sorted = Vec::new();
+                s.eval_sorted((0..count).map(|i| t0 + i as f64 * step_s), &mut sorted);
+                assert_eq!(grid.len(), count);
+                assert!(
+                    grid.iter()
+                        .zip(&sorted)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "degree {degree}, t0 {t0}"
                 );
             }
         }

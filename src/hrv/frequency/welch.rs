@@ -32,9 +32,32 @@ pub struct Segments {
     pub nfft: usize,
 }
 
+/// The buffers a Welch estimate works in, kept from one estimate to the next: a 300-s window
+/// at 100 Hz needs about half a megabyte, which the allocator would otherwise map and fault in
+/// afresh for every window update.
+#[derive(Default)]
+pub struct Workspace {
+    /// The Hann window of the last segment length.
+    window: Vec<f64>,
+    /// Its segment length (0: none yet).
+    window_len: usize,
+    dft: RealDft,
+}
+
 /// The Welch PSD of `signal` sampled at `fs_hz`, keeping bins up to `max_hz`. `None` when
 /// the series holds no whole segment.
 pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<Psd> {
+    welch_in(&mut Workspace::default(), signal, fs_hz, cut, max_hz)
+}
+
+/// [`welch`], working in `work`.
+pub fn welch_in(
+    work: &mut Workspace,
+    signal: &[f64],
+    fs_hz: f64,
+    cut: Segments,
+    max_hz: f64,
+) -> Option<Psd> {
     let Segments {
         nperseg,
         noverlap,
@@ -45,17 +68,22 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
     }
     let hop = nperseg - noverlap;
     let count = (signal.len() - noverlap) / hop;
-    let window = hann(nperseg);
+    if work.window_len != nperseg {
+        hann(nperseg, &mut work.window);
+        work.window_len = nperseg;
+    }
+    let window = &work.window;
     let scale = 1.0 / (fs_hz * window.iter().map(|w| w * w).sum::<f64>());
     // rfftfreq: k · 1 / (nfft · (1 / fs))
     let step_hz = 1.0 / (nfft as f64 * (1.0 / fs_hz));
     let bins = (0..=nfft / 2)
         .take_while(|&k| k as f64 * step_hz <= max_hz)
         .count();
-    let mut dft = RealDft::new(nperseg, bins, nfft);
+    work.dft.prepare(nperseg, bins, nfft);
     let mut density = vec![0.0; bins];
     for s in 0..count {
-        dft.add_power(&signal[s * hop..s * hop + nperseg], &window, &mut density);
+        work.dft
+            .add_power(&signal[s * hop..s * hop + nperseg], window, &mut density);
     }
     let nyquist = nfft / 2;
     for (k, d) in density.iter_mut().enumerate() {
@@ -72,70 +100,68 @@ pub fn welch(signal: &[f64], fs_hz: f64, cut: Segments, max_hz: f64) -> Option<P
     })
 }
 
-/// SciPy's periodic Hann window of `n` points, `0.5 − 0.5 cos(2π i / n)`.
-fn hann(n: usize) -> Vec<f64> {
+/// SciPy's periodic Hann window of `n` points, `0.5 − 0.5 cos(2π i / n)`, into `out`.
+fn hann(n: usize, out: &mut Vec<f64>) {
     let roots = Roots::new(n);
-    (0..n).map(|i| 0.5 - 0.5 * roots.at(i).re).collect()
+    out.clear();
+    out.extend((0..n).map(|i| 0.5 - 0.5 * roots.at(i).re));
 }
 
 /// The first `bins` bins of the `nfft`-point DFT of `n ≤ nfft` real samples (zero-padded).
-enum RealDft {
-    /// Even `nfft`: `z_q = x_(2q) + i x_(2q+1)` has the DFT `Z` of period `nfft / 2`, and with
-    /// `E_k = (Z_k + conj(Z_−k)) / 2`, `O_k = (Z_k − conj(Z_−k)) / 2i` (the DFTs of the even and
-    /// odd samples) `X_k = E_k + exp(−2πi k / nfft) O_k`: one transform of `n / 2` samples to
-    /// the bins `−(bins − 1) … bins − 1`.
-    Packed {
-        czt: Czt,
-        /// `exp(−2πi k / nfft)`, `k < bins`.
-        twiddle: Vec<Complex<f64>>,
-    },
-    /// Odd `nfft`: the real samples as complex ones.
-    Direct { czt: Czt },
+///
+/// With an even `nfft`, `z_q = x_(2q) + i x_(2q+1)` has the DFT `Z` of period `nfft / 2`, and
+/// with `E_k = (Z_k + conj(Z_−k)) / 2`, `O_k = (Z_k − conj(Z_−k)) / 2i` (the DFTs of the even
+/// and odd samples) `X_k = E_k + exp(−2πi k / nfft) O_k`: one transform of `n / 2` samples to
+/// the bins `−(bins − 1) … bins − 1`. With an odd `nfft` the real samples go in as complex ones.
+#[derive(Default)]
+struct RealDft {
+    czt: Czt,
+    /// `exp(−2πi k / nfft)`, `k < bins`, when packed; empty otherwise.
+    twiddle: Vec<Complex<f64>>,
+    /// Even and odd samples packed (even `nfft`).
+    packed: bool,
 }
 
 impl RealDft {
-    fn new(n: usize, bins: usize, nfft: usize) -> RealDft {
-        if nfft % 2 == 0 {
+    /// Makes this the DFT of `n` samples to `bins ≥ 1` bins of an `nfft`-point transform.
+    fn prepare(&mut self, n: usize, bins: usize, nfft: usize) {
+        self.packed = nfft % 2 == 0;
+        self.twiddle.clear();
+        if self.packed {
             let roots = Roots::new(nfft);
-            RealDft::Packed {
-                czt: Czt::new(n.div_ceil(2), 1 - bins as i64, 2 * bins - 1, nfft / 2),
-                twiddle: (0..bins).map(|k| roots.at(k)).collect(),
-            }
+            self.twiddle.extend((0..bins).map(|k| roots.at(k)));
+            self.czt
+                .prepare(n.div_ceil(2), 1 - bins as i64, 2 * bins - 1, nfft / 2);
         } else {
-            RealDft::Direct {
-                czt: Czt::new(n, 0, bins, nfft),
-            }
+            self.czt.prepare(n, 0, bins, nfft);
         }
     }
 
     /// Adds `|X_k|²` of `segment · window` to `power[k]`.
     fn add_power(&mut self, segment: &[f64], window: &[f64], power: &mut [f64]) {
-        match self {
-            RealDft::Packed { czt, twiddle } => {
-                let pairs = segment.chunks(2).zip(window.chunks(2)).map(|(x, w)| {
-                    let odd = if x.len() == 2 { x[1] * w[1] } else { 0.0 };
-                    Complex::new(x[0] * w[0], odd)
-                });
-                let z = czt.transform(pairs);
-                let zero = twiddle.len() - 1;
-                for (k, (p, t)) in power.iter_mut().zip(twiddle.iter()).enumerate() {
-                    let (plus, minus) = (z[zero + k], z[zero - k].conj());
-                    let even = (plus + minus) * 0.5;
-                    // (plus − minus) / 2i
-                    let d = (plus - minus) * 0.5;
-                    let odd = Complex::new(d.im, -d.re);
-                    *p += (even + t * odd).norm_sqr();
-                }
+        if !self.packed {
+            let z = segment
+                .iter()
+                .zip(window)
+                .map(|(x, w)| Complex::new(x * w, 0.0));
+            for (p, v) in power.iter_mut().zip(self.czt.transform(z)) {
+                *p += v.norm_sqr();
             }
-            RealDft::Direct { czt } => {
-                let z = segment
-                    .iter()
-                    .zip(window)
-                    .map(|(x, w)| Complex::new(x * w, 0.0));
-                for (p, v) in power.iter_mut().zip(czt.transform(z)) {
-                    *p += v.norm_sqr();
-                }
-            }
+            return;
+        }
+        let pairs = segment.chunks(2).zip(window.chunks(2)).map(|(x, w)| {
+            let odd = if x.len() == 2 { x[1] * w[1] } else { 0.0 };
+            Complex::new(x[0] * w[0], odd)
+        });
+        let z = self.czt.transform(pairs);
+        let zero = self.twiddle.len() - 1;
+        for (k, (p, t)) in power.iter_mut().zip(&self.twiddle).enumerate() {
+            let (plus, minus) = (z[zero + k], z[zero - k].conj());
+            let even = (plus + minus) * 0.5;
+            // (plus − minus) / 2i
+            let d = (plus - minus) * 0.5;
+            let odd = Complex::new(d.im, -d.re);
+            *p += (even + t * odd).norm_sqr();
         }
     }
 }
