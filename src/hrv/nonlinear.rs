@@ -104,20 +104,14 @@ fn fluctuation(profile: &[f64], s: usize, overlap: bool) -> Option<f64> {
     };
     let x_mean = (s as f64 - 1.0) / 2.0;
     let sxx: f64 = (0..s).map(|x| (x as f64 - x_mean).powi(2)).sum();
-    let vars: Vec<f64> = starts
-        .iter()
-        .map(|&start| {
-            let y = &profile[start..start + s];
-            let y_mean = mean(y);
-            let (mut sxy, mut syy) = (0.0, 0.0);
-            for (x, v) in y.iter().enumerate() {
-                let (dx, dy) = (x as f64 - x_mean, v - y_mean);
-                sxy += dx * dy;
-                syy += dy * dy;
-            }
-            ((syy - sxy * sxy / sxx) / s as f64).max(0.0)
-        })
-        .collect();
+    let mut vars = Vec::with_capacity(starts.len());
+    let mut groups = starts.chunks_exact(BOXES_TOGETHER);
+    for group in &mut groups {
+        vars.extend(residual_variances::<BOXES_TOGETHER>(profile, group, s, sxx));
+    }
+    for &start in groups.remainder() {
+        vars.extend(residual_variances::<1>(profile, &[start], s, sxx));
+    }
     let max = vars.iter().copied().fold(0.0, f64::max);
     let kept: Vec<f64> = vars
         .into_iter()
@@ -127,6 +121,44 @@ fn fluctuation(profile: &[f64], s: usize, overlap: bool) -> Option<f64> {
         return None;
     }
     Some(mean(&kept).sqrt())
+}
+
+/// DFA boxes summed side by side in [`residual_variances`].
+const BOXES_TOGETHER: usize = 4;
+
+/// The residual variance of the least-squares line through each of the `L` boxes
+/// `profile[start..start + s]`, `starts.len() == L`. The boxes are summed side by side: each
+/// box's sums are the same serial sums, in the same order, as alone (so the same rounding), but
+/// `L` independent chains of additions keep the FPU busy where one would wait on itself.
+/// `sxx` is `Σ (x − x̄)²` over `x = 0, 1, …, s − 1`.
+fn residual_variances<const L: usize>(
+    profile: &[f64],
+    starts: &[usize],
+    s: usize,
+    sxx: f64,
+) -> [f64; L] {
+    let boxes: [&[f64]; L] = std::array::from_fn(|b| &profile[starts[b]..starts[b] + s]);
+    let x_mean = (s as f64 - 1.0) / 2.0;
+    let mut sum = [0.0; L];
+    for x in 0..s {
+        for b in 0..L {
+            sum[b] += boxes[b][x];
+        }
+    }
+    let y_mean = sum.map(|total| total / s as f64);
+    let (mut sxy, mut syy) = ([0.0; L], [0.0; L]);
+    // x counted in f64 (exact for any box): the same values as `x as f64`, without an
+    // integer conversion per point
+    let mut dx = -x_mean;
+    for x in 0..s {
+        for b in 0..L {
+            let dy = boxes[b][x] - y_mean[b];
+            sxy[b] += dx * dy;
+            syy[b] += dy * dy;
+        }
+        dx += 1.0;
+    }
+    std::array::from_fn(|b| ((syy[b] - sxy[b] * sxy[b] / sxx) / s as f64).max(0.0))
 }
 
 /// One DFA exponent with what it was fitted to, for a plot: F(s) at each box size and the
@@ -212,24 +244,7 @@ fn sample_entropy(rr: &[f64], se: SampleEntropy) -> Metric {
         return Err(NotComputed::Undefined);
     }
     let templates = n - m;
-    // visit pairs in order of their first value: once it differs by more than r no later
-    // template can match (the same counts as all pairs, in a fraction of the time)
-    let mut order: Vec<usize> = (0..templates).collect();
-    order.sort_by(|&x, &y| rr[x].total_cmp(&rr[y]));
-    let (mut b, mut a) = (0u64, 0u64);
-    for (p, &i) in order.iter().enumerate() {
-        for &j in &order[p + 1..] {
-            if rr[j] - rr[i] > r {
-                break;
-            }
-            if (1..m).all(|k| (rr[i + k] - rr[j + k]).abs() <= r) {
-                b += 1;
-                if (rr[i + m] - rr[j + m]).abs() <= r {
-                    a += 1;
-                }
-            }
-        }
-    }
+    let (b, a) = matching_pairs(rr, m, r);
     let pairs = (templates * (templates - 1)) as f64 / 2.0;
     let (phi_m, phi_m1) = (b as f64 / pairs, a as f64 / pairs);
     if phi_m.abs() <= SAMPEN_ZERO {
@@ -240,6 +255,44 @@ fn sample_entropy(rr: &[f64], se: SampleEntropy) -> Metric {
         return Err(NotComputed::Undefined);
     }
     Ok(-ratio.ln())
+}
+
+/// Sample entropy's counts over the `N − m` templates of `m` points: `(B, A)`, the pairs
+/// within `r` (Chebyshev, ≤ r) at `m` points and of those the pairs still within `r` at
+/// `m + 1`. Pairs are visited in order of their first value, so that once it differs by more
+/// than `r` no later template can match (the same counts as all pairs, in a fraction of the
+/// time); the templates are copied out in that order, so that the candidates for one
+/// template are a run of neighbouring rows.
+fn matching_pairs(rr: &[f64], m: usize, r: f64) -> (u64, u64) {
+    let templates = rr.len() - m;
+    let mut order: Vec<usize> = (0..templates).collect();
+    // the order of equal first values does not matter: a pair's match does not depend on it
+    order.sort_unstable_by(|&x, &y| rr[x].total_cmp(&rr[y]));
+    // template p's values rr[order[p]..=order[p] + m], one row after the other
+    let width = m + 1;
+    let rows: Vec<f64> = order
+        .iter()
+        .flat_map(|&i| &rr[i..i + width])
+        .copied()
+        .collect();
+    let first = |p: usize| rows[p * width];
+    let (mut b, mut a) = (0u64, 0u64);
+    // the end of the run of templates whose first value is within r of template p's
+    let mut end = 0;
+    for p in 0..templates {
+        end = end.max(p + 1);
+        while end < templates && first(end) - first(p) <= r {
+            end += 1;
+        }
+        let this = &rows[p * width..(p + 1) * width];
+        for other in rows[(p + 1) * width..end * width].chunks_exact(width) {
+            let close = |k: usize| (this[k] - other[k]).abs() <= r;
+            let within_m = (1..m).all(close);
+            b += u64::from(within_m);
+            a += u64::from(within_m && close(m));
+        }
+    }
+    (b, a)
 }
 
 #[cfg(test)]
@@ -350,6 +403,30 @@ mod tests {
         let flat = nonlinear(&series(vec![800.0; 400]), &nk);
         assert_eq!(flat.dfa_alpha1, Err(NotComputed::Undefined));
         assert_eq!(flat.sample_entropy, Err(NotComputed::Undefined));
+    }
+
+    #[test]
+    fn the_sorted_pair_counts_are_those_of_every_pair() {
+        // a few repeated values, so that ties in the first point are crossed too
+        let rr: Vec<f64> = (0..300)
+            .map(|i| 800.0 + ((i * 37 % 101) as f64 * 1.7).round() + 20.0 * (i as f64 * 0.3).sin())
+            .collect();
+        for (m, r) in [(1, 5.0), (2, 8.0), (3, 15.0), (2, 0.5)] {
+            let templates = rr.len() - m;
+            let within = |i: usize, j: usize, len: usize| {
+                (0..len).all(|k| (rr[i + k] - rr[j + k]).abs() <= r)
+            };
+            let (mut b, mut a) = (0, 0);
+            for i in 0..templates {
+                for j in i + 1..templates {
+                    if within(i, j, m) {
+                        b += 1;
+                        a += u64::from(within(i, j, m + 1));
+                    }
+                }
+            }
+            assert_eq!(matching_pairs(&rr, m, r), (b, a), "m {m} r {r}");
+        }
     }
 
     #[test]

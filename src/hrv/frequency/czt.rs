@@ -170,16 +170,15 @@ impl Czt {
         self.plans = Some((forward, inverse));
     }
 
-    /// The bins of the samples `z` (the first `len_in` are used, missing ones are zero).
-    pub(super) fn transform(&mut self, z: impl Iterator<Item = Complex<f64>>) -> &[Complex<f64>] {
+    /// The bins of the `len_in` samples `fill` writes into the slice it is given.
+    pub(super) fn transform(&mut self, fill: impl FnOnce(&mut [Complex<f64>])) -> &[Complex<f64>] {
         let (forward, inverse) = self.plans.as_ref().expect("a prepared transform");
-        let filled = self
-            .buf
-            .iter_mut()
-            .zip(z.zip(&self.pre))
-            .map(|(slot, (v, p))| *slot = v * p)
-            .count();
-        self.buf[filled..].fill(Complex::new(0.0, 0.0));
+        let (input, padding) = self.buf.split_at_mut(self.pre.len());
+        fill(input);
+        for (z, p) in input.iter_mut().zip(&self.pre) {
+            *z *= p;
+        }
+        padding.fill(Complex::new(0.0, 0.0));
         forward.process_with_scratch(&mut self.buf, &mut self.scratch);
         for (b, k) in self.buf.iter_mut().zip(&self.kernel) {
             *b *= k;
@@ -243,12 +242,17 @@ mod tests {
         for (first, bins, period) in [(0, 40, 1000), (-20, 41, 997), (5, 3, 300), (-3, 7, 601)] {
             let want = direct(&z, first, bins, period);
             let mut czt = Czt::new(z.len(), first, bins, period);
-            let got = czt.transform(z.iter().copied()).to_vec();
+            let got = czt.transform(|input| input.copy_from_slice(&z)).to_vec();
             for (g, w) in got.iter().zip(&want) {
                 assert!((g - w).norm() < 1e-11 * (1.0 + w.norm()), "{g} vs {w}");
             }
             // a second transform of other data reuses the buffers
-            let got = czt.transform(z.iter().map(|v| v * 2.0)).to_vec();
+            let doubled = |input: &mut [Complex<f64>]| {
+                for (slot, v) in input.iter_mut().zip(&z) {
+                    *slot = v * 2.0;
+                }
+            };
+            let got = czt.transform(doubled).to_vec();
             assert!((got[0] - want[0] * 2.0).norm() < 1e-10);
         }
         // one transform prepared for shrinking and growing sizes in turn
@@ -258,7 +262,7 @@ mod tests {
         {
             czt.prepare(len_in, first, bins, period);
             let want = direct(&z[..len_in], first, bins, period);
-            let got = czt.transform(z.iter().copied());
+            let got = czt.transform(|input| input.copy_from_slice(&z[..len_in]));
             assert_eq!(got.len(), bins);
             for (g, w) in got.iter().zip(&want) {
                 assert!((g - w).norm() < 1e-11 * (1.0 + w.norm()), "{g} vs {w}");

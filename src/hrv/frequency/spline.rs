@@ -162,9 +162,15 @@ impl Spline {
             };
             if end > i {
                 let (nodes, d) = self.newton(span);
+                let start = out.len();
+                out.resize(end, 0.0);
+                // the same points as `at(j)`: j < 2⁵³ converts exactly either way, and from
+                // i64 in one instruction
+                let points = (start..end).map(|j| t0 + j as i64 as f64 * step_s);
+                let slots = out[start..].iter_mut().zip(points);
                 match k {
-                    2 => out.extend((i..end).map(|j| horner::<2>(&nodes, &d, at(j)))),
-                    _ => out.extend((i..end).map(|j| horner::<3>(&nodes, &d, at(j)))),
+                    2 => slots.for_each(|(v, x)| *v = horner::<2>(&nodes, &d, x)),
+                    _ => slots.for_each(|(v, x)| *v = horner::<3>(&nodes, &d, x)),
                 }
             }
             i = end;

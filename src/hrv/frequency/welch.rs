@@ -140,20 +140,26 @@ impl RealDft {
     /// Adds `|X_k|²` of `segment · window` to `power[k]`.
     fn add_power(&mut self, segment: &[f64], window: &[f64], power: &mut [f64]) {
         if !self.packed {
-            let z = segment
-                .iter()
-                .zip(window)
-                .map(|(x, w)| Complex::new(x * w, 0.0));
-            for (p, v) in power.iter_mut().zip(self.czt.transform(z)) {
+            let z = self.czt.transform(|input| {
+                for ((slot, x), w) in input.iter_mut().zip(segment).zip(window) {
+                    *slot = Complex::new(x * w, 0.0);
+                }
+            });
+            for (p, v) in power.iter_mut().zip(z) {
                 *p += v.norm_sqr();
             }
             return;
         }
-        let pairs = segment.chunks(2).zip(window.chunks(2)).map(|(x, w)| {
-            let odd = if x.len() == 2 { x[1] * w[1] } else { 0.0 };
-            Complex::new(x[0] * w[0], odd)
+        let z = self.czt.transform(|input| {
+            let pairs = segment.chunks_exact(2).zip(window.chunks_exact(2));
+            for (slot, (x, w)) in input.iter_mut().zip(pairs) {
+                *slot = Complex::new(x[0] * w[0], x[1] * w[1]);
+            }
+            if segment.len() % 2 == 1 {
+                let last = segment.len() - 1;
+                input[input.len() - 1] = Complex::new(segment[last] * window[last], 0.0);
+            }
         });
-        let z = self.czt.transform(pairs);
         let zero = self.twiddle.len() - 1;
         for (k, (p, t)) in power.iter_mut().zip(&self.twiddle).enumerate() {
             let (plus, minus) = (z[zero + k], z[zero - k].conj());
