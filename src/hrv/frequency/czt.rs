@@ -41,6 +41,16 @@ impl Roots {
         }
     }
 
+    /// `cos(2π r / m)`, `r < m`: the real part of [`Roots::at`] alone.
+    pub(super) fn cos(&self, r: usize) -> f64 {
+        debug_assert!(r < self.m);
+        let (c, f) = (
+            self.coarse[r >> self.shift],
+            self.fine[r & ((1 << self.shift) - 1)],
+        );
+        c.re * f.re - c.im * f.im
+    }
+
     /// `exp(−2πi r / m)`, `r < m`.
     pub(super) fn at(&self, r: usize) -> Complex<f64> {
         debug_assert!(r < self.m);
@@ -132,22 +142,18 @@ impl Czt {
         let circle = 2 * period;
         let roots = Roots::new(circle);
         let shift = (2 * first).rem_euclid(circle as i64) as usize;
-        let mut offset = 0;
-        self.pre.clear();
-        self.pre
-            .extend(squares_mod(circle).take(len_in).map(|square| {
-                let r = wrap(square + offset, circle);
-                offset = wrap(offset + shift, circle);
-                roots.at(r)
-            }));
-        // the chirp, c_j for j < max(len_in, bins), goes into `buf` and from there into `kernel`
         let zero = Complex::new(0.0, 0.0);
-        self.buf.clear();
-        self.buf.extend(
-            squares_mod(circle)
-                .take(len_in.max(bins))
-                .map(|square| roots.at(square)),
-        );
+        let mut offset = 0;
+        self.pre.resize(len_in, zero);
+        for (p, square) in self.pre.iter_mut().zip(squares_mod(circle)) {
+            *p = roots.at(wrap(square + offset, circle));
+            offset = wrap(offset + shift, circle);
+        }
+        // the chirp, c_j for j < max(len_in, bins), goes into `buf` and from there into `kernel`
+        self.buf.resize(len_in.max(bins), zero);
+        for (c, square) in self.buf.iter_mut().zip(squares_mod(circle)) {
+            *c = roots.at(square);
+        }
         let norm = 1.0 / len as f64;
         self.post.clear();
         self.post.extend(self.buf[..bins].iter().map(|c| c * norm));

@@ -104,7 +104,7 @@ pub fn welch_in(
 fn hann(n: usize, out: &mut Vec<f64>) {
     let roots = Roots::new(n);
     out.clear();
-    out.extend((0..n).map(|i| 0.5 - 0.5 * roots.at(i).re));
+    out.extend((0..n).map(|i| 0.5 - 0.5 * roots.cos(i)));
 }
 
 /// The first `bins` bins of the `nfft`-point DFT of `n ≤ nfft` real samples (zero-padded).
