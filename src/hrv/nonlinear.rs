@@ -141,18 +141,18 @@ fn residual_variances<const L: usize>(
     let x_mean = (s as f64 - 1.0) / 2.0;
     let mut sum = [0.0; L];
     for x in 0..s {
-        for b in 0..L {
-            sum[b] += boxes[b][x];
+        for (total, y) in sum.iter_mut().zip(&boxes) {
+            *total += y[x];
         }
     }
     let y_mean = sum.map(|total| total / s as f64);
     let (mut sxy, mut syy) = ([0.0; L], [0.0; L]);
-    // x counted in f64 (exact for any box): the same values as `x as f64`, without an
-    // integer conversion per point
+    // x − x̄ counted in f64 (exact: half-integers): the same values as `x as f64 − x̄`,
+    // without an integer conversion per point
     let mut dx = -x_mean;
     for x in 0..s {
-        for b in 0..L {
-            let dy = boxes[b][x] - y_mean[b];
+        for (b, y) in boxes.iter().enumerate() {
+            let dy = y[x] - y_mean[b];
             sxy[b] += dx * dy;
             syy[b] += dy * dy;
         }

@@ -99,6 +99,9 @@ fn plan(len: usize, inverse: bool) -> Arc<dyn Fft<f64>> {
     }
 }
 
+/// A forward and an inverse FFT plan of one length.
+type Plans = (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>);
+
 /// The bins `k = first, first + 1, …, first + bins − 1` of `Σ_q z_q exp(−2πi q k / period)`
 /// for `len_in` complex samples `z_q`, by Bluestein's `qk = (q² + k² − (k−q)²) / 2`: with the
 /// chirp `c_j = exp(−iπ j² / period)`, `Z_(first+m) = c_m Σ_q (z_q W^(q·first) c_q) conj(c_(m−q))`,
@@ -116,7 +119,7 @@ pub(super) struct Czt {
     /// FFT of the convolution kernel `conj(c_j)`, `j` from `−(len_in − 1)` to `bins − 1`, wrapped.
     kernel: Vec<Complex<f64>>,
     /// The plans, `None` before the first preparation.
-    plans: Option<(Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>)>,
+    plans: Option<Plans>,
     /// The convolution, in place.
     buf: Vec<Complex<f64>>,
     /// The FFTs' scratch.

@@ -125,7 +125,7 @@ struct RealDft {
 impl RealDft {
     /// Makes this the DFT of `n` samples to `bins ≥ 1` bins of an `nfft`-point transform.
     fn prepare(&mut self, n: usize, bins: usize, nfft: usize) {
-        self.packed = nfft % 2 == 0;
+        self.packed = nfft.is_multiple_of(2);
         self.twiddle.clear();
         if self.packed {
             let roots = Roots::new(nfft);
