@@ -351,19 +351,23 @@ impl Outputs for RosOutputs {
 
     /// Hands the running values to the validator and set action, and mirrors them into the
     /// parameter store where it differs (a service changed them, a change was refused by the
-    /// model). The set action finds each mirrored value holding already, so nothing is sent
-    /// back.
+    /// model). The writes run as the mirror ([`SetAction::mirror`]): nothing is sent back, and
+    /// a user's change that arrived meanwhile is not overwritten.
     fn parameters_changed(&mut self, running: RunningValues, applied_change: bool) {
         let declarations = running.declarations();
         if !self.parameters.sync(running, applied_change) {
             return;
         }
-        for (name, value) in declarations {
-            if self.node.get_parameter(name).as_ref() != Some(&value) {
-                if let Err(e) = self.node.set_parameter(name, value) {
-                    log::warn!("parameter {name} not mirrored: {e}");
+        let node = &self.node;
+        self.parameters.mirror(|| {
+            for (name, value) in declarations {
+                if node.get_parameter(name).as_ref() != Some(&value) {
+                    if let Err(e) = node.set_parameter(name, value) {
+                        // Superseded: a user's newer change landed first and mirrors itself.
+                        log::debug!("parameter {name} not mirrored: {e}");
+                    }
                 }
             }
-        }
+        });
     }
 }

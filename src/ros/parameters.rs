@@ -131,6 +131,13 @@ pub enum ParameterRefusal {
         #[source]
         source: ParamError,
     },
+    /// The simulation's mirror of an older value, refused because a user's change of the
+    /// parameter is on its way (it brings its own mirror once applied).
+    #[error("{name}: the simulation's older value is not mirrored, a newer change is on its way")]
+    Superseded {
+        /// The parameter.
+        name: String,
+    },
 }
 
 /// The running values a new value is compared with, and read from.
@@ -560,7 +567,10 @@ pub fn preset_params(preset: Preset, running: &Params) -> Params {
 ///
 /// Changes sent but not yet applied are counted: while one is on its way, the noted values are
 /// ahead of the simulation's, so [`SetAction::sync`] keeps them and tells the simulation not
-/// to mirror its (older) values, which the set action would otherwise take for a user's.
+/// to mirror its (older) values, which the set action would otherwise take for a user's. A
+/// user's change can still arrive between that answer and the mirror's writes; so the mirror
+/// writes inside [`SetAction::mirror`], and the callbacks its writes run refuse them
+/// ([`ParameterRefusal::Superseded`]) when a change is on its way by then.
 #[derive(Debug, Clone)]
 pub struct SetAction {
     state: std::sync::Arc<std::sync::Mutex<Noted>>,
@@ -571,6 +581,23 @@ struct Noted {
     values: RunningValues,
     /// Changes handed on and not yet applied by the simulation.
     pending: u32,
+    /// The thread writing the simulation's values into the store ([`SetAction::mirror`]), while
+    /// it does: the callbacks on that thread are the mirror's, not a user's.
+    mirroring: Option<std::thread::ThreadId>,
+}
+
+impl Noted {
+    /// Whether the callback running now is the mirror's, and then whether to refuse it.
+    fn mirror_refusal(&self, name: &str) -> Option<Result<(), ParameterRefusal>> {
+        if self.mirroring != Some(std::thread::current().id()) {
+            return None;
+        }
+        Some(if self.pending > 0 {
+            Err(ParameterRefusal::Superseded { name: name.into() })
+        } else {
+            Ok(())
+        })
+    }
 }
 
 impl SetAction {
@@ -580,6 +607,7 @@ impl SetAction {
             state: std::sync::Arc::new(std::sync::Mutex::new(Noted {
                 values: running,
                 pending: 0,
+                mirroring: None,
             })),
         }
     }
@@ -593,6 +621,9 @@ impl SetAction {
     /// The validator: `Ok` when `name = value` may be set.
     pub fn validate(&self, name: &str, value: &ParameterValue) -> Result<(), ParameterRefusal> {
         let noted = self.lock();
+        if let Some(mirror) = noted.mirror_refusal(name) {
+            return mirror;
+        }
         if noted.values.holds(name, value) {
             return Ok(());
         }
@@ -608,6 +639,10 @@ impl SetAction {
         value: &ParameterValue,
     ) -> Result<Option<ParameterChange>, ParameterRefusal> {
         let mut noted = self.lock();
+        if let Some(mirror) = noted.mirror_refusal(name) {
+            // The mirror writes the values the simulation runs with: nothing to send.
+            return mirror.map(|()| None);
+        }
         if noted.values.holds(name, value) {
             return Ok(None);
         }
@@ -633,6 +668,16 @@ impl SetAction {
         } else {
             false
         }
+    }
+
+    /// Runs `write`, the simulation's writes of its values into the store, as the mirror: the
+    /// validator and set action they run on this thread send nothing, and refuse a value when
+    /// a user's change arrived since [`SetAction::sync`] allowed the mirror.
+    pub fn mirror<R>(&self, write: impl FnOnce() -> R) -> R {
+        self.lock().mirroring = Some(std::thread::current().id());
+        let result = write();
+        self.lock().mirroring = None;
+        result
     }
 }
 
@@ -749,6 +794,42 @@ mod tests {
         synced.time_scale = 10.0;
         assert!(action.sync(synced, true), "nothing else on its way: mirror");
         assert_eq!(action.change("time_scale", &new), Ok(None));
+    }
+
+    #[test]
+    fn a_users_change_arriving_during_the_mirror_is_not_overwritten_by_it() {
+        let action = SetAction::new(running());
+        let old_s = running().params.theta_vna_s;
+        assert!(action.sync(running(), false), "nothing on its way: mirror");
+        // The user's change slips in after sync allowed the mirror, before its writes.
+        let users = ParameterValue::Double(old_s + 0.4);
+        action.validate("theta_vna_s", &users).unwrap();
+        assert!(action.change("theta_vna_s", &users).unwrap().is_some());
+        // The mirror's write of the older value: refused, nothing sent.
+        let older = ParameterValue::Double(old_s);
+        let refused = action.mirror(|| {
+            (
+                action.validate("theta_vna_s", &older),
+                action.change("theta_vna_s", &older),
+            )
+        });
+        assert!(matches!(
+            refused.0,
+            Err(ParameterRefusal::Superseded { .. })
+        ));
+        assert!(matches!(
+            refused.1,
+            Err(ParameterRefusal::Superseded { .. })
+        ));
+        // Outside the mirror, the same value is a user's change again (sent).
+        assert!(action.change("theta_vna_s", &older).unwrap().is_some());
+        // Once every change is applied, the mirror's writes go through and send nothing.
+        let mut applied = running();
+        applied.params.theta_vna_s = old_s;
+        assert!(!action.sync(applied.clone(), true));
+        assert!(action.sync(applied, true));
+        let written = action.mirror(|| action.change("theta_vna_s", &older));
+        assert_eq!(written, Ok(None));
     }
 
     #[test]
