@@ -16,7 +16,10 @@ mod sandbox;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use process::{signal, spawn_node, stderr_of, wait_with_timeout, CYCLONEDDS_URI};
+use process::{
+    on_domain, peer_on_domain, signal, spawn_node, spawn_sh_cardio, stderr_of, wait_with_timeout,
+    VARYING_SOURCE,
+};
 use serde_json::Value;
 
 const CYCLONE_PEER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/hrv_peer.py");
@@ -34,43 +37,17 @@ fn metrics() -> impl Iterator<Item = &'static str> {
     sh_cardio::hrv::metrics::FIELDS.iter().map(|f| f.name)
 }
 
-/// `sh_cardio hrv ARGS` on `domain_id`, like [`spawn_node`].
+/// `sh_cardio hrv ARGS` on `domain_id`, stopping by itself after [`NODE_DURATION_S`].
 fn spawn_hrv(domain_id: u16, args: &[&str]) -> Child {
-    sandbox::confine();
-    Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(["hrv", "--duration-s", NODE_DURATION_S])
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain_id.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", "sh_cardio=info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start sh_cardio hrv")
+    let mut all = vec!["--duration-s", NODE_DURATION_S];
+    all.extend_from_slice(args);
+    spawn_sh_cardio(domain_id, "hrv", &all)
 }
 
-/// The source's settings: stochastic delays (θ = 3 ± 1 s, the paper's experiment) with
-/// respiration, so that the heart rate varies as a patient's does.
-const SOURCE: [&str; 12] = [
-    "--set",
-    "model.theta_cna_s=3.0",
-    "--set",
-    "model.theta_vna_s=3.0",
-    "--set",
-    "model.xi_cna_s=1.0",
-    "--set",
-    "model.xi_vna_s=1.0",
-    "--set",
-    "model.respiration=true",
-    "--duration-s",
-    NODE_DURATION_S,
-];
-
-/// `sh_cardio node` as the source at `time_scale`, with `extra` arguments.
+/// `sh_cardio node` as the source ([`VARYING_SOURCE`]) at `time_scale`, with `extra` arguments.
 fn spawn_source(domain_id: u16, time_scale: &str, extra: &[&str]) -> Child {
-    let mut args: Vec<&str> = SOURCE.to_vec();
-    args.extend(["--time-scale", time_scale]);
+    let mut args: Vec<&str> = VARYING_SOURCE.to_vec();
+    args.extend(["--duration-s", NODE_DURATION_S, "--time-scale", time_scale]);
     args.extend_from_slice(extra);
     spawn_node(domain_id, &args)
 }
@@ -87,12 +64,7 @@ fn stop(mut child: Child, what: &str) -> String {
 /// Runs `command` (a peer) to its end; returns its JSON.
 fn run_peer(mut command: Command, domain_id: u16) -> Value {
     let output = {
-        let child = command
-            .env("ROS_DOMAIN_ID", domain_id.to_string())
-            .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+        let child = peer_on_domain(&mut command, domain_id)
             .spawn()
             .expect("start the peer");
         let pid = child.id();
@@ -579,17 +551,16 @@ fn the_launch_file_starts_the_hrv_node_beside_the_simulator_when_asked() {
     let commands = launch(&["hrv:=true", "namespace:=lf", "hrv_window_s:=60"]);
     assert_eq!(commands.len(), 1);
     let command = &commands[0];
-    let mut child = Command::new(&command[0])
-        .args(&command[1..])
-        .args(["--duration-s", "2"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", "sh_cardio=info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the launch file's hrv command");
+    let mut child = on_domain(
+        Command::new(&command[0])
+            .args(&command[1..])
+            .args(["--duration-s", "2"]),
+        domain,
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .expect("start the launch file's hrv command");
     let status = wait_with_timeout(&mut child, Duration::from_secs(30), "launch hrv command");
     let stderr = stderr_of(&mut child);
     assert!(status.success(), "{command:?}: {stderr}");

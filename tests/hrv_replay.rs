@@ -19,30 +19,17 @@ mod sandbox;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::Duration;
 
-use process::{signal, spawn_node, stderr_of, wait_with_timeout, CYCLONEDDS_URI};
+use process::{
+    peer_on_domain, signal, spawn_node, spawn_sh_cardio, stderr_of, wait_with_timeout,
+    VARYING_SOURCE,
+};
 use serde_json::Value;
 use sh_cardio::hrv::metrics::FIELDS;
 
 const CYCLONE_PEER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/hrv_peer.py");
-
-/// `sh_cardio SUBCOMMAND ARGS` on `domain_id` in the sandbox, stderr captured.
-fn spawn_sh_cardio(domain_id: u16, subcommand: &str, args: &[&str]) -> Child {
-    sandbox::confine();
-    Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .arg(subcommand)
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain_id.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", "sh_cardio=info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("start sh_cardio {subcommand}: {e}"))
-}
 
 /// Waits for `child` to end by itself and fails unless it succeeded; returns its stderr.
 fn finish(mut child: Child, timeout: Duration, what: &str) -> String {
@@ -55,27 +42,10 @@ fn finish(mut child: Child, timeout: Duration, what: &str) -> String {
 /// Records `sim_s` seconds of model time at time_scale 100 into `path`.
 fn record(domain_id: u16, path: &Path, sim_s: f64) {
     let wall_s = format!("{}", sim_s / 100.0);
-    let mut node = spawn_node(
-        domain_id,
-        &[
-            "--set",
-            "model.theta_cna_s=3.0",
-            "--set",
-            "model.theta_vna_s=3.0",
-            "--set",
-            "model.xi_cna_s=1.0",
-            "--set",
-            "model.xi_vna_s=1.0",
-            "--set",
-            "model.respiration=true",
-            "--time-scale",
-            "100",
-            "--record",
-            path.to_str().unwrap(),
-            "--duration-s",
-            &wall_s,
-        ],
-    );
+    let mut args = VARYING_SOURCE.to_vec();
+    args.extend(["--time-scale", "100", "--duration-s", &wall_s]);
+    args.extend(["--record", path.to_str().unwrap()]);
+    let mut node = spawn_node(domain_id, &args);
     // Read stdout on the side so that the node never blocks on a full pipe.
     let mut out = node.stdout.take().unwrap();
     let drain = std::thread::spawn(move || std::io::copy(&mut out, &mut std::io::sink()));
@@ -122,7 +92,8 @@ fn offline_rows(recording: &Path, csv: &Path) -> Vec<Row> {
 /// 1 s after the `expected`-th message (or 20 s after the last one, when some never come).
 /// Returns the child and a reader of the rest of its stdout.
 fn start_peer(domain_id: u16, expected: usize) -> (Child, BufReader<std::process::ChildStdout>) {
-    let mut peer = Command::new(process::python())
+    let mut command = Command::new(process::python());
+    let mut peer = peer_on_domain(&mut command, domain_id)
         .arg(CYCLONE_PEER)
         .args(["listen", &domain_id.to_string(), "200", "--hrv", "/hrv"])
         .args([
@@ -132,11 +103,6 @@ fn start_peer(domain_id: u16, expected: usize) -> (Child, BufReader<std::process
             "--count",
             &expected.to_string(),
         ])
-        .env("ROS_DOMAIN_ID", domain_id.to_string())
-        .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
         .spawn()
         .expect("start the Cyclone peer");
     let mut out = BufReader::new(peer.stdout.take().unwrap());

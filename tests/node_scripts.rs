@@ -111,17 +111,16 @@ fn the_launch_file_starts_the_node_with_its_params_file() {
         String::from_utf8_lossy(&output.stderr)
     );
     let command: Vec<String> = serde_json::from_slice(&output.stdout).expect("command JSON");
-    let mut child = Command::new(&command[0])
-        .args(&command[1..])
-        .args(["--duration-s", "1"])
-        .env("ROS_DOMAIN_ID", "19")
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", "sh_cardio=info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the launch file's command");
+    let mut child = process::on_domain(
+        Command::new(&command[0])
+            .args(&command[1..])
+            .args(["--duration-s", "1"]),
+        19,
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .expect("start the launch file's command");
     let status = process::wait_with_timeout(&mut child, Duration::from_secs(30), "launch command");
     let stderr = process::stderr_of(&mut child);
     // The node reads the params file itself (`--ros-args --params-file`).

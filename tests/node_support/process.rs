@@ -12,6 +12,27 @@ use std::time::{Duration, Instant};
 /// The Cyclone DDS configuration of the tests: loopback only, no multicast, unicast peer 127.0.0.1.
 pub const CYCLONEDDS_URI: &str = r#"<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>"#;
 
+/// The environment of every DDS process a test starts: its domain, loopback only, the
+/// project's logs at info.
+pub fn on_domain(command: &mut Command, domain_id: u16) -> &mut Command {
+    command
+        .env("ROS_DOMAIN_ID", domain_id.to_string())
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        .env("RUST_LOG", "sh_cardio=info")
+}
+
+/// A Python peer's environment and pipes: its domain, Cyclone DDS on loopback
+/// ([`CYCLONEDDS_URI`]), stdin closed, stdout and stderr captured.
+pub fn peer_on_domain(command: &mut Command, domain_id: u16) -> &mut Command {
+    command
+        .env("ROS_DOMAIN_ID", domain_id.to_string())
+        .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+}
+
 /// `sh_cardio node ARGS` on `domain_id`, stdout/stderr captured, the node's own logs at info.
 pub fn spawn_node(domain_id: u16, args: &[&str]) -> Child {
     spawn_node_logging(domain_id, args, "sh_cardio=info")
@@ -20,18 +41,49 @@ pub fn spawn_node(domain_id: u16, args: &[&str]) -> Child {
 /// [`spawn_node`] with `RUST_LOG` set to `rust_log` (`info`: every library's logs too).
 pub fn spawn_node_logging(domain_id: u16, args: &[&str], rust_log: &str) -> Child {
     crate::sandbox::confine();
-    Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .arg("node")
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain_id.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-        .env("RUST_LOG", rust_log)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start sh_cardio node")
+    on_domain(
+        Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+            .arg("node")
+            .args(args),
+        domain_id,
+    )
+    .env("RUST_LOG", rust_log)
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .expect("start sh_cardio node")
 }
+
+/// `sh_cardio SUBCOMMAND ARGS` (`hrv`, `replay`, …) on `domain_id`, like [`spawn_node`] but
+/// with stdout discarded (these commands print their figures on stderr).
+pub fn spawn_sh_cardio(domain_id: u16, subcommand: &str, args: &[&str]) -> Child {
+    crate::sandbox::confine();
+    on_domain(
+        Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+            .arg(subcommand)
+            .args(args),
+        domain_id,
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap_or_else(|e| panic!("start sh_cardio {subcommand}: {e}"))
+}
+
+/// The model settings of a source whose heart rate varies as a patient's does: stochastic
+/// delays (θ = 3 ± 1 s, the paper's experiment) with respiration.
+pub const VARYING_SOURCE: [&str; 10] = [
+    "--set",
+    "model.theta_cna_s=3.0",
+    "--set",
+    "model.theta_vna_s=3.0",
+    "--set",
+    "model.xi_cna_s=1.0",
+    "--set",
+    "model.xi_vna_s=1.0",
+    "--set",
+    "model.respiration=true",
+];
 
 /// Sends `signal` (e.g. "TERM", "INT") to `child`.
 pub fn signal(child: &Child, signal: &str) {
