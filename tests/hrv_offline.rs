@@ -12,6 +12,7 @@ use sh_cardio::interfaces::messages::header_at;
 use sh_cardio::interfaces::{
     ros2msg_schema, Heartbeat, HrvMetrics as HrvMetricsMessage, NeuralActivity, RosInterface,
 };
+use sh_cardio::record::export::{export_csv, Decoders};
 use sh_cardio::record::profile::serialize_cdr;
 use sh_cardio::record::writer::WriterOptions;
 use sh_cardio::record::{QosProfile, Ros2Writer, TopicSpec};
@@ -697,4 +698,76 @@ fn by_default_only_full_windows_are_kept_and_they_are_a_tail_of_each_stretch() {
     let full_rows: Vec<String> = full.iter().map(|r| format!("{r:?}")).collect();
     assert_eq!(full_rows, expected);
     assert!(full.iter().all(|r| r.end_s - r.start_s > 110.0));
+}
+
+/// The cells of one CSV line (quoted cells may hold commas).
+fn csv_cells(line: &str) -> Vec<String> {
+    let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+            _ => cell.push(c),
+        }
+    }
+    cells.push(cell);
+    cells
+}
+
+#[test]
+fn hrv_messages_in_a_recording_export_to_one_row_each_with_not_computed_in_one_cell() {
+    let messages = live_messages(&eventful_stream(), HrvSettings::default());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hrv.mcap");
+    let mut writer = Ros2Writer::new(
+        std::fs::File::create(&path).unwrap(),
+        WriterOptions::default(),
+    )
+    .unwrap();
+    let channel = writer
+        .add_topic(&TopicSpec::new(
+            "/patient_a/hrv",
+            HrvMetricsMessage::TYPE.ros_name(),
+            ros2msg_schema::<HrvMetricsMessage>(),
+            QosProfile::default(),
+        ))
+        .unwrap();
+    for (k, m) in messages.iter().enumerate() {
+        let ns = 1_000 + k as u64;
+        writer
+            .write(channel, ns, ns, &serialize_cdr(m).unwrap())
+            .unwrap();
+    }
+    writer.finish().unwrap();
+
+    let out = dir.path().join("csv");
+    let report = export_csv(&path, &out, &[], &Decoders::project()).unwrap();
+    assert!(report.skipped.is_empty(), "{:?}", report.skipped);
+    let (csv, rows) = &report.files["/patient_a/hrv"];
+    assert_eq!(*rows as usize, messages.len());
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header = csv_cells(lines.next().unwrap());
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (not_computed, mean_rr) = (column("not_computed"), column("mean_rr_ms"));
+    let lf = column("lf_power_ms2");
+    // The first windows lack LF, full ones have everything: one column either way.
+    assert!(!messages[0].not_computed.is_empty());
+    assert!(
+        messages.iter().any(|m| m.not_computed.is_empty()),
+        "{:?}",
+        messages.last().unwrap().not_computed
+    );
+    for (line, m) in lines.zip(&messages) {
+        let cells = csv_cells(line);
+        assert_eq!(cells.len(), header.len(), "{line}");
+        assert_eq!(cells[not_computed], m.not_computed.join(";"));
+        assert_eq!(cells[mean_rr].parse::<f64>().unwrap(), m.mean_rr_ms);
+        let lf_cell: f64 = cells[lf].parse().unwrap();
+        assert_eq!(
+            lf_cell.to_bits(),
+            m.lf_power_ms2.to_bits(),
+            "NaN when not computed"
+        );
+    }
 }

@@ -62,14 +62,16 @@ impl Decoders {
     /// Decoders for every type this project publishes (`crate::interfaces`), by ROS name.
     pub fn project() -> Self {
         use crate::interfaces::{
-            BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
+            BloodPressure, Clock, Heartbeat, HrvMetrics, NeuralActivity, RosInterface,
+            SimulationStatus,
         };
         let mut d = Self::empty();
         d.register::<BloodPressure>(&BloodPressure::TYPE.ros_name())
             .register::<NeuralActivity>(&NeuralActivity::TYPE.ros_name())
             .register::<Heartbeat>(&Heartbeat::TYPE.ros_name())
             .register::<SimulationStatus>(&SimulationStatus::TYPE.ros_name())
-            .register::<Clock>(&Clock::TYPE.ros_name());
+            .register::<Clock>(&Clock::TYPE.ros_name())
+            .register::<HrvMetrics>(&HrvMetrics::TYPE.ros_name());
         d
     }
 
@@ -80,7 +82,9 @@ impl Decoders {
 }
 
 /// Flattens a serde value into `(column, cell)` pairs: nested fields join with `.`, array
-/// elements get their index.
+/// elements get their index; except a list of strings, empty or not (e.g.
+/// `HrvMetrics.not_computed`, whose length changes from message to message), which is one cell,
+/// its items joined by `;`, so that every row of a topic has the same columns.
 pub fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
     let join = |key: &str| {
         if prefix.is_empty() {
@@ -103,6 +107,11 @@ pub fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
             }
         }
         Value::Tagged(tagged) => flatten(prefix, &tagged.value, out),
+        // An empty list too: its column must exist when a topic's first message has none.
+        Value::Sequence(items) if items.iter().all(Value::is_string) => {
+            let texts: Vec<&str> = items.iter().filter_map(Value::as_str).collect();
+            out.push((prefix.to_string(), csv_quote(&texts.join(";"))));
+        }
         Value::Sequence(items) => {
             for (i, v) in items.iter().enumerate() {
                 flatten(&join(&i.to_string()), v, out);
@@ -405,5 +414,25 @@ mod tests {
         );
         assert_eq!(out[2].1, "\"a,b\"");
         assert_eq!(csv_name("/ns/blood_pressure"), "ns_blood_pressure.csv");
+    }
+
+    #[test]
+    fn a_list_of_strings_is_one_cell_whatever_its_length() {
+        let mut cells = |yaml: &str| {
+            let mut out = Vec::new();
+            flatten("", &serde_yaml::from_str(yaml).unwrap(), &mut out);
+            out
+        };
+        let two =
+            cells("not_computed: ['lf_power_ms2:window_too_short', 'dfa_alpha2:too_few_beats']");
+        assert_eq!(
+            two,
+            [(
+                "not_computed".to_string(),
+                "lf_power_ms2:window_too_short;dfa_alpha2:too_few_beats".to_string()
+            )]
+        );
+        let none = cells("not_computed: []");
+        assert_eq!(none, [("not_computed".to_string(), String::new())]);
     }
 }
