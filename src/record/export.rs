@@ -418,7 +418,7 @@ mod tests {
 
     #[test]
     fn a_list_of_strings_is_one_cell_whatever_its_length() {
-        let mut cells = |yaml: &str| {
+        let cells = |yaml: &str| {
             let mut out = Vec::new();
             flatten("", &serde_yaml::from_str(yaml).unwrap(), &mut out);
             out
