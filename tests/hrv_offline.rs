@@ -508,20 +508,28 @@ fn the_command_on_nsr001_prints_and_writes_the_library_numbers() {
     assert!(stdout.starts_with(&expected_summary), "{stdout}");
 }
 
-#[test]
-fn artefact_correction_reports_corrected_beats_on_injected_ectopics() {
-    let mut beats: Vec<FileBeat> = oscillating(800, 0.0)
+fn file_beats(beats: impl IntoIterator<Item = (u64, f64, f64)>) -> Vec<FileBeat> {
+    beats
         .into_iter()
         .map(|(i, t, rr)| FileBeat {
             beat_index: i,
             time_s: t,
             rr_s: rr,
         })
-        .collect();
-    // An ectopic beat: early by 0.3 s, the next interval compensates.
-    beats[500].rr_s -= 0.3;
-    beats[500].time_s -= 0.3;
-    beats[501].rr_s += 0.3;
+        .collect()
+}
+
+/// Makes beat `k` ectopic: early by 0.3 s, the next interval compensating.
+fn inject_ectopic(beats: &mut [FileBeat], k: usize) {
+    beats[k].rr_s -= 0.3;
+    beats[k].time_s -= 0.3;
+    beats[k + 1].rr_s += 0.3;
+}
+
+#[test]
+fn artefact_correction_reports_corrected_beats_on_injected_ectopics() {
+    let mut beats = file_beats(oscillating(800, 0.0));
+    inject_ectopic(&mut beats, 500);
     let method = Method::neurokit2();
     let cfg = run::RunConfig {
         artefact_correction: true,
@@ -578,22 +586,11 @@ fn docs_list_every_csv_column_in_table_order() {
 /// A stream with what a real one carries: an ectopic beat, three lost messages, and a source
 /// reset (index and onset start over) after 700 beats.
 fn eventful_stream() -> Vec<FileBeat> {
-    let mut beats: Vec<FileBeat> = oscillating(700, 0.0)
+    let restarted = oscillating(500, 2.0)
         .into_iter()
-        .chain(
-            oscillating(500, 2.0)
-                .into_iter()
-                .map(|(i, t, rr)| (i - 1, t, rr)),
-        )
-        .map(|(i, t, rr)| FileBeat {
-            beat_index: i,
-            time_s: t,
-            rr_s: rr,
-        })
-        .collect();
-    beats[300].rr_s -= 0.3;
-    beats[300].time_s -= 0.3;
-    beats[301].rr_s += 0.3;
+        .map(|(i, t, rr)| (i - 1, t, rr));
+    let mut beats = file_beats(oscillating(700, 0.0).into_iter().chain(restarted));
+    inject_ectopic(&mut beats, 300);
     beats.drain(400..403);
     beats
 }
