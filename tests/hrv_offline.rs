@@ -354,14 +354,7 @@ fn the_csv_has_a_row_per_step_and_a_column_per_metric() {
 
 #[test]
 fn a_60_s_window_marks_lf_not_computed_with_its_reason() {
-    let beats: Vec<FileBeat> = oscillating(400, 0.0)
-        .into_iter()
-        .map(|(i, t, rr)| FileBeat {
-            beat_index: i,
-            time_s: t,
-            rr_s: rr,
-        })
-        .collect();
+    let beats = file_beats(oscillating(400, 0.0));
     let result = run_default(&beats, 60.0);
     assert!(result.windows.len() > 10);
     let dir = tempfile::tempdir().unwrap();
