@@ -18,12 +18,12 @@ use sh_cardio::interfaces::{
     ros2msg_schema, to_cdr, BloodPressure, Heartbeat, NeuralActivity, RosInterface,
     SimulationStatus,
 };
+use sh_cardio::ports::TopicQos;
+use sh_cardio::ports::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
 use sh_cardio::record::recorder::RecorderOptions;
 use sh_cardio::record::sink::McapSink;
 use sh_cardio::record::writer::{Ros2Writer, WriterOptions};
 use sh_cardio::record::{QosProfile, RecordConfig, Recorder, TopicSpec};
-use sh_cardio::ros::qos::TopicQos;
-use sh_cardio::ros::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
 
 const MESSAGES: u64 = 100_000;
 

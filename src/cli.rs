@@ -2,6 +2,7 @@
 //! arguments live in the module named for it; this file only lists them and dispatches.
 
 mod bench;
+mod cohort;
 mod export;
 mod histogram;
 mod hrv;
@@ -38,6 +39,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Run the real-time ROS 2 node (the main job).
     Node(node::NodeArgs),
+    /// Run a ward: many simulated patients that differ, each a ROS 2 node in its own
+    /// namespace, in one process and one DDS participant.
+    Cohort(cohort::CohortArgs),
     /// MCAP file tools: info, recover.
     Mcap(mcap::McapArgs),
     /// Republish a recording on its topics with its original timing.
@@ -62,6 +66,7 @@ pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Node(args) => node::run(args, ros_tokens),
+        Command::Cohort(args) => cohort::run(args),
         Command::Mcap(args) => mcap::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Export(args) => export::run(args),

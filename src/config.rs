@@ -21,8 +21,9 @@ use serde::{Deserialize, Serialize};
 use serde_yaml::{Mapping, Value};
 
 pub mod metadata;
+pub mod node;
 pub mod overlay;
-pub mod ros_parameters;
+pub mod ros_args;
 pub mod yaml_input;
 
 pub use metadata::run_metadata;
@@ -30,7 +31,7 @@ use overlay::{describe, nest, parse_set, Overlays};
 
 use crate::model::{ParamError, Params, Preset};
 use crate::record::RecordConfig;
-use crate::ros::NodeConfig;
+use node::NodeConfig;
 
 /// The text of `config/default.yaml`, as built into the binary.
 pub const DEFAULT_CONFIG_YAML: &str = include_str!("../config/default.yaml");
@@ -48,6 +49,9 @@ pub enum Origin {
     Flag(&'static str),
     /// A ROS 2 argument: `-p name:=value`, or a parameter in a `--params-file` (described).
     RosArgument(String),
+    /// A cohort patient's value: drawn from, or given by, a cohort file (described: the file,
+    /// the patient, the spread).
+    Cohort(String),
 }
 
 impl fmt::Display for Origin {
@@ -58,6 +62,7 @@ impl fmt::Display for Origin {
             Origin::Set(arg) => write!(f, "--set {arg}"),
             Origin::Flag(flag) => write!(f, "--{flag}"),
             Origin::RosArgument(what) => f.write_str(what),
+            Origin::Cohort(what) => f.write_str(what),
         }
     }
 }

@@ -13,10 +13,12 @@
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
+//! | [`cohort`] | planning a ward: the cohort file, per-patient distributions and seeds (pure; [`ros::ward`] runs it) |
 //! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, statistics, histograms, the paper reproduction, the benchmark |
 //! | [`plot`] | PNG figures (plotters, bundled DejaVu Sans font) |
 //! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
-//! | [`ros`] | the ROS 2 adapter: participant on loopback, node, publishers, services, parameters, the real-time driver |
+//! | [`ports`] | the types the simulation driver, the recorder, replay and the ROS adapter share: topics, published messages, the recorder hook, the output port, the logger |
+//! | [`ros`] | the ROS 2 adapter: the host (one participant per process), the simulation node's patients and pool, publishers, services, parameters, the HRV node |
 //! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
@@ -25,12 +27,14 @@
 //! value, not a callback); change delays or noise between steps.
 
 pub mod batch;
+pub mod cohort;
 pub mod config;
 pub mod hrv;
 pub mod hrv_files;
 pub mod interfaces;
 pub mod model;
 pub mod plot;
+pub mod ports;
 pub mod record;
 pub mod replay;
 pub mod ros;

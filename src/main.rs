@@ -7,7 +7,7 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     // `--ros-args ... [--]` sections follow rcl's rules, not clap's: take them out first.
-    let (ordinary, ros) = sh_cardio::ros::ros_args::split_command_line(std::env::args_os());
+    let (ordinary, ros) = sh_cardio::config::ros_args::split_command_line(std::env::args_os());
     let ros_tokens: Vec<String> = ros
         .iter()
         .map(|t| t.to_string_lossy().into_owned())

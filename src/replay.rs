@@ -12,14 +12,14 @@
 //! | [`recording`] | loading a file: channels (topic, type, QoS) and messages in log-time order |
 //! | [`schedule`] | the pure timing rule: when each message is due for a given rate, across loops |
 //! | [`raw`] | [`raw::RawCdr`], a payload that serializes to exactly its recorded CDR body |
-//! | [`player`] | the ROS side: publishers on a loopback participant, the timed loop, `/clock` |
+//! | [`player`] | the ROS side: publishers on the host's participant, the timed loop, `/clock`; [`run`] hosts it |
 
 pub mod player;
 pub mod raw;
 pub mod recording;
 pub mod schedule;
 
-pub use player::{play, PlayReport, ReplayOptions};
+pub use player::{play, run, PlayReport, ReplayOptions};
 pub use recording::{load, Recording, ReplayChannel};
 
 /// Why a replay could not run.
@@ -47,4 +47,11 @@ pub enum ReplayError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// The participant's threads ended: nothing could be published any more, so the replay
+    /// stopped. Run it again.
+    #[error("replay stopped: {0}")]
+    Deaf(#[from] crate::ros::dds_threads::DdsThreadsDied),
+    /// The replay task ended without a report (it panicked; the message is on stderr).
+    #[error("the replay task stopped unexpectedly")]
+    Stopped,
 }

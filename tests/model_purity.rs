@@ -104,3 +104,132 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
         offences.join("\n")
     );
 }
+
+/// The layers, bottom up: the pure cores (`model`, `hrv`), the wire types (`interfaces`), the
+/// ports every adapter shares (`ports`), the recorder (`record`), the configuration (`config`),
+/// the cohort planner (`cohort`), the ROS adapter with its host (`ros`), replay on that host
+/// (`replay`). A module may import
+/// only from the layers below it: each row lists what its shipped code must never name.
+const LAYERS: &[(&str, &[&str])] = &[
+    (
+        "interfaces",
+        &[
+            "crate::ports",
+            "crate::record",
+            "crate::config",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+        ],
+    ),
+    (
+        "ports",
+        &[
+            "crate::record",
+            "crate::config",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            "ros2_client",
+            "rustdds",
+            "mcap",
+            "tokio",
+        ],
+    ),
+    (
+        "record",
+        &[
+            "crate::config",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            // CDR comes from RustDDS's serializer (the bytes DDS puts on the wire); the DDS
+            // runtime and ros2-client stay in the adapter.
+            "ros2_client",
+            "DomainParticipant",
+        ],
+    ),
+    (
+        "config",
+        &[
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            "rustdds",
+            "tokio",
+        ],
+    ),
+    (
+        "cohort",
+        &[
+            "crate::ros",
+            "crate::record",
+            "crate::replay",
+            "crate::batch",
+            "ros2_client",
+            "rustdds",
+            "tokio",
+        ],
+    ),
+    (
+        "ros",
+        &[
+            "crate::record",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+        ],
+    ),
+    (
+        "replay",
+        &["crate::batch", "crate::hrv_files", "crate::config"],
+    ),
+];
+
+#[test]
+fn every_layer_imports_only_from_the_layers_below_it() {
+    let mut offences = Vec::new();
+    for (module, forbidden) in LAYERS {
+        let files = module_files(module);
+        assert!(files.len() >= 2, "{module}: found only {files:?}");
+        for file in &files {
+            let text = std::fs::read_to_string(file).unwrap();
+            let shipped = text.split("#[cfg(test)]").next().unwrap_or("");
+            for (n, line) in shipped.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                for word in *forbidden {
+                    if code.contains(word) {
+                        offences.push(format!(
+                            "{}:{}: `{word}` in {module}",
+                            file.display(),
+                            n + 1
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        offences.is_empty(),
+        "an import that runs back up the layers:\n{}",
+        offences.join("\n")
+    );
+}
+
+/// The YAML reader is a leaf: the configuration, the `--ros-args` parser and the HRV node's
+/// config all read files through it, so it must import none of them.
+#[test]
+fn the_yaml_input_reader_imports_nothing_of_the_crate() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/config/yaml_input.rs");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let shipped = text.split("#[cfg(test)]").next().unwrap_or("");
+    let imports: Vec<&str> = shipped
+        .lines()
+        .map(|line| line.split("//").next().unwrap_or(""))
+        .filter(|code| code.contains("crate::") || code.contains("super::"))
+        .collect();
+    assert!(imports.is_empty(), "yaml_input imports {imports:?}");
+}

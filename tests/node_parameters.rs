@@ -258,11 +258,11 @@ fn parameters_are_declared_validated_and_applied() {
 /// serves the Enhanced one, the node itself the Cyclone one).
 fn describe_parameters_gives_descriptions_and_ranges(domain: u16, mapping: ServiceMapping) {
     use ros2_client::rcl_interfaces::{DescribeParametersRequest, DescribeParametersResponse};
+    use sh_cardio::config::node::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
     use sh_cardio::model::params::DELAY_RANGE_S;
-    use sh_cardio::ros::node_config::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
     let mut s = setup(domain);
     if mapping == ServiceMapping::Cyclone {
-        s.node.service_mapping = sh_cardio::ros::node_config::ServiceMappingName::Cyclonedds;
+        s.node.service_mapping = sh_cardio::config::node::ServiceMappingName::Cyclonedds;
     }
     let node = TestNode::start(s);
     let mut peer = Peer::new(&node.runtime, domain, "param_describer");

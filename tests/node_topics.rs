@@ -10,7 +10,7 @@ mod support;
 use std::time::Duration;
 
 use sh_cardio::interfaces::{BloodPressure, Heartbeat, NeuralActivity, SimulationStatus};
-use sh_cardio::ros::Outgoing;
+use sh_cardio::ports::Outgoing;
 use support::{collect_for, first_message, setup, wait_for, Peer, TestNode};
 
 /// Sensor rate may differ from the configured one by this fraction over the window (DDS

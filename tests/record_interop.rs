@@ -158,9 +158,9 @@ fn a_snapshot_taken_mid_recording_recovers_to_a_file_both_readers_accept_missing
 
 #[test]
 fn the_jazzy_qos_layout_is_read_by_both_python_readers_too() {
+    use sh_cardio::ports::MessageSink;
     use sh_cardio::record::sink::McapSink;
     use sh_cardio::record::QosLayout;
-    use sh_cardio::ros::MessageSink;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("jazzy.mcap");
     let messages = sample_stream(3.0, 100.0);

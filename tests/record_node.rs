@@ -21,11 +21,12 @@ use sh_cardio::interfaces::{
     from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
     StartRecording, StartRecordingRequest, StopRecording, StopRecordingRequest,
 };
+use sh_cardio::ports::MessageSink;
 use sh_cardio::record::recover::recover_file;
 use sh_cardio::record::scan::BadCrcPolicy;
 use sh_cardio::record::sink::McapSink;
 use sh_cardio::record::RecordConfig;
-use sh_cardio::ros::{run_node, MessageSink, NodeSetup};
+use sh_cardio::ros::{run_node, NodeSetup};
 
 /// A recorded message decoded by the Rust mirrors: (topic, log_time, JSON value).
 type Decoded = (String, u64, serde_json::Value);
@@ -107,12 +108,12 @@ struct Tee {
 }
 
 impl MessageSink for Tee {
-    fn advertise(&mut self, topics: &[sh_cardio::ros::TopicInfo]) {
+    fn advertise(&mut self, topics: &[sh_cardio::ports::TopicInfo]) {
         self.topics = topics.iter().map(|t| t.topic.clone()).collect();
         self.recorder.advertise(topics);
     }
-    fn on_message(&mut self, message: sh_cardio::ros::PublishedMessage) {
-        use sh_cardio::ros::Outgoing;
+    fn on_message(&mut self, message: sh_cardio::ports::PublishedMessage) {
+        use sh_cardio::ports::Outgoing;
         let json = match &message.payload {
             Outgoing::BloodPressure(m) => serde_json::to_value(m),
             Outgoing::NeuralActivity(m) => serde_json::to_value(m),
@@ -130,13 +131,13 @@ impl MessageSink for Tee {
         }
         self.recorder.on_message(message);
     }
-    fn status(&self) -> sh_cardio::ros::RecordingStatus {
+    fn status(&self) -> sh_cardio::ports::RecordingStatus {
         self.recorder.status()
     }
-    fn start(&mut self, path: Option<&str>) -> Result<String, sh_cardio::ros::StartError> {
+    fn start(&mut self, path: Option<&str>) -> Result<String, sh_cardio::ports::StartError> {
         self.recorder.start(path)
     }
-    fn stop(&mut self) -> Result<(String, u64), sh_cardio::ros::StopError> {
+    fn stop(&mut self) -> Result<(String, u64), sh_cardio::ports::StopError> {
         self.recorder.stop()
     }
     fn finish(&mut self) {

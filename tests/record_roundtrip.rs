@@ -12,10 +12,10 @@ use record_support::{sample_stream, topic_infos, topic_specs, Published};
 use sh_cardio::interfaces::{
     from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
 };
+use sh_cardio::ports::{MessageSink, StartError, StopError};
 use sh_cardio::record::recorder::RecorderOptions;
 use sh_cardio::record::sink::McapSink;
 use sh_cardio::record::{RecordConfig, RecordError, Recorder};
-use sh_cardio::ros::{MessageSink, StartError, StopError};
 
 fn options(config: &RecordConfig) -> RecorderOptions {
     RecorderOptions::from_config(config).unwrap()

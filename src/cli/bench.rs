@@ -4,7 +4,7 @@ use sh_cardio::batch::bench;
 
 use std::time::Duration;
 
-use sh_cardio::ros::node_config::{MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ};
+use sh_cardio::config::node::{MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ};
 use sh_cardio::ros::realtime::{measure_wakeups, WaitPolicy};
 use sh_cardio::ros::stats::cpu_seconds;
 

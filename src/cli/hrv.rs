@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
+use sh_cardio::config::ros_args::RosArgs;
 use sh_cardio::hrv::window::WindowConfig;
 use sh_cardio::hrv::{self, Method};
 use sh_cardio::hrv_files::{self, report, run, summary, table, InputFormat};
@@ -16,7 +17,6 @@ use sh_cardio::ros::hrv_node::config::HrvNodeConfig;
 use sh_cardio::ros::hrv_node::live_window::LiveWindow;
 use sh_cardio::ros::hrv_node::panel::Panel;
 use sh_cardio::ros::hrv_node::{run_hrv_node, HrvNodeSetup};
-use sh_cardio::ros::ros_args::RosArgs;
 use sh_cardio::ros::ServiceMappingName;
 
 use super::model_args::progress_bar;

@@ -5,10 +5,11 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use serde_yaml::Value;
-use sh_cardio::config::ros_parameters::parameter_overrides;
+use sh_cardio::config::ros_args::{self, RosArgs};
 use sh_cardio::config::{labelled_sets, Config, LateLayer, NodeIdentity, Origin, Override};
-use sh_cardio::ros::ros_args::{self, RosArgs};
-use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
+use sh_cardio::ports::MessageSink;
+use sh_cardio::ros::parameter_overrides::parameter_overrides;
+use sh_cardio::ros::{run_node, NodeSetup, ServiceMappingName};
 
 /// Arguments of `sh_cardio node`. Flags override the configuration file; `ROS_DOMAIN_ID`,
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY` come from the environment.

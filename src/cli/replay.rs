@@ -4,9 +4,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context as _;
-use sh_cardio::replay::{load, play, ReplayOptions};
-use sh_cardio::ros::dds_threads;
-use sh_cardio::ros::network::{build_watched_context, choose_network};
+use sh_cardio::replay::{self, load, ReplayOptions};
+use sh_cardio::ros::network::choose_network;
 use sh_cardio::ros::NodeConfig;
 
 /// Arguments of `sh_cardio replay`.
@@ -66,32 +65,12 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("starting the tokio runtime")?;
-    let report = runtime.block_on(async {
-        let (context, threads) = build_watched_context(&choice)?;
-        // Stop on a signal, or when the participant's threads end (a deaf player would go on
-        // "playing" to nobody): the second is an error.
-        let deaf = std::sync::Mutex::new(None);
-        let shutdown = async {
-            let mut term =
-                tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-                    .expect("SIGTERM handler");
-            let mut hangup = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::hangup())
-                .expect("SIGHUP handler");
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = term.recv() => {}
-                _ = hangup.recv() => {}
-                died = dds_threads::watch(threads, dds_threads::WATCH_PERIOD) => {
-                    *deaf.lock().expect("deaf lock") = Some(died);
-                }
-            }
-        };
-        let report = play(&context, &recording, &options, shutdown).await?;
-        if let Some(died) = deaf.lock().expect("deaf lock").take() {
-            return Err(anyhow::Error::new(died).context("replay stopped"));
-        }
-        anyhow::Ok(report)
-    })?;
+    let report = runtime.block_on(replay::run(
+        choice,
+        recording,
+        options,
+        super::node::shutdown_signal(None),
+    ))?;
     for (topic, n) in &report.published {
         eprintln!("{topic}: {n} messages");
     }

@@ -277,6 +277,29 @@ impl Params {
         }
     }
 
+    /// The accepted range of numeric parameter `name` (its config name: `theta_cna_s`,
+    /// `initial.p_mmhg`), inclusive; `None` for a name that is not a numeric parameter. The
+    /// delays and noise half-widths have [`DELAY_RANGE_S`] (and ξ̂ ≤ θ, checked together).
+    pub fn numeric_range(name: &str) -> Option<(f64, f64)> {
+        if matches!(
+            name,
+            "theta_cna_s" | "theta_vna_s" | "xi_cna_s" | "xi_vna_s"
+        ) {
+            return Some(DELAY_RANGE_S);
+        }
+        Params::preset(Preset::Printed)
+            .ranges()
+            .into_iter()
+            .find(|(n, ..)| *n == name)
+            .map(|(_, _, min, max)| (min, max))
+    }
+
+    /// Whether `name` is a model parameter's config name (numeric or not: `respiration`,
+    /// `noise_mode`).
+    pub fn is_parameter(name: &str) -> bool {
+        Params::numeric_range(name).is_some() || matches!(name, "respiration" | "noise_mode")
+    }
+
     /// Checks every value: finite, in its physical range, delays non-negative including
     /// θ - ξ̂, step small enough. Has no side effects; the first problem found is returned.
     pub fn validate(&self) -> Result<(), ParamError> {

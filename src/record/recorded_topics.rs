@@ -8,8 +8,8 @@
 //! without any change here.
 
 use crate::interfaces::schema_by_ros_name;
-use crate::ros::qos::TopicQos;
-use crate::ros::TopicInfo;
+use crate::ports::TopicInfo;
+use crate::ports::TopicQos;
 
 use super::profile::{QosDurability, QosProfile, QosReliability, TopicSpec};
 use super::recorder::TopicKey;

@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::ros::{
+use crate::ports::{
     MessageSink, PublishedMessage, RecordingStatus, StartError, StopError, TopicInfo,
 };
 

@@ -1,6 +1,6 @@
 //! The ROS side of a replay: one publisher per recorded topic (same name, type and QoS as
-//! recorded) on a participant the caller built (loopback unless the user opted in), the timed
-//! loop, and `/clock`.
+//! recorded) on the host's participant (loopback unless the user opted in), the timed loop,
+//! and `/clock`. [`run`] hosts it as a part of a [`Host`]; [`play`] is the part's work.
 //!
 //! `/clock`: a recording that has a `/clock` channel (the node publishes one when
 //! `time_scale` ≠ 1) replays it like any topic. Otherwise the player publishes
@@ -12,15 +12,18 @@ use std::collections::BTreeMap;
 use std::future::Future;
 use std::time::Duration;
 
+use futures::FutureExt;
 use ros2_client::qos::WhenFull;
-use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher};
+use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 
 use crate::interfaces::{Clock, RosInterface, Time};
+use crate::ports::TopicQos;
 use crate::record::profile::{QosDurability, QosReliability};
-use crate::ros::qos::TopicQos;
+use crate::ros::host::{Ending, Host, Part};
+use crate::ros::network::NetworkChoice;
 
 use super::raw::RawCdr;
-use super::recording::Recording;
+use super::recording::{Recording, ReplayMessage};
 use super::schedule::Schedule;
 use super::ReplayError;
 
@@ -83,24 +86,40 @@ fn ros_err<E: std::error::Error + Send + Sync + 'static>(
     }
 }
 
-/// Replays `recording` on `context` until its end (or forever with `loop_playback`) or until
-/// `shutdown` resolves.
-pub async fn play(
-    context: &Context,
-    recording: &Recording,
-    options: &ReplayOptions,
+/// Replays `recording` on a host of its own on `network` until its end (or forever with
+/// `loop_playback`), until `shutdown` resolves, or until the participant goes deaf (an error:
+/// a deaf player would go on "playing" to nobody). Must be called inside a tokio runtime.
+pub async fn run(
+    network: NetworkChoice,
+    recording: Recording,
+    options: ReplayOptions,
     shutdown: impl Future<Output = ()>,
 ) -> Result<PlayReport, ReplayError> {
-    if !(options.rate.is_finite() && options.rate > 0.0) {
-        return Err(ReplayError::BadRate(options.rate));
+    let host = Host::start(network).map_err(ros_err("the DDS participant"))?;
+    let context = host.context().clone();
+    let part = Part::task("replay", move |stop| async move {
+        play(&context, &recording, &options, stop.map(|_| ())).await
+    });
+    let served = host.serve(vec![part], shutdown).await;
+    let report = served
+        .reports
+        .into_iter()
+        .next()
+        .flatten()
+        .ok_or(ReplayError::Stopped)?;
+    match served.ending {
+        Ending::Deaf(died) => Err(ReplayError::Deaf(died)),
+        Ending::Shutdown | Ending::PartEnded(_) => report,
     }
-    let node_name =
-        NodeName::new("/", &options.node_name).map_err(ros_err("the player's node name"))?;
-    let mut node = context
-        .new_node(node_name, NodeOptions::new().enable_rosout(true))
-        .map_err(ros_err("the player node"))?;
+}
 
-    let mut publishers: Vec<Option<Publisher<RawCdr>>> = Vec::new();
+/// One publisher per recorded channel (`None` where the type is not `pkg/msg/Type`), with
+/// the recorded name and QoS.
+fn channel_publishers(
+    node: &mut Node,
+    recording: &Recording,
+) -> Result<Vec<Option<Publisher<RawCdr>>>, ReplayError> {
+    let mut publishers = Vec::with_capacity(recording.channels.len());
     for channel in &recording.channels {
         let Some((package, type_name)) = channel.package_and_type() else {
             log::warn!(
@@ -127,59 +146,131 @@ pub async fn play(
             .map_err(ros_err(format!("publisher {}", channel.topic)))?;
         publishers.push(Some(publisher));
     }
+    Ok(publishers)
+}
+
+/// The player's own `/clock` publisher, when it synthesizes one (asked for, and the recording
+/// has no `/clock` messages of its own).
+fn clock_publisher(
+    node: &mut Node,
+    recording: &Recording,
+    options: &ReplayOptions,
+) -> Result<Option<Publisher<Clock>>, ReplayError> {
     let recorded_clock = recording
         .channel_index("/clock")
         .is_some_and(|i| recording.channels[i].messages > 0);
-    let clock_publisher: Option<Publisher<Clock>> = if options.publish_clock && !recorded_clock {
-        let name = Name::new("/", "clock").expect("valid name");
-        let qos = TopicQos {
-            reliable: true,
-            transient_local: false,
-            depth: 10,
-        }
-        .profile(WhenFull::Fail);
-        let topic = node
-            .create_topic(&name, Clock::TYPE.message_type_name(), &qos)
-            .map_err(ros_err("topic /clock"))?;
-        Some(
-            node.create_publisher::<Clock>(&topic, Some(qos))
-                .map_err(ros_err("publisher /clock"))?,
-        )
-    } else {
-        None
-    };
+    if !options.publish_clock || recorded_clock {
+        return Ok(None);
+    }
+    let name = Name::new("/", "clock").expect("valid name");
+    let qos = TopicQos {
+        reliable: true,
+        transient_local: false,
+        depth: 10,
+    }
+    .profile(WhenFull::Fail);
+    let topic = node
+        .create_topic(&name, Clock::TYPE.message_type_name(), &qos)
+        .map_err(ros_err("topic /clock"))?;
+    let publisher = node
+        .create_publisher::<Clock>(&topic, Some(qos))
+        .map_err(ros_err("publisher /clock"))?;
+    Ok(Some(publisher))
+}
 
-    let spinner = node.spinner().map_err(ros_err("the player's spinner"))?;
-    let spin = tokio::spawn(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("replay spinner stopped: {e:?}");
-        }
-    });
+/// The player's node and publishers.
+struct Player {
+    node: Node,
+    publishers: Vec<Option<Publisher<RawCdr>>>,
+    clock: Option<Publisher<Clock>>,
+}
 
-    tokio::pin!(shutdown);
-    let mut report = PlayReport::default();
-    let result = async {
-        if let Some(limit) = options.wait_for_subscribers {
-            let deadline = tokio::time::Instant::now() + limit;
-            loop {
-                let all = publishers
-                    .iter()
-                    .flatten()
-                    .all(|p| p.get_subscription_count(&node) > 0);
-                if all || tokio::time::Instant::now() >= deadline {
-                    if !all {
-                        log::warn!(
-                            "not every topic has a subscriber after {limit:?}; replaying anyway"
-                        );
-                    }
-                    break;
+impl Player {
+    /// Waits until every replayed topic has a subscriber, at most `limit`; `false` if
+    /// `shutdown` came first.
+    async fn wait_for_subscribers(
+        &self,
+        limit: Duration,
+        shutdown: &mut (impl Future<Output = ()> + Unpin),
+    ) -> bool {
+        let deadline = tokio::time::Instant::now() + limit;
+        loop {
+            let all = self
+                .publishers
+                .iter()
+                .flatten()
+                .all(|p| p.get_subscription_count(&self.node) > 0);
+            if all || tokio::time::Instant::now() >= deadline {
+                if !all {
+                    log::warn!(
+                        "not every topic has a subscriber after {limit:?}; replaying anyway"
+                    );
                 }
-                tokio::select! {
-                    _ = tokio::time::sleep(Duration::from_millis(20)) => {}
-                    _ = &mut shutdown => return Ok(()),
-                }
+                return true;
+            }
+            tokio::select! {
+                _ = tokio::time::sleep(Duration::from_millis(20)) => {}
+                _ = &mut *shutdown => return false,
             }
         }
+    }
+
+    /// Publishes the synthesized `/clock` for `message` if a period of recorded time has
+    /// passed since the last one.
+    fn tick_clock(
+        &self,
+        message: &ReplayMessage,
+        period_ns: u64,
+        last: &mut Option<u64>,
+        report: &mut PlayReport,
+    ) {
+        let Some(clock) = &self.clock else { return };
+        let stamp = if message.publish_time_ns > 0 {
+            message.publish_time_ns
+        } else {
+            message.log_time_ns
+        };
+        if last.is_some_and(|prev| stamp < prev.saturating_add(period_ns)) {
+            return;
+        }
+        let msg = Clock {
+            clock: Time::from_nanos(stamp as i64),
+        };
+        match clock.publish(msg) {
+            Ok(()) => report.clock_messages += 1,
+            Err(e) => log::debug!("/clock publish failed: {e:?}"),
+        }
+        *last = Some(stamp);
+    }
+
+    /// Publishes one recorded message on its channel's publisher.
+    fn publish(&self, recording: &Recording, message: &ReplayMessage, report: &mut PlayReport) {
+        let channel = &recording.channels[message.channel];
+        let (Some(publisher), Some(raw)) = (
+            &self.publishers[message.channel],
+            RawCdr::from_payload(&message.payload),
+        ) else {
+            report.not_published += 1;
+            return;
+        };
+        match publisher.publish(raw) {
+            Ok(()) => *report.published.entry(channel.topic.clone()).or_insert(0) += 1,
+            Err(e) => {
+                report.not_published += 1;
+                log::warn!("{}: publish failed: {e:?}", channel.topic);
+            }
+        }
+    }
+
+    /// Every pass over the recording on `schedule` from `start`, until the last pass or
+    /// `shutdown`.
+    async fn passes(
+        &self,
+        recording: &Recording,
+        options: &ReplayOptions,
+        shutdown: &mut (impl Future<Output = ()> + Unpin),
+        report: &mut PlayReport,
+    ) {
         let first = recording
             .messages
             .first()
@@ -199,59 +290,65 @@ pub async fn play(
                 let due = start + schedule.due(message.log_time_ns, pass);
                 tokio::select! {
                     biased;
-                    _ = &mut shutdown => return Ok(()),
+                    _ = &mut *shutdown => return,
                     _ = tokio::time::sleep_until(due) => {}
                 }
                 let now = tokio::time::Instant::now();
                 report.max_lateness = report.max_lateness.max(now.saturating_duration_since(due));
-                if let Some(clock) = &clock_publisher {
-                    let stamp = if message.publish_time_ns > 0 {
-                        message.publish_time_ns
-                    } else {
-                        message.log_time_ns
-                    };
-                    let publish = match last_clock_ns {
-                        None => true,
-                        Some(prev) => stamp >= prev.saturating_add(clock_period_ns),
-                    };
-                    if publish {
-                        let msg = Clock {
-                            clock: Time::from_nanos(stamp as i64),
-                        };
-                        match clock.publish(msg) {
-                            Ok(()) => report.clock_messages += 1,
-                            Err(e) => log::debug!("/clock publish failed: {e:?}"),
-                        }
-                        last_clock_ns = Some(stamp);
-                    }
-                }
-                let channel = &recording.channels[message.channel];
-                let Some(publisher) = &publishers[message.channel] else {
-                    report.not_published += 1;
-                    continue;
-                };
-                let Some(raw) = RawCdr::from_payload(&message.payload) else {
-                    report.not_published += 1;
-                    continue;
-                };
-                match publisher.publish(raw) {
-                    Ok(()) => *report.published.entry(channel.topic.clone()).or_insert(0) += 1,
-                    Err(e) => {
-                        report.not_published += 1;
-                        log::warn!("{}: publish failed: {e:?}", channel.topic);
-                    }
-                }
+                self.tick_clock(message, clock_period_ns, &mut last_clock_ns, report);
+                self.publish(recording, message, report);
             }
             report.passes += 1;
             if !options.loop_playback {
-                break;
+                return;
             }
         }
-        Ok::<(), ReplayError>(())
     }
-    .await;
+}
+
+/// Replays `recording` on `context` until its end (or forever with `loop_playback`) or until
+/// `shutdown` resolves.
+pub async fn play(
+    context: &Context,
+    recording: &Recording,
+    options: &ReplayOptions,
+    shutdown: impl Future<Output = ()>,
+) -> Result<PlayReport, ReplayError> {
+    if !(options.rate.is_finite() && options.rate > 0.0) {
+        return Err(ReplayError::BadRate(options.rate));
+    }
+    let node_name =
+        NodeName::new("/", &options.node_name).map_err(ros_err("the player's node name"))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new().enable_rosout(true))
+        .map_err(ros_err("the player node"))?;
+    let publishers = channel_publishers(&mut node, recording)?;
+    let clock = clock_publisher(&mut node, recording, options)?;
+    let spinner = node.spinner().map_err(ros_err("the player's spinner"))?;
+    let spin = tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("replay spinner stopped: {e:?}");
+        }
+    });
+    let player = Player {
+        node,
+        publishers,
+        clock,
+    };
+    let shutdown = shutdown.fuse();
+    futures::pin_mut!(shutdown);
+    let mut report = PlayReport::default();
+    let go = match options.wait_for_subscribers {
+        Some(limit) => player.wait_for_subscribers(limit, &mut shutdown).await,
+        None => true,
+    };
+    if go {
+        player
+            .passes(recording, options, &mut shutdown, &mut report)
+            .await;
+    }
     // Let reliable writers hand over their last samples before the participant goes away.
     tokio::time::sleep(Duration::from_millis(200)).await;
     spin.abort();
-    result.map(|()| report)
+    Ok(report)
 }

@@ -4,13 +4,12 @@
 //! list in the tests), and every instant is passed in, so its timing is tested with synthetic
 //! instants and no sleeps.
 //!
-//! Several simulated patients in one process would be several drivers (one per namespace,
-//! each with its own `Simulation`, `Outputs` and command channel) stepped by one loop: wait for
-//! the earliest [`Driver::next_deadline`] of all, then call [`Driver::on_wake`] on each driver
-//! whose deadline passed, and [`Driver::apply`] with a command for the driver it names. Nothing
-//! in a driver is global, so that is a loop over drivers, not a rewrite.
+//! Several simulated patients in one process are several drivers (one per namespace, each with
+//! its own `Simulation` and `Outputs`) stepped by the pool of [`super::sim_pool`]: it waits for
+//! the earliest [`Driver::next_deadline`] of all, calls [`Driver::on_wake`] on the driver whose
+//! deadline passed, and [`Driver::apply`] with a command for the driver it names. Nothing in a
+//! driver is global.
 
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use tokio::sync::oneshot;
@@ -21,27 +20,15 @@ use crate::interfaces::{
 };
 use crate::model::{Beat, ModelError, Simulation};
 
+use crate::config::node::NodeConfig;
+use crate::ports::{Logger, MessageSink, Outgoing, Outputs, RunningValues, TopicId};
+
 use super::commands;
 use super::convert;
-use super::entities::Logger;
-use super::node_config::{NodeConfig, TopicId};
 use super::pacer::Pacer;
-use super::parameters::{self, ParameterChange, RunningValues};
-use super::realtime::{self, next_on_grid, WaitPolicy, Wake};
-use super::sink::{MessageSink, Outgoing};
+use super::parameters::{self, ParameterChange};
+use super::realtime::{self, next_on_grid};
 use super::stats::TickStats;
-
-/// Where the driver's messages go.
-pub trait Outputs {
-    /// Publishes `message` on `topic` (stamped `stamp_ns` on ROS time) and hands a copy to the
-    /// recorder. `false` when DDS refused it (counted as a dropped publication).
-    fn publish(&mut self, topic: TopicId, stamp_ns: i64, message: Outgoing) -> bool;
-    /// The recorder, if the node has one.
-    fn sink(&mut self) -> Option<&mut (dyn MessageSink + 'static)>;
-    /// The running values changed (or may have) after a command; `applied_change` when it was
-    /// a parameter change: mirror them into the parameters.
-    fn parameters_changed(&mut self, running: RunningValues, applied_change: bool);
-}
 
 type Reply<T> = oneshot::Sender<T>;
 
@@ -59,8 +46,6 @@ pub enum Command {
     StopRecording(Reply<StopRecordingResponse>),
     /// A parameter change the validator accepted.
     Parameter(ParameterChange),
-    /// Finish: the node is shutting down.
-    Stop,
 }
 
 /// The tick and status grids: ticks lie on `tick_grid + k × period`, status publications on
@@ -301,23 +286,6 @@ impl Driver {
         );
     }
 
-    /// The simulation thread's loop: wait for the next deadline or for a command (applied at
-    /// once, between two steps), until `Stop` or every sender is gone.
-    pub fn run(
-        &mut self,
-        commands: &mpsc::Receiver<Command>,
-        policy: WaitPolicy,
-        out: &mut dyn Outputs,
-    ) {
-        loop {
-            match policy.wait(commands, self.next_deadline()) {
-                Wake::Message(Command::Stop) | Wake::Disconnected => break,
-                Wake::Message(command) => self.apply(command, Instant::now(), out),
-                Wake::Deadline => self.on_wake(Instant::now(), out),
-            }
-        }
-    }
-
     fn on_model_error(&mut self, error: &ModelError) {
         if !self.failure_logged {
             self.failure_logged = true;
@@ -415,8 +383,6 @@ impl Driver {
                 let _ = reply.send(response);
             }
             Command::Parameter(change) => self.apply_parameter(change, now),
-            // `run` ends the loop on `Stop` before it gets here.
-            Command::Stop => return,
         }
         out.parameters_changed(self.running_values(), applied_change);
     }

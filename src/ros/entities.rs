@@ -1,5 +1,5 @@
-//! The node's ROS 2 entities: its topics and publishers, its service servers, the logger that
-//! also writes `/rosout`, and the parameter store's mirror. The [`Driver`](super::driver::Driver)
+//! The simulation node's ROS 2 entities: its topics and publishers, its service servers, and
+//! the parameter store's mirror. The [`Driver`](super::driver::Driver)
 //! decides what to publish and when; [`RosOutputs`] is how that reaches DDS and the recorder.
 //!
 //! Names: ros2-client turns a relative name under the root namespace into `rt//name`, so every
@@ -9,9 +9,7 @@
 use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use ros2_client::ros2::LogLevel;
 use ros2_client::{Name, Node, Publisher, Server};
-use std::sync::mpsc;
 use tokio::sync::oneshot;
 
 use crate::interfaces::{
@@ -19,52 +17,16 @@ use crate::interfaces::{
     SetNoise, SimulationStatus, StartRecording, StopRecording, StopRecordingRequest,
 };
 
-use super::driver::{Command, Outputs};
-use super::node_config::{NodeConfig, TopicId};
-use super::parameters::{RunningValues, SetAction};
+use crate::config::node::{ClockMode, NodeConfig};
+use crate::ports::{
+    MessageSink, Outgoing, Outputs, PublishedMessage, RunningValues, TopicId, TopicInfo,
+};
+
+use super::driver::Command;
+use super::host::{create_err, CreateError};
+use super::parameters::SetAction;
 use super::qos;
-use super::runner::NodeError;
-use super::sink::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
-
-/// Logs to stderr (through `log`) and to `/rosout`.
-#[derive(Clone, Default)]
-pub struct Logger {
-    rosout: Option<Arc<ros2_client::NodeLoggingHandle>>,
-}
-
-impl Logger {
-    /// Also to `/rosout` through `node` when `rosout` is on.
-    pub fn new(node: &Node, rosout: bool) -> Logger {
-        Logger {
-            rosout: rosout.then(|| Arc::new(node.logging_handle())),
-        }
-    }
-
-    /// Logs `text` at `level`.
-    pub fn log(&self, level: LogLevel, text: &str) {
-        match level {
-            LogLevel::Fatal | LogLevel::Error => log::error!("{text}"),
-            LogLevel::Warn => log::warn!("{text}"),
-            LogLevel::Info => log::info!("{text}"),
-            LogLevel::Debug => log::debug!("{text}"),
-        }
-        if let Some(handle) = &self.rosout {
-            ros2_client::rosout!(**handle, level, "{}", text);
-        }
-    }
-    /// At info.
-    pub fn info(&self, text: &str) {
-        self.log(LogLevel::Info, text);
-    }
-    /// At warn.
-    pub fn warn(&self, text: &str) {
-        self.log(LogLevel::Warn, text);
-    }
-    /// At error.
-    pub fn error(&self, text: &str) {
-        self.log(LogLevel::Error, text);
-    }
-}
+use super::sim_pool::CommandSender;
 
 /// Wall-clock time, ns since the Unix epoch.
 pub fn wall_now_ns() -> i64 {
@@ -74,23 +36,14 @@ pub fn wall_now_ns() -> i64 {
         .unwrap_or(0)
 }
 
-/// `NodeError::Create` for `what`, keeping ros2-client's error as the source.
-pub fn create_err<E>(what: &str) -> impl FnOnce(E) -> NodeError + '_
-where
-    E: std::error::Error + Send + Sync + 'static,
-{
-    move |e| NodeError::Create {
-        what: what.to_string(),
-        source: Box::new(e),
-    }
-}
-
 struct Publishers {
     blood_pressure: Publisher<BloodPressure>,
     neural_activity: Publisher<NeuralActivity>,
     heartbeat: Publisher<Heartbeat>,
     status: Publisher<SimulationStatus>,
-    clock: Publisher<Clock>,
+    /// `None` when the node never publishes `/clock` (`clock: never`; a ward's patients but
+    /// the first), so the graph shows one `/clock` publisher per process.
+    clock: Option<Publisher<Clock>>,
 }
 
 /// Where the driver's messages go: the DDS publishers, the recorder, and the parameter store.
@@ -117,7 +70,7 @@ pub struct Servers {
 fn create_publishers(
     node: &mut Node,
     config: &NodeConfig,
-) -> Result<(Publishers, Vec<TopicInfo>), NodeError> {
+) -> Result<(Publishers, Vec<TopicInfo>), CreateError> {
     let sensor = qos::sensor(config);
     let heartbeat = qos::heartbeat(config);
     let mut topics = Vec::new();
@@ -169,16 +122,20 @@ fn create_publishers(
                 Some(qos::STATUS.profile(qos::SENSOR_WHEN_FULL)),
             )
             .map_err(create_err("status publisher"))?,
-        clock: node
-            .create_publisher(topic(TopicId::Clock), None)
-            .map_err(create_err("/clock publisher"))?,
+        clock: match config.clock {
+            ClockMode::Never => None,
+            ClockMode::Auto | ClockMode::Always => Some(
+                node.create_publisher(topic(TopicId::Clock), None)
+                    .map_err(create_err("/clock publisher"))?,
+            ),
+        },
     };
     Ok((publishers, infos))
 }
 
 impl Servers {
     /// Creates the five service servers under their resolved names.
-    pub fn create(node: &mut Node, config: &NodeConfig) -> Result<Servers, NodeError> {
+    pub fn create(node: &mut Node, config: &NodeConfig) -> Result<Servers, CreateError> {
         let mapping = config.service_mapping.mapping();
         macro_rules! server {
             ($service:ty, $name:literal) => {
@@ -203,7 +160,7 @@ impl Servers {
 
     /// Serves each on a tokio task: a request becomes a command to the driver, whose answer is
     /// the response.
-    pub fn spawn(self, commands: &mpsc::Sender<Command>) {
+    pub fn spawn(self, commands: &CommandSender) {
         spawn_service::<SetDelays, _>(self.set_delays, commands.clone(), Command::SetDelays);
         spawn_service::<SetNoise, _>(self.set_noise, commands.clone(), Command::SetNoise);
         spawn_service::<Reset, _>(self.reset, commands.clone(), Command::Reset);
@@ -220,11 +177,8 @@ impl Servers {
     }
 }
 
-fn spawn_service<S, F>(
-    server: Server<S::Request, S::Response>,
-    commands: mpsc::Sender<Command>,
-    make: F,
-) where
+fn spawn_service<S, F>(server: Server<S::Request, S::Response>, commands: CommandSender, make: F)
+where
     S: RosService,
     F: Fn(S::Request, oneshot::Sender<S::Response>) -> Command + Send + 'static,
 {
@@ -260,7 +214,7 @@ impl Publishing {
         node: &mut Node,
         config: &NodeConfig,
         mut sink: Option<Box<dyn MessageSink>>,
-    ) -> Result<Publishing, NodeError> {
+    ) -> Result<Publishing, CreateError> {
         let (publishers, topics) = create_publishers(node, config)?;
         if let Some(sink) = sink.as_mut() {
             sink.advertise(&topics);
@@ -328,8 +282,8 @@ impl Outputs for RosOutputs {
             Outgoing::Status(m) => p.status.publish(m).is_ok(),
             // A `/clock` sample that is not written is superseded by the next one.
             Outgoing::Clock(m) => {
-                if self.wanted(&p.clock) {
-                    let _ = p.clock.publish(m);
+                if let Some(clock) = p.clock.as_ref().filter(|c| self.wanted(c)) {
+                    let _ = clock.publish(m);
                 }
                 true
             }

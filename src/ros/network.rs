@@ -12,7 +12,7 @@
 use std::net::Ipv4Addr;
 
 use super::dds_threads::{self, DdsThreads};
-use super::node_config::{NetworkRange, NodeConfig};
+use crate::config::node::{NetworkRange, NodeConfig};
 
 /// Environment variables this module reads (for docs and tests).
 pub const ENV_DOMAIN_ID: &str = "ROS_DOMAIN_ID";

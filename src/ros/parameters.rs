@@ -22,7 +22,8 @@ use ros2_client::ParameterValue;
 use crate::model::params::DELAY_RANGE_S;
 use crate::model::{NoiseMode, ParamError, Params, Preset};
 
-use super::node_config::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
+use crate::config::node::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
+pub use crate::ports::RunningValues;
 
 /// The type of a parameter's value, as ROS 2 names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,21 +139,6 @@ pub enum ParameterRefusal {
         /// The parameter.
         name: String,
     },
-}
-
-/// The running values a new value is compared with, and read from.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunningValues {
-    /// Model parameters in force.
-    pub params: Params,
-    /// Current time scale, simulated s per wall s.
-    pub time_scale: f64,
-    /// Current sensor rate, Hz.
-    pub publish_rate_hz: f64,
-    /// Current preset name.
-    pub preset: String,
-    /// Seed of the delay noise in use.
-    pub seed: u64,
 }
 
 /// A parameter change, typed; [`ParameterChange::check`] says whether it may be applied.

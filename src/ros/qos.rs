@@ -13,23 +13,13 @@ use std::time::Duration;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::QosProfile;
 
-use super::node_config::{NodeConfig, SensorReliability};
+use crate::config::node::{NodeConfig, SensorReliability};
+use crate::ports::TopicQos;
 
 /// A reliable publisher never waits longer than this for send-window space on a sensor topic.
 pub const SENSOR_WHEN_FULL: WhenFull = WhenFull::Fail;
 /// Heartbeats may wait this long (rare: about one beat per second).
 pub const HEARTBEAT_WHEN_FULL: WhenFull = WhenFull::Wait(Duration::from_millis(20));
-
-/// Summary of a topic's QoS for recorders (rosbag2's `offered_qos_profiles`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TopicQos {
-    /// Reliable (else best effort).
-    pub reliable: bool,
-    /// Transient local (else volatile).
-    pub transient_local: bool,
-    /// Keep-last depth.
-    pub depth: usize,
-}
 
 impl TopicQos {
     /// The ros2-client profile.

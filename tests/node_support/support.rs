@@ -14,8 +14,9 @@ use ros2_client::{Name, Node, NodeName, NodeOptions, ServiceMapping, Subscriptio
 use serde::de::DeserializeOwned;
 use sh_cardio::interfaces::{RosInterface, RosService};
 use sh_cardio::model::{Params, Preset};
+use sh_cardio::ports::{MemorySink, MessageSink};
 use sh_cardio::ros::network::loopback_context;
-use sh_cardio::ros::{run_node, MemorySink, MessageSink, NodeConfig, NodeSetup, RunReport};
+use sh_cardio::ros::{run_node, NodeConfig, NodeSetup, RunReport};
 use tokio::sync::oneshot;
 
 /// Longest wait for discovery and matching on loopback.

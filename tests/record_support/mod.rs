@@ -8,9 +8,9 @@ use sh_cardio::interfaces::{
     messages::header_at, to_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface,
     SimulationStatus, Time,
 };
+use sh_cardio::ports::TopicQos;
+use sh_cardio::ports::{Outgoing, PublishedMessage, TopicInfo};
 use sh_cardio::record::{QosProfile, TopicSpec};
-use sh_cardio::ros::qos::TopicQos;
-use sh_cardio::ros::{Outgoing, PublishedMessage, TopicInfo};
 
 /// The venv interpreter with `mcap`, `mcap-ros2-support` and `rosbags` (tests/requirements.txt),
 /// created on first use.

@@ -10,9 +10,9 @@ use std::path::Path;
 
 use serde_yaml::{Mapping, Value};
 
+use crate::config::node::{NetworkRange, ServiceMappingName};
+use crate::config::ros_args::{self, RosArgs, RosArgsError};
 use crate::config::{yaml_input, ConfigError, Origin};
-use crate::ros::node_config::{NetworkRange, ServiceMappingName};
-use crate::ros::ros_args::{self, RosArgs, RosArgsError};
 
 use super::settings::{self, HrvSettings};
 
@@ -67,7 +67,7 @@ impl HrvRosConfig {
             .iter()
             .map(|(from, to)| (from.clone(), to.clone()))
             .collect();
-        crate::ros::ros_args::remapped(&self.namespace, name, &rules)
+        crate::config::ros_args::remapped(&self.namespace, name, &rules)
     }
 }
 
@@ -311,7 +311,7 @@ impl HrvNodeConfig {
                 for (from, to) in rules {
                     let (from, to) = (text_key(origin, from)?, text(origin, key, to)?);
                     for n in [&from, &to] {
-                        crate::ros::ros_args::check_name(n).map_err(|r| bad(origin, key, r))?;
+                        crate::config::ros_args::check_name(n).map_err(|r| bad(origin, key, r))?;
                     }
                     node.remap.insert(from, to);
                 }

@@ -1,4 +1,4 @@
-//! The HRV node's ROS entities and threads: the `heartbeat` subscription (a tokio task that
+//! The HRV node as a part of the [`Host`]: the `heartbeat` subscription (a tokio task that
 //! only hands beats on), the driver thread (window, analysis, `hrv` publisher), the
 //! `compute_hrv` service and the parameters. Everything that changes the driver is a
 //! [`Command`] on one channel into its thread.
@@ -7,20 +7,21 @@ use std::future::Future;
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Instant;
 
-use futures::FutureExt;
 use ros2_client::{Name, NodeOptions, ParameterValue, Publisher};
 use tokio::sync::oneshot;
 
+use crate::config::node::{NodeConfig, ServiceMappingName};
 use crate::interfaces::{
     ComputeHrv, ComputeHrvResponse, Heartbeat, HrvMetrics as HrvMetricsMessage, RosInterface,
     RosService,
 };
-use crate::ros::dds_threads::{self, DdsThreadsDied};
-use crate::ros::entities::Logger;
+use crate::ports::{Logger, TopicQos};
+use crate::ros::dds_threads::DdsThreadsDied;
+use crate::ros::host::{create_err, CreateError, Ending, Host, HostError, Part};
 use crate::ros::network::{self, NetworkError};
-use crate::ros::node_config::{NodeConfig, ServiceMappingName};
 use crate::ros::parameter_services::ParameterServers;
-use crate::ros::qos::{self, TopicQos};
+use crate::ros::qos;
+use crate::ros::rosout::node_logger;
 use crate::ros::stats::Quantiles;
 
 use super::config::HrvNodeConfig;
@@ -54,6 +55,9 @@ pub enum HrvNodeError {
     /// The environment or the DDS participant.
     #[error(transparent)]
     Network(#[from] NetworkError),
+    /// The host could not start its participant.
+    #[error(transparent)]
+    Host(#[from] HostError),
     /// The participant's threads ended: the node was deaf and stopped. Restart it.
     #[error(transparent)]
     DdsThreadsDied(#[from] DdsThreadsDied),
@@ -61,20 +65,8 @@ pub enum HrvNodeError {
     #[error("the HRV driver thread stopped unexpectedly")]
     DriverThread,
     /// ros2-client refused to create an entity.
-    #[error("cannot create {what}: {reason}")]
-    Create {
-        /// Which entity.
-        what: String,
-        /// ros2-client's error.
-        reason: String,
-    },
-}
-
-fn create_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> HrvNodeError + '_ {
-    move |e| HrvNodeError::Create {
-        what: what.to_string(),
-        reason: format!("{e:?}"),
-    }
+    #[error(transparent)]
+    Create(#[from] CreateError),
 }
 
 /// What the HRV node did, reported at shutdown.
@@ -135,6 +127,23 @@ enum Command {
     Set(SettingChange),
     /// Finish.
     Stop,
+}
+
+impl<S, A> Worker<S, A> {
+    fn new(
+        driver: HrvDriver<S, A>,
+        publisher: Publisher<HrvMetricsMessage>,
+        logger: Logger,
+    ) -> Self {
+        Worker {
+            driver,
+            publisher,
+            publish_failures: 0,
+            beat_to_publish_us: Vec::new(),
+            analysis_us: Vec::new(),
+            logger,
+        }
+    }
 }
 
 /// The driver thread's state.
@@ -314,41 +323,29 @@ fn spawn_compute_service(
     });
 }
 
-/// Runs the HRV node with `store` and `analyser` until `shutdown` resolves; returns what it
-/// did. Must be called inside a multi-threaded tokio runtime.
-pub async fn run_hrv_node<S, A>(
-    setup: HrvNodeSetup,
-    store: S,
-    analyser: A,
-    shutdown: impl Future<Output = ()>,
-) -> Result<HrvRunReport, HrvNodeError>
-where
-    S: BeatStore + Send + 'static,
-    A: Analyser + Send + 'static,
-{
-    let config = setup.config;
-    config.settings.validate()?;
-    let honour = setup.honour_environment;
-    let transport = NodeConfig {
-        network: config.node.network,
-        domain_id: config.node.domain_id,
-        ..NodeConfig::default()
-    };
-    let choice = network::choose_network(&transport, |k| {
-        honour.then(|| std::env::var(k).ok()).flatten()
-    })?;
-    let (context, threads) = network::build_watched_context(&choice)?;
-    let (command_tx, command_rx) = mpsc::channel::<Command>();
+/// The HRV node's entities, created on a host and not yet served.
+struct HrvEntities {
+    node: ros2_client::Node,
+    subscription: ros2_client::Subscription<Heartbeat>,
+    publisher: Publisher<HrvMetricsMessage>,
+    server: ros2_client::Server<
+        <ComputeHrv as RosService>::Request,
+        <ComputeHrv as RosService>::Response,
+    >,
+    parameter_servers: Option<ParameterServers>,
+}
 
-    let options = parameter_options(&config, command_tx.clone());
+/// Creates the node, its topics, the `heartbeat` subscription, the `hrv` publisher, the
+/// `compute_hrv` service and (Cyclone mapping) the parameter services on `host`.
+fn create_entities(
+    host: &Host,
+    config: &HrvNodeConfig,
+    commands: mpsc::Sender<Command>,
+) -> Result<HrvEntities, HrvNodeError> {
+    let options = parameter_options(config, commands);
     let node_name = ros2_client::NodeName::new(&config.node.namespace, &config.node.name)
         .map_err(create_err("the node name"))?;
-    let mut node = context
-        .new_node(node_name.clone(), options)
-        .map_err(create_err("the ROS 2 node"))?;
-
-    let heartbeat_name = config.node.resolved_name("heartbeat");
-    let hrv_name = config.node.resolved_name("hrv");
+    let mut node = host.new_node(node_name, options)?;
     let heartbeat_qos = TopicQos {
         reliable: true,
         transient_local: false,
@@ -362,12 +359,10 @@ where
         )
         .map_err(create_err(name))
     };
-    let heartbeat_topic = topic(
-        &node,
-        &heartbeat_name,
-        Heartbeat::TYPE.message_type_name(),
-        heartbeat_qos,
-    )?;
+    let heartbeat_name = config.node.resolved_name("heartbeat");
+    let heartbeat_type = Heartbeat::TYPE.message_type_name();
+    let heartbeat_topic = topic(&node, &heartbeat_name, heartbeat_type, heartbeat_qos)?;
+    let hrv_name = config.node.resolved_name("hrv");
     let hrv_topic = topic(
         &node,
         &hrv_name,
@@ -404,84 +399,91 @@ where
                 .map_err(create_err("parameter services"))?,
         ),
     };
-    let spinner = node.spinner().map_err(create_err("the node spinner"))?;
-    tokio::spawn(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("ROS 2 spinner stopped: {e:?}");
-        }
-    });
-    let logger = Logger::new(&node, config.node.rosout);
-    let node = Arc::new(node);
-    if let Some(servers) = parameter_servers {
-        servers.spawn(Arc::clone(&node));
-    }
-    spawn_heartbeat_reader(subscription, command_tx.clone());
-    spawn_compute_service(server, command_tx.clone());
+    Ok(HrvEntities {
+        node,
+        subscription,
+        publisher,
+        server,
+        parameter_servers,
+    })
+}
 
+/// The start-up line.
+fn startup_line(config: &HrvNodeConfig, node: &ros2_client::Node, host: &Host) -> String {
     let s = &config.settings;
-    logger.info(&format!(
+    format!(
         "{} on domain {} ({}): {} → {}, window {} s, update every {} s of source time, method {}, \
          artefact correction {}",
-        node_name.fully_qualified_name(),
-        choice.domain_id,
-        choice.reason,
-        heartbeat_name,
-        hrv_name,
+        node.fully_qualified_name(),
+        host.network().domain_id,
+        host.network().reason,
+        config.node.resolved_name("heartbeat"),
+        config.node.resolved_name("hrv"),
         s.window_s,
         s.update_period_s,
         s.method,
         s.artefact_correction
-    ));
-    let mut worker = Worker {
-        driver: HrvDriver::new(config.settings.clone(), store, analyser),
-        publisher,
-        publish_failures: 0,
-        beat_to_publish_us: Vec::new(),
-        analysis_us: Vec::new(),
-        logger: logger.clone(),
-    };
-    let (done_tx, done_rx) = oneshot::channel::<HrvRunReport>();
-    std::thread::Builder::new()
-        .name("sh_cardio-hrv".into())
-        .spawn(move || {
-            worker.run(&command_rx);
-            let _ = done_tx.send(worker.report());
-        })
-        .map_err(create_err("the HRV driver thread"))?;
-    finish(command_tx, done_rx, threads, shutdown, &logger).await
+    )
 }
 
-/// Waits for `shutdown`, the DDS watch or the driver's end; stops the driver; returns its report.
-async fn finish(
-    stop: mpsc::Sender<Command>,
-    done: oneshot::Receiver<HrvRunReport>,
-    threads: dds_threads::DdsThreads,
+/// Runs the HRV node with `store` and `analyser` until `shutdown` resolves; returns what it
+/// did. Must be called inside a multi-threaded tokio runtime.
+pub async fn run_hrv_node<S, A>(
+    setup: HrvNodeSetup,
+    store: S,
+    analyser: A,
     shutdown: impl Future<Output = ()>,
-    logger: &Logger,
-) -> Result<HrvRunReport, HrvNodeError> {
-    let shutdown = shutdown.fuse();
-    futures::pin_mut!(shutdown);
-    let watch = dds_threads::watch(threads, dds_threads::WATCH_PERIOD).fuse();
-    futures::pin_mut!(watch);
-    let mut done = done;
-    let mut deaf = None;
-    let report = tokio::select! {
-        _ = &mut shutdown => {
-            let _ = stop.send(Command::Stop);
-            (&mut done).await
-        }
-        died = &mut watch => {
-            logger.error(&died.to_string());
-            deaf = Some(died);
-            let _ = stop.send(Command::Stop);
-            (&mut done).await
-        }
-        ended = &mut done => ended,
+) -> Result<HrvRunReport, HrvNodeError>
+where
+    S: BeatStore + Send + 'static,
+    A: Analyser + Send + 'static,
+{
+    let config = setup.config;
+    config.settings.validate()?;
+    let honour = setup.honour_environment;
+    let transport = NodeConfig {
+        network: config.node.network,
+        domain_id: config.node.domain_id,
+        ..NodeConfig::default()
+    };
+    let choice = network::choose_network(&transport, |k| {
+        honour.then(|| std::env::var(k).ok()).flatten()
+    })?;
+    let host = Host::start(choice)?;
+    let (command_tx, command_rx) = mpsc::channel::<Command>();
+    let mut entities = create_entities(&host, &config, command_tx.clone())?;
+    host.spin(&mut entities.node)?;
+    let logger = node_logger(&entities.node, config.node.rosout);
+    logger.info(&startup_line(&config, &entities.node, &host));
+    let node = Arc::new(entities.node);
+    if let Some(servers) = entities.parameter_servers {
+        servers.spawn(Arc::clone(&node));
     }
-    .map_err(|_| HrvNodeError::DriverThread)?;
+    spawn_heartbeat_reader(entities.subscription, command_tx.clone());
+    spawn_compute_service(entities.server, command_tx.clone());
+    let driver = HrvDriver::new(config.settings.clone(), store, analyser);
+    let mut worker = Worker::new(driver, entities.publisher, logger.clone());
+    let part = Part::thread(
+        "sh_cardio-hrv",
+        move || {
+            let _ = command_tx.send(Command::Stop);
+        },
+        move || {
+            worker.run(&command_rx);
+            worker.report()
+        },
+    )?;
+    let served = host.serve(vec![part], shutdown).await;
+    let report = served
+        .reports
+        .into_iter()
+        .next()
+        .flatten()
+        .ok_or(HrvNodeError::DriverThread)?;
     logger.info(&format!("shutting down: {}", report.summary()));
-    match deaf {
-        Some(died) => Err(HrvNodeError::DdsThreadsDied(died)),
-        None => Ok(report),
+    drop(node);
+    match served.ending {
+        Ending::Deaf(died) => Err(HrvNodeError::DdsThreadsDied(died)),
+        Ending::Shutdown | Ending::PartEnded(_) => Ok(report),
     }
 }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ports::TopicId;
+
 /// Highest sensor-topic rate accepted, Hz: a 1 ms model step gives at most one new sample per
 /// millisecond.
 pub const MAX_PUBLISH_RATE_HZ: f64 = 1000.0;
@@ -197,49 +199,6 @@ pub enum NodeConfigError {
         /// The one name both resolve to.
         resolved: String,
     },
-}
-
-/// One of the node's topics. Its position in [`TopicId::ALL`] is its index in the list the
-/// recorder is given (`MessageSink::advertise`), because that list is made from `ALL`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum TopicId {
-    /// `blood_pressure`.
-    BloodPressure,
-    /// `neural_activity`.
-    NeuralActivity,
-    /// `heartbeat`.
-    Heartbeat,
-    /// `status`.
-    Status,
-    /// `/clock`.
-    Clock,
-}
-
-impl TopicId {
-    /// Every topic, in the order the node advertises them.
-    pub const ALL: [TopicId; 5] = [
-        TopicId::BloodPressure,
-        TopicId::NeuralActivity,
-        TopicId::Heartbeat,
-        TopicId::Status,
-        TopicId::Clock,
-    ];
-
-    /// The name before remapping (what `remap` rules and `record.topics` name).
-    pub const fn name(self) -> &'static str {
-        match self {
-            TopicId::BloodPressure => "blood_pressure",
-            TopicId::NeuralActivity => "neural_activity",
-            TopicId::Heartbeat => "heartbeat",
-            TopicId::Status => "status",
-            TopicId::Clock => "/clock",
-        }
-    }
-
-    /// Its index in [`TopicId::ALL`] (and in the recorder's topic list).
-    pub const fn index(self) -> usize {
-        self as usize
-    }
 }
 
 /// The node's topics, as named before remapping (what `remap` rules and `record.topics` name).

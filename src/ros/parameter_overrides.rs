@@ -4,12 +4,13 @@
 //! `-p theta_cna_s:="'3.0'"` (a string) is refused as the config file would refuse it, not read
 //! as the number it looks like.
 //!
-//! This lives with the configuration, which the ROS adapter does not know about: the argument
-//! parser ([`crate::ros::ros_args`]) only parses.
+//! This lives in the ROS adapter, beside the parameter table it reads; the configuration does
+//! not know that table, and the argument parser ([`crate::config::ros_args`]) only parses.
 
-use super::{LateLayer, Origin, Override};
-use crate::ros::parameters;
-use crate::ros::ros_args::ParameterAssignment;
+use crate::config::ros_args::ParameterAssignment;
+use crate::config::{LateLayer, Origin, Override};
+
+use super::parameters;
 
 /// What the parameter assignments do to the configuration.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -87,8 +88,8 @@ pub fn parameter_overrides(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::ros_args::RosArgs;
     use crate::config::Config;
-    use crate::ros::ros_args::RosArgs;
     use serde_yaml::Value;
 
     fn args(line: &str) -> Vec<String> {

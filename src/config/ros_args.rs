@@ -10,7 +10,7 @@
 //! Anything else (`--enclave`, `--log-config-file`, ...) is refused by name, so a launch file
 //! that depends on it fails at start-up instead of being silently half-applied.
 //!
-//! The assignments are parsed here, not interpreted: `config::ros_parameters` turns them into
+//! The assignments are parsed here, not interpreted: `ros::parameter_overrides` turns them into
 //! configuration overrides (through the node's parameter table, `ros::parameters`) so that a
 //! bad value is refused by the same validation as the config file. Parameter files come first,
 //! then `-p` assignments, each in command-line order (the last assignment of a name wins).
@@ -148,11 +148,8 @@ impl RosArgs {
                             "node-prefixed parameters are not supported",
                         ));
                     }
-                    crate::config::yaml_input::check_nesting(
-                        raw,
-                        crate::config::yaml_input::MAX_NESTING,
-                    )
-                    .map_err(|e| bad("-p", &rule, &e.to_string()))?;
+                    super::yaml_input::check_nesting(raw, super::yaml_input::MAX_NESTING)
+                        .map_err(|e| bad("-p", &rule, &e.to_string()))?;
                     let value = serde_yaml::from_str(raw)
                         .map_err(|e| bad("-p", &rule, &format!("not a YAML value: {e}")))?;
                     out.parameters.push(ParameterAssignment {
@@ -352,7 +349,7 @@ fn read_params_file(
         path: path.to_owned(),
         reason,
     };
-    let text = crate::config::yaml_input::read_yaml_file(path).map_err(|e| fail(e.to_string()))?;
+    let text = super::yaml_input::read_yaml_file(path).map_err(|e| fail(e.to_string()))?;
     let document: Value =
         serde_yaml::from_str(&text).map_err(|e| fail(format!("not valid YAML: {e}")))?;
     let Value::Mapping(sections) = document else {

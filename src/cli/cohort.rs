@@ -1,0 +1,171 @@
+//! `sh_cardio cohort`: a ward of simulated patients in one process and one DDS participant
+//! (docs/WARD.md).
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use serde_yaml::Value;
+use sh_cardio::cohort::{self, CohortFile, CohortInputs, PatientRange};
+use sh_cardio::config::{labelled_sets, Origin, Override};
+use sh_cardio::ports::MessageSink;
+use sh_cardio::ros::ward::{run_ward, WardSetup};
+
+/// Most simulation threads a ward may ask for: more than the cores only adds switching.
+const MAX_THREADS: usize = 64;
+
+/// Arguments of `sh_cardio cohort`. The base configuration (file, preset, `--set`) applies to
+/// every patient; the cohort file varies them.
+#[derive(Debug, clap::Args)]
+pub struct CohortArgs {
+    /// Patients to host: a count N (patients 0..N) or an index range A..B (a part of a cohort
+    /// split over processes or hosts). Default: the cohort file's `patients`, else 10. At most
+    /// 500 per process.
+    #[arg(long, value_name = "N|A..B")]
+    patients: Option<String>,
+    /// The cohort file: each model parameter fixed or drawn from a distribution, per-patient
+    /// overrides (see config/ward.yaml).
+    #[arg(long = "cohort", value_name = "FILE")]
+    cohort_file: Option<PathBuf>,
+    /// Cohort seed (over the file's `seed`): patient i's model seed and draws derive from it
+    /// and i alone.
+    #[arg(long, value_name = "N")]
+    cohort_seed: Option<u64>,
+    /// Namespace prefix (over the file's): patient 7 is /<prefix>007. Default `patient_`.
+    #[arg(long, value_name = "PREFIX")]
+    prefix: Option<String>,
+    /// Simulation threads stepping all patients (1 ..= 64). Default: the number of cores.
+    #[arg(long, value_name = "K")]
+    threads: Option<usize>,
+    /// Base configuration file (default: the built-in copy of config/default.yaml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Base parameter preset: printed, original-cvna, figure-fit.
+    #[arg(long, value_name = "P")]
+    preset: Option<String>,
+    /// Override one base configuration value for every patient (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Simulated seconds per wall second, one for the whole cohort (0 ..= 1000).
+    #[arg(long, value_name = "X")]
+    time_scale: Option<f64>,
+    /// Stop by itself after this many wall seconds.
+    #[arg(long, value_name = "S")]
+    duration_s: Option<f64>,
+    /// Record every patient's topics to this one MCAP file from the start.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+    /// Write the run's figures as JSON to this file at shutdown.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// Print the planned patients (namespace, seed, drawn values) and exit without starting.
+    #[arg(long)]
+    dry_run: bool,
+}
+
+fn inputs(args: &CohortArgs, file: Option<CohortFile>) -> anyhow::Result<CohortInputs> {
+    let mut overrides = labelled_sets(&args.sets)?;
+    if let Some(scale) = args.time_scale {
+        overrides.push(Override {
+            origin: Origin::Flag("time-scale"),
+            key: "node.time_scale".into(),
+            value: Value::from(scale),
+        });
+    }
+    if let Some(path) = &args.record {
+        overrides.push(Override {
+            origin: Origin::Flag("record"),
+            key: "record.path".into(),
+            value: Value::from(path.display().to_string()),
+        });
+    }
+    Ok(CohortInputs {
+        config: args.config.clone(),
+        preset: args.preset.clone(),
+        overrides,
+        file,
+        seed: args.cohort_seed,
+        prefix: args.prefix.clone(),
+    })
+}
+
+fn print_plan(plan: &cohort::CohortPlan) {
+    println!("cohort seed {}, prefix {}", plan.seed, plan.prefix);
+    for patient in &plan.patients {
+        let values: Vec<String> = patient
+            .values
+            .iter()
+            .map(|v| {
+                let text = serde_yaml::to_string(&v.value).unwrap_or_default();
+                format!("{} = {} ({})", v.name, text.trim(), v.source)
+            })
+            .collect();
+        println!(
+            "{} (patient {}): seed {}{}{}",
+            patient.namespace,
+            patient.index,
+            patient.config.seed,
+            if values.is_empty() { "" } else { "; " },
+            values.join(", ")
+        );
+    }
+}
+
+pub fn run(args: CohortArgs) -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("sh_cardio=info"))
+        .init();
+    let file = args
+        .cohort_file
+        .as_deref()
+        .map(CohortFile::read)
+        .transpose()?;
+    let range = match (&args.patients, file.as_ref().and_then(|f| f.patients)) {
+        (Some(text), _) => PatientRange::parse(text)?,
+        (None, Some(n)) => PatientRange::new(0, n)?,
+        (None, None) => PatientRange::new(0, 10)?,
+    };
+    let threads = match args.threads {
+        Some(k) if (1..=MAX_THREADS).contains(&k) => k,
+        Some(k) => anyhow::bail!("--threads {k}: allowed 1 ..= {MAX_THREADS}"),
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let plan = cohort::plan(&inputs(&args, file.clone())?, &range)?;
+    if args.dry_run {
+        print_plan(&plan);
+        return Ok(());
+    }
+    let first = &plan.patients[0].config;
+    first.record.check()?;
+    if let Some(path) = &first.record.path {
+        sh_cardio::record::output::check_free(path, first.record.overwrite)
+            .context("--record / record.path")?;
+    }
+    let mut metadata = sh_cardio::config::run_metadata(first);
+    metadata.extend(sh_cardio::cohort::metadata(&plan, file.as_ref()));
+    let sink: Box<dyn MessageSink> = Box::new(sh_cardio::record::sink::McapSink::new(
+        first.record.clone(),
+        metadata,
+    ));
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("cannot start the tokio runtime")?;
+    let setup = WardSetup {
+        plan,
+        threads,
+        sink: Some(sink),
+        honour_environment: true,
+    };
+    let report = runtime.block_on(run_ward(
+        setup,
+        super::node::shutdown_signal(args.duration_s),
+    ))?;
+    eprintln!("sh_cardio cohort: {}", report.summary());
+    if let Some(path) = args.report {
+        let json = serde_json::to_string_pretty(&report)?;
+        std::fs::write(&path, json + "\n")
+            .with_context(|| format!("cannot write the report to {}", path.display()))?;
+    }
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    Ok(())
+}

@@ -1,0 +1,75 @@
+"""A Cyclone DDS peer of a ward (`sh_cardio cohort`): subscribes to every listed patient's
+`heartbeat`, waits until each has delivered BEATS beats (a condition, bounded by a generous
+deadline), optionally calls one patient's `set_delays` (rmw_cyclonedds' request format, so the
+ward must run with node.service_mapping=cyclonedds) and waits for that patient's beats to carry
+the new delay, then prints one JSON object:
+
+  {"patients": {"/patient_000": [[beat_index, rr_interval_s, theta_cna_s], ...], ...},
+   "set_delays": {...} or null, "complete": true|false}
+
+Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA]
+CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
+"""
+
+import json
+import os
+import sys
+import time
+
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+from cyclone_peer import Client, Heartbeat_, Receiver, SetDelays_Request_, SetDelays_Response_, qos
+
+DEADLINE_S = 120.0
+
+
+def main():
+    uri = os.environ.get("CYCLONEDDS_URI", "")
+    if '<NetworkInterface address="127.0.0.1"' not in uri or "<AllowMulticast>false</AllowMulticast>" not in uri:
+        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast")
+    args = sys.argv[1:]
+    set_delays = None
+    if "--set-delays" in args:
+        at = args.index("--set-delays")
+        set_delays = (args[at + 1], float(args[at + 2]), float(args[at + 3]))
+        args = args[:at] + args[at + 4:]
+    domain_id, beats, namespaces = int(args[0]), int(args[1]), args[2:]
+    participant = DomainParticipant(domain_id)
+    received = {ns: [] for ns in namespaces}
+    listeners = {ns: Receiver(received[ns]) for ns in namespaces}
+    readers = [
+        DataReader(participant, Topic(participant, f"rt{ns}/heartbeat", Heartbeat_), qos(1000), listener=listeners[ns])
+        for ns in namespaces
+    ]
+    deadline = time.monotonic() + DEADLINE_S
+    while time.monotonic() < deadline and any(len(v) < beats for v in received.values()):
+        time.sleep(0.02)
+    result = {"set_delays": None}
+    if set_delays is not None:
+        ns, cna, vna = set_delays
+        client = Client(participant, f"{ns.lstrip('/')}/set_delays", SetDelays_Request_, SetDelays_Response_)
+        call_deadline = time.monotonic() + 30.0
+        if not client.wait_matched(call_deadline):
+            result["set_delays"] = {"error": "set_delays server never matched"}
+        else:
+            reply = client.call(call_deadline, cna, vna)
+            result["set_delays"] = (
+                {"error": "no reply"} if reply is None else {"success": reply.success, "message": reply.message}
+            )
+            until = time.monotonic() + 30.0
+            while time.monotonic() < until and not any(abs(b.theta_cna_s - cna) < 1e-9 for b in list(received[ns])):
+                time.sleep(0.02)
+    for listener in listeners.values():
+        listener.closed = True
+    del readers
+    result["complete"] = all(len(v) >= beats for v in received.values())
+    result["patients"] = {
+        ns: [[b.beat_index, b.rr_interval_s, b.theta_cna_s] for b in samples] for ns, samples in received.items()
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
