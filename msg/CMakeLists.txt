@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Heartbeat.msg"
   "msg/SimulationStatus.msg"
   "msg/HrvMetrics.msg"
+  "msg/Cohort.msg"
   "srv/SetDelays.srv"
   "srv/SetNoise.srv"
   "srv/Reset.srv"

@@ -96,7 +96,7 @@ pub enum CohortError {
     #[error(transparent)]
     File(#[from] CohortFileError),
     /// A patient's configuration (a drawn or overridden value against the model's rules).
-    #[error("patient {index}: {source}")]
+    #[error("patient {index}")]
     Patient {
         /// The patient.
         index: u32,
@@ -391,6 +391,17 @@ mod tests {
 
     const WARD: &str = include_str!("../config/ward.yaml");
 
+    /// The error and its causes, as `main` prints them (`{:#}`).
+    fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+        let mut text = e.to_string();
+        let mut cause = e.source();
+        while let Some(c) = cause {
+            text = format!("{text}: {c}");
+            cause = c.source();
+        }
+        text
+    }
+
     fn inputs(text: &str) -> CohortInputs {
         CohortInputs {
             config: None,
@@ -468,7 +479,10 @@ mod tests {
             "parameters: {theta_cna_s: {uniform: [-1, 2]}}",
         )
         .unwrap_err();
-        assert!(e.to_string().contains("theta_cna_s"), "{e}");
+        assert!(
+            chain(&e).contains("w.yaml: theta_cna_s: uniform(-1, 2) lies outside"),
+            "{e}"
+        );
         let e = CohortFile::parse(Path::new("w.yaml"), "parameters: {theta_cna: 1.0}").unwrap_err();
         assert!(e.to_string().contains("unknown model parameter"), "{e}");
         let e = CohortFile::parse(Path::new("w.yaml"), "patients: [1").unwrap_err();
@@ -478,7 +492,7 @@ mod tests {
         // A per-patient value against the model's own rules: the patient and the key are named.
         let bad = inputs("overrides: {2: {xi_cna_s: 5.0}}");
         let e = plan(&bad, &PatientRange::new(0, 3).unwrap()).unwrap_err();
-        let text = e.to_string();
+        let text = chain(&e);
         assert!(
             text.contains("patient 2") && text.contains("xi_cna_s"),
             "{text}"

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`definition`] | a small `.msg`/`.srv` parser (fields in order, the `---` split) |
 //! | [`builtin`] | upstream types used here: `builtin_interfaces/Time`, `std_msgs/Header`, `rosgraph_msgs/Clock` |
-//! | [`messages`] | the topic types: the simulator's four and the HRV node's `HrvMetrics` |
+//! | [`messages`] | the topic types: the simulator's four, the HRV node's `HrvMetrics`, a ward's `Cohort` |
 //! | [`services`] | the service request/response types and the [`services::RosService`] trait |
 
 pub mod builtin;
@@ -19,7 +19,9 @@ pub mod messages;
 pub mod services;
 
 pub use builtin::{Clock, Header, Time};
-pub use messages::{BloodPressure, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus};
+pub use messages::{
+    BloodPressure, Cohort, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus,
+};
 pub use services::{
     CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest,
     RosService, SetDelays, SetDelaysRequest, SetNoise, SetNoiseRequest, StartRecording,
@@ -327,6 +329,14 @@ mod tests {
             ..HrvMetrics::default()
         };
         assert_value_mirrors("HrvMetrics", HrvMetrics::DEFINITION, &listed);
+        let cohort = Cohort {
+            patient_index: vec![7],
+            patient_namespace: vec!["/patient_007".into()],
+            patient_seed: vec![1],
+            patient_values: vec!["{}".into()],
+            ..Cohort::default()
+        };
+        assert_value_mirrors("Cohort", Cohort::DEFINITION, &cohort);
     }
 
     #[test]
@@ -369,6 +379,7 @@ mod tests {
             "srv/StopRecording.srv",
             "msg/HrvMetrics.msg",
             "srv/ComputeHrv.srv",
+            "msg/Cohort.msg",
         ] {
             assert!(cmake.contains(&format!("\"{file}\"")), "{file} missing");
         }

@@ -119,6 +119,24 @@ fn every_patient_of_a_ward_publishes_its_own_beats_and_serves_its_own_services()
     }
     // One process, one participant: three nodes announced their start on the one domain.
     assert_eq!(ward_err.matches("on domain 222").count(), 3, "{ward_err}");
+    // The plan, latched on /cohort: the three patients, their namespaces and distinct seeds.
+    let cohort = &json["cohort"][0];
+    assert_eq!(
+        cohort["patient_index"],
+        serde_json::json!([0, 1, 2]),
+        "{json}"
+    );
+    assert_eq!(
+        cohort["patient_namespace"],
+        serde_json::json!(["/patient_000", "/patient_001", "/patient_002"])
+    );
+    let seeds = cohort["patient_seed"].as_array().unwrap();
+    assert_eq!(seeds.len(), 3);
+    assert!(seeds[0] != seeds[1] && seeds[1] != seeds[2], "{seeds:?}");
+    assert_eq!(
+        cohort["patient_values"],
+        serde_json::json!(["{}", "{}", "{}"])
+    );
 }
 
 #[test]

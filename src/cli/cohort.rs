@@ -154,6 +154,11 @@ pub fn run(args: CohortArgs) -> anyhow::Result<()> {
         plan,
         threads,
         sink: Some(sink),
+        cohort_file: args
+            .cohort_file
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
         honour_environment: true,
     };
     let report = runtime.block_on(run_ward(

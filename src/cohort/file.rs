@@ -60,7 +60,7 @@ pub struct CohortFile {
 #[derive(Debug, thiserror::Error)]
 pub enum CohortFileError {
     /// The file could not be read, is not YAML, or is nested too deep.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Read {
         /// The file.
         path: PathBuf,
@@ -69,7 +69,7 @@ pub enum CohortFileError {
         source: yaml_input::YamlInputError,
     },
     /// Not YAML.
-    #[error("{path}: not YAML: {source}")]
+    #[error("{path}: not YAML")]
     Yaml {
         /// The file.
         path: PathBuf,
@@ -88,7 +88,7 @@ pub enum CohortFileError {
         reason: String,
     },
     /// A distribution does not fit its parameter's range.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Distribution {
         /// The file.
         path: PathBuf,
@@ -141,21 +141,22 @@ fn parse_spread(path: &Path, name: &str, value: &Value) -> Result<Spread, Cohort
         Value::Mapping(map) if map.len() == 1 => {
             let (kind, args) = map.iter().next().expect("one entry");
             let kind = kind.as_str().unwrap_or_default();
-            let parsed =
-                match kind {
-                    "uniform" => pair(args).map(|(low, high)| Distribution::Uniform { low, high }),
-                    "normal" => named_pair(args, "mean", "sd")
-                        .map(|(mean, sd)| Distribution::Normal { mean, sd }),
-                    "log_normal" => named_pair(args, "median", "sigma")
-                        .map(|(median, sigma)| Distribution::LogNormal { median, sigma }),
-                    _ => return Err(shape(
+            let parsed = match kind {
+                "uniform" => pair(args).map(|(low, high)| Distribution::Uniform { low, high }),
+                "normal" => named_pair(args, "mean", "sd")
+                    .map(|(mean, sd)| Distribution::Normal { mean, sd }),
+                "log_normal" => named_pair(args, "median", "sigma")
+                    .map(|(median, sigma)| Distribution::LogNormal { median, sigma }),
+                _ => {
+                    return Err(shape(
                         path,
                         &key,
                         format!(
                             "unknown distribution `{kind}`: expected uniform, normal or log_normal"
                         ),
-                    )),
-                };
+                    ))
+                }
+            };
             parsed.ok_or_else(|| {
                 shape(
                     path,

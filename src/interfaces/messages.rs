@@ -224,6 +224,28 @@ pub struct HrvMetrics {
     pub artefact_correction: bool,
 }
 
+/// `sh_cardio_msgs/msg/Cohort` (topic `/cohort` of a ward): the patients one process hosts,
+/// their namespaces, seeds and the values the cohort file gave them (parallel arrays).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Cohort {
+    /// Stamp: when the ward started.
+    pub header: Header,
+    /// The cohort seed.
+    pub cohort_seed: u64,
+    /// Namespace prefix.
+    pub namespace_prefix: String,
+    /// The cohort file's path, empty when none.
+    pub cohort_file: String,
+    /// Each patient's index.
+    pub patient_index: Vec<u32>,
+    /// Each patient's namespace.
+    pub patient_namespace: Vec<String>,
+    /// Each patient's model seed.
+    pub patient_seed: Vec<u64>,
+    /// Each patient's values from the cohort file, as a YAML flow mapping.
+    pub patient_values: Vec<String>,
+}
+
 macro_rules! message_interface {
     ($rust:ty, $name:literal) => {
         impl ros2_client::Message for $rust {}
@@ -240,6 +262,7 @@ message_interface!(NeuralActivity, "NeuralActivity");
 message_interface!(Heartbeat, "Heartbeat");
 message_interface!(SimulationStatus, "SimulationStatus");
 message_interface!(HrvMetrics, "HrvMetrics");
+message_interface!(Cohort, "Cohort");
 
 /// Builds a header stamped at `nanos` nanoseconds of ROS time.
 pub fn header_at(nanos: i64) -> Header {

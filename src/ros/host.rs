@@ -22,7 +22,7 @@ use super::stats::cpu_seconds;
 
 /// ros2-client (or the operating system) refused to create something a part needs.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot create {what}: {source}")]
+#[error("cannot create {what}")]
 pub struct CreateError {
     /// Which entity (a node, topic, publisher, service, thread).
     pub what: String,

@@ -7,12 +7,16 @@
 use std::future::Future;
 use std::time::Duration;
 
+use ros2_client::{Name, Node, NodeName, NodeOptions, Publisher};
+
 use crate::cohort::CohortPlan;
 use crate::config::node::ClockMode;
+use crate::interfaces::{messages::header_at, Cohort, RosInterface};
 use crate::model::Simulation;
-use crate::ports::{FanIn, MessageSink};
+use crate::ports::{FanIn, MessageSink, TopicQos};
 
-use super::host::{Ending, Host};
+use super::entities::wall_now_ns;
+use super::host::{create_err, CreateError, Ending, Host};
 use super::realtime::WaitPolicy;
 use super::sim_node::{
     network_of, patient_report, start_patient, NodeError, PatientSpec, TimeOrigin,
@@ -28,6 +32,8 @@ pub struct WardSetup {
     pub threads: usize,
     /// The recorder all patients share, if any.
     pub sink: Option<Box<dyn MessageSink>>,
+    /// The cohort file's path for `/cohort` (empty when none).
+    pub cohort_file: String,
     /// Read the `ROS_*` variables (the command line does; tests do not).
     pub honour_environment: bool,
 }
@@ -69,6 +75,67 @@ impl WardReport {
     }
 }
 
+/// QoS of `/cohort`: reliable, transient-local, depth 1, like a latched topic: a subscriber that
+/// joins late gets the plan at once.
+pub const COHORT_QOS: TopicQos = TopicQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
+
+/// The `/cohort` message of `plan`.
+pub fn cohort_message(plan: &CohortPlan, cohort_file: &str) -> Cohort {
+    let values = |p: &crate::cohort::PatientPlan| {
+        let entries: Vec<String> = p
+            .values
+            .iter()
+            .map(|v| {
+                let text = serde_yaml::to_string(&v.value).unwrap_or_default();
+                format!("{}: {}", v.name, text.trim())
+            })
+            .collect();
+        format!("{{{}}}", entries.join(", "))
+    };
+    Cohort {
+        header: header_at(wall_now_ns()),
+        cohort_seed: plan.seed,
+        namespace_prefix: plan.prefix.clone(),
+        cohort_file: cohort_file.to_string(),
+        patient_index: plan.patients.iter().map(|p| p.index).collect(),
+        patient_namespace: plan.patients.iter().map(|p| p.namespace.clone()).collect(),
+        patient_seed: plan.patients.iter().map(|p| p.config.seed).collect(),
+        patient_values: plan.patients.iter().map(values).collect(),
+    }
+}
+
+/// The ward's own node (`/sh_cardio_ward_<first>_<last>`, one per process, so a cohort split
+/// over processes has distinct names) and its `/cohort` publisher.
+fn publish_plan(host: &Host, message: Cohort) -> Result<(Node, Publisher<Cohort>), CreateError> {
+    let (first, last) = (
+        message.patient_index.first().copied().unwrap_or(0),
+        message.patient_index.last().copied().unwrap_or(0),
+    );
+    let name = NodeName::new("/", &format!("sh_cardio_ward_{first:03}_{last:03}"))
+        .map_err(create_err("the ward's node name"))?;
+    let mut node = host.new_node(name, NodeOptions::new().enable_rosout(true))?;
+    let profile = COHORT_QOS.profile(ros2_client::qos::WhenFull::DEFAULT);
+    let topic = node
+        .create_topic(
+            &Name::new("/", "cohort").map_err(create_err("/cohort"))?,
+            Cohort::TYPE.message_type_name(),
+            &profile,
+        )
+        .map_err(create_err("/cohort"))?;
+    let publisher = node
+        .create_publisher::<Cohort>(&topic, Some(profile))
+        .map_err(create_err("/cohort publisher"))?;
+    host.spin(&mut node)?;
+    if let Err(e) = publisher.publish(message) {
+        log::warn!("/cohort not published: {e:?}");
+    }
+    Ok((node, publisher))
+}
+
 /// Runs the ward until `shutdown` resolves. Nothing is started unless every patient's ROS
 /// side could be created. Must be called inside a multi-threaded tokio runtime.
 pub async fn run_ward(
@@ -79,12 +146,14 @@ pub async fn run_ward(
         plan,
         threads,
         sink,
+        cohort_file,
         honour_environment,
     } = setup;
     let first = plan.patients.first().ok_or(NodeError::SimulationThread)?;
     let network = network_of(&first.config.node, honour_environment)?;
     let spin = Duration::from_micros(u64::from(first.config.node.spin_wait_us));
     let host = Host::start(network)?;
+    let _ward_node = publish_plan(&host, cohort_message(&plan, &cohort_file))?;
     let count = plan.patients.len();
     let fan_in = sink.map(|sink| FanIn::new(sink, count));
     let pool = SimPool::new(count);

@@ -5,7 +5,8 @@ ward must run with node.service_mapping=cyclonedds) and waits for that patient's
 the new delay, then prints one JSON object:
 
   {"patients": {"/patient_000": [[beat_index, rr_interval_s, theta_cna_s], ...], ...},
-   "set_delays": {...} or null, "complete": true|false}
+   "cohort": [the /cohort messages received], "set_delays": {...} or null,
+   "complete": true|false}
 
 Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
@@ -15,12 +16,40 @@ import json
 import os
 import sys
 import time
+from dataclasses import dataclass
 
+from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.annotations import final
+from cyclonedds.idl.types import sequence, uint32, uint64
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-from cyclone_peer import Client, Heartbeat_, Receiver, SetDelays_Request_, SetDelays_Response_, qos
+from cyclone_peer import Client, Header_, Heartbeat_, Receiver, SetDelays_Request_, SetDelays_Response_, qos
+
+
+@dataclass
+@final
+class Cohort_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Cohort_"):
+    header: Header_
+    cohort_seed: uint64
+    namespace_prefix: str
+    cohort_file: str
+    patient_index: sequence[uint32]
+    patient_namespace: sequence[str]
+    patient_seed: sequence[uint64]
+    patient_values: sequence[str]
+
+
+def latched():
+    """A late joiner's QoS for /cohort: reliable, transient-local, depth 1, plain CDR."""
+    return Qos(
+        Policy.Reliability.Reliable(max_blocking_time=100_000_000),
+        Policy.Durability.TransientLocal,
+        Policy.History.KeepLast(1),
+        Policy.DataRepresentation(use_cdrv0_representation=True),
+    )
 
 DEADLINE_S = 120.0
 
@@ -43,10 +72,24 @@ def main():
         DataReader(participant, Topic(participant, f"rt{ns}/heartbeat", Heartbeat_), qos(1000), listener=listeners[ns])
         for ns in namespaces
     ]
+    cohort = []
+    cohort_reader = DataReader(participant, Topic(participant, "rt/cohort", Cohort_), latched(), listener=Receiver(cohort))
     deadline = time.monotonic() + DEADLINE_S
-    while time.monotonic() < deadline and any(len(v) < beats for v in received.values()):
+    while time.monotonic() < deadline and (not cohort or any(len(v) < beats for v in received.values())):
         time.sleep(0.02)
     result = {"set_delays": None}
+    result["cohort"] = [
+        {
+            "cohort_seed": c.cohort_seed,
+            "namespace_prefix": c.namespace_prefix,
+            "patient_index": list(c.patient_index),
+            "patient_namespace": list(c.patient_namespace),
+            "patient_seed": list(c.patient_seed),
+            "patient_values": list(c.patient_values),
+        }
+        for c in cohort
+    ]
+    del cohort_reader
     if set_delays is not None:
         ns, cna, vna = set_delays
         client = Client(participant, f"{ns.lstrip('/')}/set_delays", SetDelays_Request_, SetDelays_Response_)

@@ -1,5 +1,5 @@
 use std::{
-  collections::HashMap,
+  collections::{BTreeMap, BTreeSet, HashMap},
   sync::{Arc, Mutex},
 };
 //use futures::{pin_mut, StreamExt};
@@ -205,6 +205,15 @@ impl Context {
     self.inner.lock().unwrap().ros_rosout_topic.clone()
   }
 
+  /// The matched-entity maps every node of this context shares (sh_cardio patch).
+  pub(crate) fn matched_maps(&self) -> MatchedMaps {
+    let inner = self.inner.lock().unwrap();
+    (
+      Arc::clone(&inner.matched_remote_writers),
+      Arc::clone(&inner.matched_remote_readers),
+    )
+  }
+
   /// Get the contained DDS [`DomainParticipant`].
   ///
   /// The return value is owned, but it is just a cloned smart pointer.
@@ -341,7 +350,22 @@ struct ContextInner {
 
   ros_parameter_events_topic: Topic,
   ros_rosout_topic: Topic,
+
+  // sh_cardio patch: which remote readers (writers) each local writer (reader) of any node of
+  // this context has matched. All nodes' spinners read one participant-wide status channel, so
+  // an event for node A's writer may be taken by node B's spinner; a per-node map then never
+  // learns of it and `get_subscription_count` stays 0 for node A. Keyed by the local entity's
+  // GUID, which is unique in the participant, so one shared map serves every node.
+  matched_remote_writers: Arc<Mutex<BTreeMap<GUID, BTreeSet<GUID>>>>,
+  matched_remote_readers: Arc<Mutex<BTreeMap<GUID, BTreeSet<GUID>>>>,
 }
+
+/// The participant-wide matched-entity maps (sh_cardio patch): readers to their remote writers,
+/// writers to their remote readers.
+pub(crate) type MatchedMaps = (
+  Arc<Mutex<BTreeMap<GUID, BTreeSet<GUID>>>>,
+  Arc<Mutex<BTreeMap<GUID, BTreeSet<GUID>>>>,
+);
 
 impl ContextInner {
   // "new"
@@ -388,6 +412,8 @@ impl ContextInner {
       ros_default_subscriber,
       ros_parameter_events_topic,
       ros_rosout_topic,
+      matched_remote_writers: Arc::new(Mutex::new(BTreeMap::new())),
+      matched_remote_readers: Arc::new(Mutex::new(BTreeMap::new())),
     })
   }
 

@@ -576,14 +576,16 @@ impl Node {
     .map_err(NodeCreateError::BadParameter)?
     .with_descriptors(options.parameter_descriptors.clone());
 
+    // sh_cardio patch: the context's maps, shared by all its nodes (see `Context::matched_maps`).
+    let (readers_to_remote_writers, writers_to_remote_readers) = ros_context.matched_maps();
     let mut node = Node {
       node_name,
       options,
       ros_context,
       readers: BTreeSet::new(),
       writers: BTreeSet::new(),
-      readers_to_remote_writers: Arc::new(Mutex::new(BTreeMap::new())),
-      writers_to_remote_readers: Arc::new(Mutex::new(BTreeMap::new())),
+      readers_to_remote_writers,
+      writers_to_remote_readers,
       external_nodes: Arc::new(Mutex::new(BTreeMap::new())),
       suppress_node_info_updates: false,
       stop_spin_sender: None,
