@@ -33,8 +33,9 @@ pub enum BatchError {
     /// The configuration could not be built.
     #[error(transparent)]
     Config(#[from] crate::config::ConfigError),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    /// A file could not be read or written. The Display names the file only: the I/O error
+    /// is the source, which `{:#}` (anyhow) prints after it, once.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         source: std::io::Error,
@@ -49,12 +50,82 @@ pub enum BatchError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// A number outside the range this module accepts for it (the limits say why each bound
+    /// is where it is: docs/LIMITS.md). Not recoverable by retrying: a smaller value is needed.
+    #[error("{name} = {value} is outside {min} ..= {max}")]
+    OutOfRange {
+        /// The quantity, as its field is named (`duration_s`, `bins`).
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest value accepted (exclusive for durations: a run of 0 s is none).
+        min: f64,
+        /// Largest value accepted.
+        max: f64,
+    },
+    /// A sweep with more values than [`sweep::MAX_VALUES`]: its results and the figure would
+    /// not fit, and it would not finish.
+    #[error(
+        "a sweep from {from} to {to} in steps of {step} has {values:e} values; at most {max} are allowed"
+    )]
+    TooManyValues {
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Increment.
+        step: f64,
+        /// How many values that makes (a float: it may exceed every integer type).
+        values: f64,
+        /// [`sweep::MAX_VALUES`].
+        max: usize,
+    },
+    /// A sweep whose runs together would simulate more than [`sweep::MAX_SIMULATED_S`]: it
+    /// keeps every RR interval of every run in memory.
+    #[error(
+        "{values} values × {duration_s} s = {total_s:e} simulated s; a sweep may simulate at most {max_s:e} s"
+    )]
+    SweepTooLong {
+        /// Values in the sweep.
+        values: usize,
+        /// Simulated time per value, s.
+        duration_s: f64,
+        /// Their product, s.
+        total_s: f64,
+        /// [`sweep::MAX_SIMULATED_S`].
+        max_s: f64,
+    },
     /// A request that makes no sense (empty range, zero bins, ...).
     #[error("{0}")]
     Invalid(String),
 }
 
 impl BatchError {
+    /// [`BatchError::OutOfRange`] unless `min ≤ value ≤ max` (`min < value` when
+    /// `min_exclusive`); NaN is outside every range.
+    pub fn check_range(
+        name: &'static str,
+        value: f64,
+        (min, max): (f64, f64),
+        min_exclusive: bool,
+    ) -> Result<(), BatchError> {
+        let above_min = if min_exclusive {
+            value > min
+        } else {
+            value >= min
+        };
+        if above_min && value <= max {
+            Ok(())
+        } else {
+            Err(BatchError::OutOfRange {
+                name,
+                value,
+                min,
+                max,
+            })
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> BatchError {
         let path = path.into();

@@ -5,6 +5,8 @@ mod bench;
 mod export;
 mod histogram;
 mod hrv;
+mod interrupt;
+mod limits;
 mod mcap;
 mod model_args;
 mod node;

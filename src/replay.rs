@@ -22,6 +22,11 @@ pub mod schedule;
 pub use player::{play, PlayReport, ReplayOptions};
 pub use recording::{load, Recording, ReplayChannel};
 
+/// Replay rates accepted (speed relative to the recording). At the slowest, a recording's
+/// whole span of u64 nanoseconds stretched by 1000 still fits a [`std::time::Duration`]; at
+/// the fastest every message of a real recording is due at once anyway.
+pub const RATE_RANGE: (f64, f64) = (1e-3, 1e6);
+
 /// Why a replay could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -31,8 +36,8 @@ pub enum ReplayError {
         path: std::path::PathBuf,
         reason: String,
     },
-    /// The rate is not a positive finite number.
-    #[error("replay rate {0}: expected a positive number (1 = recorded speed)")]
+    /// The rate is outside [`RATE_RANGE`] (or not a number).
+    #[error("replay rate {0}: expected a number in {min} ..= {max} (1 = recorded speed)", min = RATE_RANGE.0, max = RATE_RANGE.1)]
     BadRate(f64),
     /// No message of the file is on a selected, replayable topic.
     #[error("nothing to replay in {path}: {reason}")]
@@ -41,7 +46,7 @@ pub enum ReplayError {
         reason: String,
     },
     /// Creating a ROS entity failed.
-    #[error("creating {what}: {source}")]
+    #[error("creating {what}")]
     Ros {
         what: String,
         #[source]

@@ -46,6 +46,10 @@ impl SpeedFigure {
     }
 }
 
+/// Longest single-instance case, simulated s: about three minutes of one core each at the
+/// measured speed (four cases run), 500 times the default 2000 s.
+pub const MAX_DURATION_S: f64 = 1e6;
+
 /// Steps one instance for `simulated_s` and times it.
 pub fn measure_instance(
     label: &str,
@@ -53,6 +57,7 @@ pub fn measure_instance(
     seed: u64,
     simulated_s: f64,
 ) -> Result<SpeedFigure, BatchError> {
+    BatchError::check_range("duration_s", simulated_s, (0.0, MAX_DURATION_S), true)?;
     let mut sim = Simulation::new(params.clone(), seed)?;
     let steps = (simulated_s / params.step_s).round() as u64;
     let wall = Instant::now();

@@ -10,6 +10,10 @@ use super::BatchError;
 /// as the data's README recommends.
 pub const REAL_RR_RANGE_S: (f64, f64) = (0.3, 2.0);
 
+/// Most bins of one histogram: ten times the pixels across a figure's panel, so every bin a
+/// figure can show fits, and a count array is never sized by a typo (`--bins 4000000000`).
+pub const MAX_BINS: usize = 10_000;
+
 /// A histogram normalised to probabilities (bin counts / total), over equal-width bins.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Histogram {
@@ -35,6 +39,7 @@ impl Histogram {
                 "a histogram needs at least one bin".into(),
             ));
         }
+        BatchError::check_range("bins", bins as f64, (1.0, MAX_BINS as f64), false)?;
         let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
         if finite.is_empty() {
             return Err(BatchError::Invalid(
@@ -146,6 +151,10 @@ mod tests {
         assert_eq!(h.probability.iter().filter(|&&p| p > 0.0).count(), 1);
         assert!(Histogram::of(&[], 4, None).is_err());
         assert!(Histogram::of(&[1.0], 0, None).is_err());
+        assert!(matches!(
+            Histogram::of(&[1.0], usize::MAX, None),
+            Err(BatchError::OutOfRange { name: "bins", .. })
+        ));
     }
 
     #[test]

@@ -51,11 +51,46 @@ pub struct ReproduceSpec {
     pub real_rr: Vec<PathBuf>,
 }
 
+/// Longest run of the reproduction, simulated s: its beats are kept for the figures and
+/// claims (18 runs per preset, 96 bytes per beat: about 200 MB per preset at this bound), 20
+/// times the default histogram runs.
+pub const MAX_RUN_DURATION_S: f64 = 1e5;
+
+impl ReproduceSpec {
+    /// Checks every length and both sweeps of every preset before anything runs, so that a
+    /// bad number stops the reproduction at once rather than after an hour of work.
+    pub fn check(&self) -> Result<(), BatchError> {
+        let run_range = (0.0, MAX_RUN_DURATION_S);
+        BatchError::check_range("duration_s", self.duration_s, run_range, true)?;
+        BatchError::check_range(
+            "histogram_duration_s",
+            self.histogram_duration_s,
+            run_range,
+            true,
+        )?;
+        BatchError::check_range("transient_s", self.transient_s, run_range, false)?;
+        let theta_span = runs::Sweep::THETA_CNA_RANGE_S;
+        BatchError::check_range(
+            "sweep_step_s",
+            self.sweep_step_s,
+            (0.0, theta_span.1 - theta_span.0),
+            true,
+        )?;
+        for &preset in &self.presets {
+            for which in runs::Sweep::ALL {
+                which.spec(&crate::model::Params::preset(preset), self).check()?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Runs everything, writes the figures and `REPRODUCTION.md`, returns the claims.
 pub fn reproduce(
     spec: &ReproduceSpec,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Vec<ClaimRow>, BatchError> {
+    spec.check()?;
     std::fs::create_dir_all(&spec.out_dir).map_err(BatchError::io(&spec.out_dir))?;
     let mut results = Vec::new();
     for &preset in &spec.presets {

@@ -1,5 +1,8 @@
-//! One faster-than-real-time run: discard the transient, keep every beat after it and, if asked,
-//! samples of every signal at a fixed rate.
+//! One faster-than-real-time run: discard the transient, hand every beat after it and, if
+//! asked, samples of every signal at a fixed rate to a [`RunSink`] as they are made (a file
+//! writer streams them in bounded memory; [`run`] keeps them).
+
+use std::ops::ControlFlow;
 
 use crate::model::{Beat, ModelError, Params, Sample, Simulation};
 
@@ -32,21 +35,32 @@ pub struct RunOutput {
     pub steps: u64,
 }
 
+/// Longest batch run, simulated s (about 116 days). What a run holds in memory no longer
+/// grows with its length (beats and samples stream to their files), so the bound is the time
+/// it takes: at the measured ~6000 simulated s per CPU s (docs/PERFORMANCE.md) this is about half
+/// an hour of one core, 10^4 times the paper's 1000 s runs; its beats.csv is about 2 GB. Step
+/// counts (≤ 10^13 at the smallest step) and beat times (f64, 2 ns resolution at 10^7 s) stay
+/// exact far beyond it.
+pub const MAX_DURATION_S: f64 = 1e7;
+
+/// Highest sample rate, Hz: one sample per step at the smallest step the model accepts
+/// (1 µs); a run refuses more than one sample per its own step.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
+
+/// Beats reserved up front at most: a run's expected beat count is only a guess, and a huge
+/// reservation would fail before the first step.
+const MAX_RESERVED_BEATS: usize = 1 << 16;
+
 impl RunSpec {
     /// Checks the run's own numbers (the model checks its parameters).
     pub fn check(&self) -> Result<(), BatchError> {
-        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(BatchError::Invalid(format!(
-                "duration_s = {} must be a positive number of seconds",
-                self.duration_s
-            )));
-        }
-        if !(self.transient_s.is_finite() && self.transient_s >= 0.0) {
-            return Err(BatchError::Invalid(format!(
-                "transient_s = {} must be ≥ 0 s",
-                self.transient_s
-            )));
-        }
+        BatchError::check_range("duration_s", self.duration_s, (0.0, MAX_DURATION_S), true)?;
+        BatchError::check_range(
+            "transient_s",
+            self.transient_s,
+            (0.0, MAX_DURATION_S),
+            false,
+        )?;
         if self.transient_s >= self.duration_s {
             return Err(BatchError::Invalid(format!(
                 "transient_s = {} s leaves nothing of duration_s = {} s",
@@ -71,43 +85,112 @@ impl RunSpec {
     }
 }
 
-/// How often (simulated seconds) [`run`] reports progress.
+/// How often (simulated seconds) a run reports progress ([`RunSink::progress`]).
 pub const PROGRESS_EVERY_S: f64 = 10.0;
 
-/// Runs `spec`, calling `progress(t_s)` every [`PROGRESS_EVERY_S`] of simulated time.
-pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, BatchError> {
+/// Where a run's beats and samples go as they are made: a file writer streams them, a
+/// [`RunOutput`] keeps them.
+pub trait RunSink {
+    /// A beat after the transient.
+    fn beat(&mut self, beat: &Beat) -> Result<(), BatchError>;
+    /// A sample after the transient, at the spec's rate.
+    fn sample(&mut self, sample: &Sample) -> Result<(), BatchError>;
+    /// Called every [`PROGRESS_EVERY_S`] of simulated time with the time reached, s;
+    /// `Break` ends the run there (an interrupt), with everything before it delivered.
+    fn progress(&mut self, t_s: f64) -> Result<ControlFlow<()>, BatchError> {
+        let _ = t_s;
+        Ok(ControlFlow::Continue(()))
+    }
+}
+
+impl RunSink for RunOutput {
+    fn beat(&mut self, beat: &Beat) -> Result<(), BatchError> {
+        self.beats.push(*beat);
+        Ok(())
+    }
+
+    fn sample(&mut self, sample: &Sample) -> Result<(), BatchError> {
+        self.samples.push(*sample);
+        Ok(())
+    }
+}
+
+/// How a streamed run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunEnd {
+    /// Integration steps taken.
+    pub steps: u64,
+    /// Simulated time reached, s.
+    pub t_s: f64,
+    /// Whether the sink stopped the run before `duration_s`.
+    pub stopped_early: bool,
+}
+
+/// Runs `spec`, handing every beat and sample after the transient to `sink` as it is made.
+pub fn run_into(spec: &RunSpec, sink: &mut dyn RunSink) -> Result<RunEnd, BatchError> {
     spec.check()?;
     let mut sim = Simulation::new(spec.params.clone(), spec.seed)?;
     let total_steps = (spec.duration_s / spec.params.step_s).round() as u64;
     let transient_steps = (spec.transient_s / spec.params.step_s).round() as u64;
     let stride = spec.sample_stride();
     let progress_stride = ((PROGRESS_EVERY_S / spec.params.step_s).round() as u64).max(1);
-    let expected_beats = ((spec.duration_s - spec.transient_s) / 0.4) as usize;
-    let mut out = RunOutput {
-        beats: Vec::with_capacity(expected_beats),
-        samples: Vec::with_capacity(
-            stride.map_or(0, |s| ((total_steps - transient_steps) / s + 1) as usize),
-        ),
-        steps: 0,
-    };
+    let mut stopped_early = false;
     while sim.steps() < total_steps {
         if let Some(beat) = sim.step()? {
             if beat.t_s >= spec.transient_s {
-                out.beats.push(beat);
+                sink.beat(&beat)?;
             }
         }
         let n = sim.steps();
         if let Some(stride) = stride {
             if n >= transient_steps && n % stride == 0 {
-                out.samples.push(sim.sample());
+                sink.sample(&sim.sample())?;
             }
         }
-        if n % progress_stride == 0 {
-            progress(sim.time_s());
+        if n % progress_stride == 0 && sink.progress(sim.time_s())?.is_break() {
+            stopped_early = sim.steps() < total_steps;
+            break;
         }
     }
-    out.steps = sim.steps();
-    Ok(out)
+    Ok(RunEnd {
+        steps: sim.steps(),
+        t_s: sim.time_s(),
+        stopped_early,
+    })
+}
+
+/// Runs `spec` and keeps everything it makes, calling `progress(t_s)` every
+/// [`PROGRESS_EVERY_S`] of simulated time. For runs whose length the caller bounds (the
+/// reproduction's); `simulate` streams with [`run_into`].
+pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, BatchError> {
+    struct Keep<'a> {
+        out: RunOutput,
+        progress: &'a mut dyn FnMut(f64),
+    }
+    impl RunSink for Keep<'_> {
+        fn beat(&mut self, beat: &Beat) -> Result<(), BatchError> {
+            self.out.beat(beat)
+        }
+        fn sample(&mut self, sample: &Sample) -> Result<(), BatchError> {
+            self.out.sample(sample)
+        }
+        fn progress(&mut self, t_s: f64) -> Result<ControlFlow<()>, BatchError> {
+            (self.progress)(t_s);
+            Ok(ControlFlow::Continue(()))
+        }
+    }
+    spec.check()?;
+    let expected_beats = ((spec.duration_s - spec.transient_s) / 0.4) as usize;
+    let mut keep = Keep {
+        out: RunOutput {
+            beats: Vec::with_capacity(expected_beats.min(MAX_RESERVED_BEATS)),
+            ..RunOutput::default()
+        },
+        progress,
+    };
+    let end = run_into(spec, &mut keep)?;
+    keep.out.steps = end.steps;
+    Ok(keep.out)
 }
 
 /// The RR intervals of a run after its transient, s: what sweeps and histograms use.
@@ -122,7 +205,8 @@ pub fn rr_intervals(
         Err(_) => return Ok(Vec::new()),
     };
     let total_steps = (duration_s / params.step_s).round() as u64;
-    let mut rr = Vec::with_capacity(((duration_s - transient_s).max(0.0) / 0.4) as usize);
+    let expected = ((duration_s - transient_s).max(0.0) / 0.4) as usize;
+    let mut rr = Vec::with_capacity(expected.min(MAX_RESERVED_BEATS));
     while sim.steps() < total_steps {
         if let Some(beat) = sim.step()? {
             if beat.t_s >= transient_s {
@@ -187,6 +271,64 @@ mod tests {
         for s in bad {
             assert!(matches!(run(&s, &mut |_| {}), Err(BatchError::Invalid(_))));
         }
+        for duration_s in [-1.0, 0.0, 1e12, 1e308, f64::NAN, f64::INFINITY] {
+            let s = RunSpec {
+                duration_s,
+                ..spec()
+            };
+            assert!(
+                matches!(
+                    run(&s, &mut |_| {}),
+                    Err(BatchError::OutOfRange {
+                        name: "duration_s",
+                        ..
+                    })
+                ),
+                "{duration_s}"
+            );
+        }
+    }
+
+    /// Keeps beats and stops after `stop_after` progress calls.
+    struct StopAfter {
+        out: RunOutput,
+        stop_after: usize,
+        calls: usize,
+    }
+
+    impl RunSink for StopAfter {
+        fn beat(&mut self, beat: &Beat) -> Result<(), BatchError> {
+            self.out.beat(beat)
+        }
+        fn sample(&mut self, sample: &Sample) -> Result<(), BatchError> {
+            self.out.sample(sample)
+        }
+        fn progress(&mut self, _t_s: f64) -> Result<ControlFlow<()>, BatchError> {
+            self.calls += 1;
+            Ok(if self.calls >= self.stop_after {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            })
+        }
+    }
+
+    #[test]
+    fn a_sink_that_stops_the_run_gets_the_full_runs_beats_up_to_then() {
+        let full = run(&spec(), &mut |_| {}).unwrap();
+        let mut sink = StopAfter {
+            out: RunOutput::default(),
+            stop_after: 4,
+            calls: 0,
+        };
+        let end = run_into(&spec(), &mut sink).unwrap();
+        assert!(end.stopped_early);
+        assert_eq!(end.steps, 40_000, "stopped at the fourth 10 s report");
+        let n = sink.out.beats.len();
+        assert!(n > 5, "{n} beats between 20 and 40 s");
+        assert_eq!(sink.out.beats[..], full.beats[..n]);
+        assert!(full.beats[n].t_s > 40.0 - 1e-9);
+        assert_eq!(sink.out.samples[..], full.samples[..sink.out.samples.len()]);
     }
 
     #[test]

@@ -72,6 +72,55 @@ impl Summary {
     }
 }
 
+/// Count, mean, standard deviation and extremes of a series seen one value at a time, in
+/// constant memory: the summary of a run that streams its beats to a file. Count, mean (the
+/// running sum divided by the count, added in order), min and max equal [`Summary::of`]'s
+/// bit for bit; the SD is Welford's update, equal to the two-pass SD up to rounding in the
+/// last bits.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunningSummary {
+    count: usize,
+    sum: f64,
+    welford_mean: f64,
+    /// Σ (v - mean)² so far (Welford's M2).
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl RunningSummary {
+    /// Adds one value.
+    pub fn push(&mut self, v: f64) {
+        if self.count == 0 {
+            (self.min, self.max) = (v, v);
+        }
+        self.count += 1;
+        self.sum += v;
+        let delta = v - self.welford_mean;
+        self.welford_mean += delta / self.count as f64;
+        self.m2 += delta * (v - self.welford_mean);
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+    }
+
+    /// The summary so far; `None` before the first value. Skewness and kurtosis are not
+    /// tracked (0).
+    pub fn summary(&self) -> Option<Summary> {
+        (self.count > 0).then(|| {
+            let n = self.count as f64;
+            Summary {
+                count: self.count,
+                mean: self.sum / n,
+                sd: (self.m2 / n).sqrt(),
+                min: self.min,
+                max: self.max,
+                skewness: 0.0,
+                kurtosis: 0.0,
+            }
+        })
+    }
+}
+
 /// Grid on which the RR tachogram is resampled for the period estimate, s.
 const TACHOGRAM_STEP_S: f64 = 0.25;
 
@@ -152,6 +201,22 @@ mod tests {
         assert!(Summary::of(&[]).is_none());
         assert!(Summary::of(&[0.8, 0.8005]).unwrap().is_regular());
         assert!(!Summary::of(&[0.6, 1.1]).unwrap().is_regular());
+    }
+
+    #[test]
+    fn the_running_summary_agrees_with_the_two_pass_one() {
+        let values: Vec<f64> = (0..10_000)
+            .map(|i| 0.8 + 0.3 * (i as f64 * 0.37).sin())
+            .collect();
+        let mut running = RunningSummary::default();
+        assert!(running.summary().is_none());
+        values.iter().for_each(|&v| running.push(v));
+        let (a, b) = (running.summary().unwrap(), Summary::of(&values).unwrap());
+        assert_eq!((a.count, a.mean, a.min, a.max), (b.count, b.mean, b.min, b.max));
+        assert!((a.sd - b.sd).abs() < 1e-12 * b.sd, "{} vs {}", a.sd, b.sd);
+        let mut one = RunningSummary::default();
+        one.push(0.8);
+        assert_eq!(one.summary().unwrap().sd, 0.0);
     }
 
     #[test]

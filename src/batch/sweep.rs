@@ -84,9 +84,38 @@ pub fn with_param(base: &Params, name: &str, value: f64) -> Result<Params, Batch
     Ok(params)
 }
 
+/// Most values in one sweep: 250 times the paper's 401-value diagrams; a point per pixel of
+/// the widest figure several times over. Larger grids belong to `map` on a cluster.
+pub const MAX_VALUES: usize = 100_000;
+
+/// Most simulated time of one sweep, all values together, s: a sweep keeps every RR interval
+/// of every run in memory (about 24 bytes per interval with its row, an interval per ~0.8 s:
+/// some 300 MB at this bound), and takes about 15 minutes of two cores. The paper's sweep
+/// (401 values × 1000 s) is 4·10^5 s.
+pub const MAX_SIMULATED_S: f64 = 1e7;
+
+/// Largest magnitude of a swept value: every model parameter lives far below it in its unit,
+/// so a larger number is a typo, not an experiment.
+pub const MAX_ABS_VALUE: f64 = 1e6;
+
+/// Most worker threads of a sweep: a thread per core on the largest single machines; each
+/// thread costs its stack and allocator arena and adds nothing past the core count.
+pub const MAX_THREADS: usize = 1024;
+
 impl SweepSpec {
     /// The swept values: `from + i·step` for i = 0, 1, ... while ≤ `to` (+ a rounding margin).
+    /// Refuses (before allocating) a step that is not positive, ends that are not finite or
+    /// beyond [`MAX_ABS_VALUE`], and more than [`MAX_VALUES`] values.
     pub fn values(&self) -> Result<Vec<f64>, BatchError> {
+        let n = self.count()?;
+        // rounded to 1e-12 so that 0 + 165·0.01 is 1.65, as a reader of the CSV expects
+        Ok((0..n)
+            .map(|i| ((self.from + i as f64 * self.step) * 1e12).round() / 1e12)
+            .collect())
+    }
+
+    /// How many values the sweep has, checked as [`SweepSpec::values`] says.
+    pub fn count(&self) -> Result<usize, BatchError> {
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(BatchError::Invalid(format!(
                 "sweep step = {} must be > 0",
@@ -99,11 +128,49 @@ impl SweepSpec {
                 self.from, self.to
             )));
         }
-        let n = ((self.to - self.from) / self.step + 1e-9).floor() as usize + 1;
-        // rounded to 1e-12 so that 0 + 165·0.01 is 1.65, as a reader of the CSV expects
-        Ok((0..n)
-            .map(|i| ((self.from + i as f64 * self.step) * 1e12).round() / 1e12)
-            .collect())
+        let range = (-MAX_ABS_VALUE, MAX_ABS_VALUE);
+        BatchError::check_range("from", self.from, range, false)?;
+        BatchError::check_range("to", self.to, range, false)?;
+        let n = ((self.to - self.from) / self.step + 1e-9).floor() + 1.0;
+        if !(n <= MAX_VALUES as f64) {
+            return Err(BatchError::TooManyValues {
+                from: self.from,
+                to: self.to,
+                step: self.step,
+                values: n,
+                max: MAX_VALUES,
+            });
+        }
+        Ok(n as usize)
+    }
+
+    /// Checks everything before a run starts: the values ([`SweepSpec::count`]), each run's
+    /// length (as a single run's), and the sweep's total simulated time against
+    /// [`MAX_SIMULATED_S`]. Returns the number of values.
+    pub fn check(&self) -> Result<usize, BatchError> {
+        let n = self.count()?;
+        BatchError::check_range(
+            "duration_s",
+            self.duration_s,
+            (0.0, super::run::MAX_DURATION_S),
+            true,
+        )?;
+        BatchError::check_range(
+            "transient_s",
+            self.transient_s,
+            (0.0, self.duration_s),
+            false,
+        )?;
+        let total_s = n as f64 * self.duration_s;
+        if total_s > MAX_SIMULATED_S {
+            return Err(BatchError::SweepTooLong {
+                values: n,
+                duration_s: self.duration_s,
+                total_s,
+                max_s: MAX_SIMULATED_S,
+            });
+        }
+        Ok(n)
     }
 }
 
@@ -112,6 +179,7 @@ pub fn sweep(
     spec: &SweepSpec,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<SweepPoint>, BatchError> {
+    spec.check()?;
     let values = spec.values()?;
     // fail fast on a name that does not exist or a base that cannot run
     with_param(&spec.base, &spec.param, values[0]).or_else(|e| match e {
@@ -196,7 +264,64 @@ mod tests {
         }
         .values()
         .is_err());
-        assert!(SweepSpec { to: -1.0, ..spec }.values().is_err());
+        assert!(SweepSpec {
+            to: -1.0,
+            ..spec.clone()
+        }
+        .values()
+        .is_err());
+    }
+
+    #[test]
+    fn absurd_sweeps_are_refused_before_anything_is_allocated() {
+        let spec = SweepSpec {
+            base: Params::default(),
+            seed: 1,
+            param: "theta_cna_s".into(),
+            from: 0.0,
+            to: 4.0,
+            step: 0.01,
+            duration_s: 1000.0,
+            transient_s: 500.0,
+            points: Points::All,
+        };
+        assert_eq!(spec.check().unwrap(), 401);
+        for step in [1e-9, 1e-300, f64::MIN_POSITIVE] {
+            let err = SweepSpec {
+                step,
+                ..spec.clone()
+            }
+            .values()
+            .unwrap_err();
+            assert!(
+                matches!(err, BatchError::TooManyValues { max: MAX_VALUES, .. }),
+                "{err}"
+            );
+        }
+        let err = SweepSpec {
+            to: 1e300,
+            ..spec.clone()
+        }
+        .check()
+        .unwrap_err();
+        assert!(matches!(err, BatchError::OutOfRange { name: "to", .. }), "{err}");
+        let err = SweepSpec {
+            duration_s: 1e300,
+            ..spec.clone()
+        }
+        .check()
+        .unwrap_err();
+        assert!(
+            matches!(err, BatchError::OutOfRange { name: "duration_s", .. }),
+            "{err}"
+        );
+        let err = SweepSpec {
+            duration_s: 1e6,
+            ..spec
+        }
+        .check()
+        .unwrap_err();
+        assert!(matches!(err, BatchError::SweepTooLong { values: 401, .. }), "{err}");
     }
 
     #[test]

@@ -7,6 +7,8 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use sh_cardio::config::Config;
 
+use super::limits;
+
 /// `--config`, `--preset`, `--set`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelArgs {
@@ -63,23 +65,23 @@ pub enum OnOff {
 /// applied after the file and the user's `--set`s.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelFlags {
-    /// Mean sympathetic delay to the heart θ_cNa, s (default: the config's, 1.65).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = limits::DELAY_S,
+        help = limits::DELAY_S.help("Mean sympathetic delay to the heart θ_cNa, s (default: the config's, 1.65)."))]
     pub theta_cna: Option<f64>,
-    /// Mean sympathetic delay to the vessels θ_vNa, s (default: the config's, 1.65).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = limits::DELAY_S,
+        help = limits::DELAY_S.help("Mean sympathetic delay to the vessels θ_vNa, s (default: the config's, 1.65)."))]
     pub theta_vna: Option<f64>,
-    /// Noise half-width on θ_cNa, ξ̂_cNa, s (default 0; must not exceed θ_cNa).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = limits::DELAY_S,
+        help = limits::DELAY_S.help("Noise half-width on θ_cNa, ξ̂_cNa, s (default 0; at most θ_cNa)."))]
     pub xi_cna: Option<f64>,
-    /// Noise half-width on θ_vNa, ξ̂_vNa, s (default 0; must not exceed θ_vNa).
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = limits::DELAY_S,
+        help = limits::DELAY_S.help("Noise half-width on θ_vNa, ξ̂_vNa, s (default 0; at most θ_vNa)."))]
     pub xi_vna: Option<f64>,
     /// When ξ is drawn: per-beat (default) or per-step.
     #[arg(long, value_name = "MODE")]
     pub noise_mode: Option<String>,
-    /// Delay-noise seed (default: the config's, 1).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::SEED,
+        help = limits::SEED.help("Delay-noise seed (default: the config's, 1)."))]
     pub seed: Option<u64>,
     /// Respiratory modulation (default: the config's, off as in the paper).
     #[arg(long, value_enum)]
@@ -115,10 +117,10 @@ impl ModelFlags {
 /// How long each run lasts and how much of its start is discarded (the paper: 1000 s, 500 s).
 #[derive(Debug, Clone, Copy, clap::Args)]
 pub struct RunLength {
-    /// Simulated time of each run, s, transient included.
-    #[arg(long, value_name = "S", default_value_t = 1000.0)]
+    #[arg(long, value_name = "S", default_value_t = 1000.0, value_parser = limits::RUN_DURATION_S,
+        help = limits::RUN_DURATION_S.help("Simulated time of each run, s, transient included (a sweep also has a total: docs/LIMITS.md)."))]
     pub duration_s: f64,
-    /// Discarded start of each run, s (the paper discards 500 s).
-    #[arg(long, value_name = "S", default_value_t = 500.0)]
+    #[arg(long, value_name = "S", default_value_t = 500.0, value_parser = limits::TRANSIENT_S,
+        help = limits::TRANSIENT_S.help("Discarded start of each run, s (the paper discards 500 s); below --duration-s."))]
     pub transient_s: f64,
 }

@@ -91,7 +91,7 @@ pub async fn play(
     options: &ReplayOptions,
     shutdown: impl Future<Output = ()>,
 ) -> Result<PlayReport, ReplayError> {
-    if !(options.rate.is_finite() && options.rate > 0.0) {
+    if !(super::RATE_RANGE.0..=super::RATE_RANGE.1).contains(&options.rate) {
         return Err(ReplayError::BadRate(options.rate));
     }
     let node_name =

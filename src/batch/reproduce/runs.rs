@@ -241,7 +241,8 @@ impl Sweep {
         }
     }
 
-    fn spec(self, base: &Params, spec: &ReproduceSpec) -> SweepSpec {
+    /// The sweep under `preset`'s parameters `base`, with the step and lengths of `spec`.
+    pub fn spec(self, base: &Params, spec: &ReproduceSpec) -> SweepSpec {
         let (from, to) = Self::THETA_CNA_RANGE_S;
         SweepSpec {
             base: Params {
