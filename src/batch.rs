@@ -66,7 +66,7 @@ pub enum BatchError {
     /// A sweep with more values than [`sweep::MAX_VALUES`]: its results and the figure would
     /// not fit, and it would not finish.
     #[error(
-        "a sweep from {from} to {to} in steps of {step} has {values:e} values; at most {max} are allowed"
+        "a sweep from {from} to {to} in steps of {step:e} has {values:e} values; at most {max} are allowed"
     )]
     TooManyValues {
         /// First value.

@@ -70,3 +70,45 @@ pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
         Command::Hrv(args) => hrv::run(args, ros_tokens),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::any::TypeId;
+
+    use clap::CommandFactory;
+
+    /// Every numeric flag of every subcommand, as `subcommand path --flag`.
+    fn numeric_flags(cmd: &clap::Command, path: &str, out: &mut Vec<(String, String)>) {
+        let numeric = [
+            TypeId::of::<f64>(),
+            TypeId::of::<u64>(),
+            TypeId::of::<usize>(),
+            TypeId::of::<u32>(),
+            TypeId::of::<u8>(),
+            TypeId::of::<i64>(),
+        ];
+        for arg in cmd.get_arguments() {
+            let type_id = arg.get_value_parser().type_id();
+            if numeric.iter().any(|t| type_id == *t) {
+                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+                out.push((format!("{path} --{}", arg.get_long().unwrap_or("?")), help));
+            }
+        }
+        for sub in cmd.get_subcommands() {
+            numeric_flags(sub, &format!("{path} {}", sub.get_name()), out);
+        }
+    }
+
+    #[test]
+    fn every_numeric_flag_states_its_allowed_range_in_its_help() {
+        let mut flags = Vec::new();
+        numeric_flags(&super::Cli::command(), "sh_cardio", &mut flags);
+        assert!(flags.len() > 30, "{flags:?}");
+        for (flag, help) in &flags {
+            assert!(
+                help.contains(" Allowed: "),
+                "{flag}: its help states no range: {help:?}"
+            );
+        }
+    }
+}

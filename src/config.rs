@@ -96,8 +96,9 @@ pub fn labelled_sets(sets: &[String]) -> Result<Vec<Override>, ConfigError> {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read, or was refused before parsing (too large, not text,
-    /// nested too deep: see [`yaml_input`]).
-    #[error("{path}: {source}")]
+    /// nested too deep: see [`yaml_input`]). The Display names the file; the reason is the
+    /// source, which `{:#}` prints after it, once.
+    #[error("{path}")]
     Read {
         path: PathBuf,
         #[source]
@@ -616,10 +617,24 @@ mod tests {
     #[test]
     fn a_missing_file_is_reported_with_its_path() {
         let err = Config::load(Some(Path::new("/nonexistent/x.yaml")), None, &[]).unwrap_err();
-        assert!(
-            err.to_string()
-                .starts_with("/nonexistent/x.yaml: cannot read"),
-            "{err}"
+        let text = format!("{:#}", anyhow::Error::new(err));
+        assert_eq!(
+            text, "/nonexistent/x.yaml: cannot read: No such file or directory (os error 2)",
+            "the path, then each cause once"
         );
+    }
+
+    #[test]
+    fn a_negative_whole_number_is_blamed_on_the_set_that_gave_it() {
+        for (set, key) in [
+            ("seed=-1", "seed"),
+            ("record.queue_depth=2.5", "record.queue_depth"),
+        ] {
+            let err = load("", None, &[set]).unwrap_err().to_string();
+            assert!(
+                err.starts_with(&format!("--set {set}: key `{key}`: expected a whole number")),
+                "{err}"
+            );
+        }
     }
 }

@@ -117,8 +117,9 @@ pub struct BeatFile {
 /// file (or, for [`HrvFileError::AmbiguousTopic`], a `--topic`).
 #[derive(Debug, thiserror::Error)]
 pub enum HrvFileError {
-    /// The file could not be opened or read.
-    #[error("{path}: {source}")]
+    /// The file could not be opened or read. The Display names the file; the I/O error is
+    /// the source, which `{:#}` prints after it, once.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]

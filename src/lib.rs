@@ -10,6 +10,7 @@
 //! | module | owns |
 //! |---|---|
 //! | [`model`] | the pure simulation core: parameters and presets, equations, delay lines, RK4 stepping, beat events, the seeded delay-noise source. No ROS, no I/O, no async, no clocks. |
+//! | [`error_text`] | errors as one line (message, then each cause once) where the library needs text |
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
@@ -26,6 +27,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod error_text;
 pub mod hrv;
 pub mod hrv_files;
 pub mod interfaces;

@@ -266,6 +266,11 @@ fn bad_configuration_stops_with_file_key_and_reason() {
     );
     assert!(!beats.exists(), "nothing written on refusal");
     let err = refused(&["simulate", "--beats", p(&beats), "--theta-cna", "-1"]);
+    assert!(
+        err.contains("invalid value '-1' for '--theta-cna <S>'") && err.contains("[0, 30] s"),
+        "{err}"
+    );
+    let err = refused(&["simulate", "--beats", p(&beats), "--set", "theta_cna_s=-1"]);
     assert!(err.contains("theta_cna_s = -1 is out of range"), "{err}");
     let err = refused(&[
         "simulate",

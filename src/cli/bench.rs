@@ -4,60 +4,49 @@ use sh_cardio::batch::bench;
 
 use std::time::Duration;
 
-use sh_cardio::ros::node_config::{MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ};
 use sh_cardio::ros::realtime::{measure_wakeups, WaitPolicy};
 use sh_cardio::ros::stats::cpu_seconds;
 
+use super::limits;
 use super::model_args::progress_bar;
 
 /// Arguments of `sh_cardio bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Simulated time per single-instance case, s.
-    #[arg(long, value_name = "S", default_value_t = 2000.0)]
+    #[arg(long, value_name = "S", default_value_t = 2000.0, value_parser = limits::BENCH_DURATION_S,
+        help = limits::BENCH_DURATION_S.help("Simulated time per single-instance case, s."))]
     duration_s: f64,
-    /// θ_cNa increment of the full sweep (0 to 4 s, 1000 s per value).
-    #[arg(long, value_name = "S", default_value_t = 0.01)]
+    #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = limits::THETA_SWEEP_STEP_S,
+        help = limits::THETA_SWEEP_STEP_S.help(&format!(
+            "θ_cNa increment of the full sweep (0 to 4 s, 1000 s per value): at most {:e} simulated s.",
+            sh_cardio::batch::sweep::MAX_SIMULATED_S)))]
     sweep_step_s: f64,
     /// Skip the full sweep (about a minute on 2 cores).
     #[arg(long)]
     skip_sweep: bool,
-    /// Sweep worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::THREADS,
+        help = limits::THREADS.help("Sweep worker threads (default: all cores)."))]
     threads: Option<usize>,
     /// Skip the single-instance model cases.
     #[arg(long)]
     skip_model: bool,
-    /// Also measure, for this many seconds, how late this machine wakes a thread that waits
-    /// the way the node's simulation thread does: the floor under the node's jitter.
-    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    #[arg(long, value_name = "S", default_value_t = 0.0, value_parser = limits::WAKEUP_S,
+        help = limits::WAKEUP_S.help("Also measure, for this many wall seconds, how late this machine wakes a thread that waits the way the node's simulation thread does: the floor under the node's jitter (0: not measured)."))]
     wakeup_s: f64,
-    /// Tick rate of the wake-up measurement, Hz (the node's publish_rate_hz).
-    #[arg(long, value_name = "HZ", default_value_t = 100.0)]
+    #[arg(long, value_name = "HZ", default_value_t = 100.0, value_parser = limits::WAKEUP_RATE_HZ,
+        help = limits::WAKEUP_RATE_HZ.help("Tick rate of the wake-up measurement, Hz (the node's publish_rate_hz)."))]
     wakeup_rate_hz: f64,
-    /// Busy-wait before each deadline in the wake-up measurement, µs (the node's spin_wait_us).
-    #[arg(long, value_name = "US", default_value_t = 0)]
+    #[arg(long, value_name = "US", default_value_t = 0, value_parser = limits::SPIN_WAIT_US,
+        help = limits::SPIN_WAIT_US.help("Busy-wait before each deadline in the wake-up measurement, µs (the node's spin_wait_us)."))]
     spin_wait_us: u32,
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    if args.wakeup_s < 0.0 || !args.wakeup_s.is_finite() {
-        anyhow::bail!(
-            "--wakeup-s must be a finite number ≥ 0, got {}",
-            args.wakeup_s
-        );
-    }
-    if !(MIN_PUBLISH_RATE_HZ..=MAX_PUBLISH_RATE_HZ).contains(&args.wakeup_rate_hz) {
-        anyhow::bail!(
-            "--wakeup-rate-hz must be in {MIN_PUBLISH_RATE_HZ} ..= {MAX_PUBLISH_RATE_HZ}, got {}",
-            args.wakeup_rate_hz
-        );
-    }
-    if args.spin_wait_us > MAX_SPIN_WAIT_US {
-        anyhow::bail!(
-            "--spin-wait-us must be in 0 ..= {MAX_SPIN_WAIT_US}, got {}",
-            args.spin_wait_us
-        );
+    // The sweep's size is checked before the model cases run, not after minutes of them.
+    if !args.skip_sweep {
+        bench::full_sweep_spec(args.sweep_step_s)
+            .check()
+            .map_err(|e| limits::blame_sweep(e, "--sweep-step-s", None))?;
     }
     if !args.skip_model {
         run_model_cases(&args)?;

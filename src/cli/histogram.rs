@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use sh_cardio::batch::{csv, histogram, stats::Summary};
 use sh_cardio::plot::{self, HistogramPanel, HistogramSeries};
 
+use super::limits;
+
 /// Arguments of `sh_cardio histogram`.
 #[derive(Debug, clap::Args)]
 pub struct HistogramArgs {
@@ -19,15 +21,15 @@ pub struct HistogramArgs {
     /// PNG output.
     #[arg(long, value_name = "FILE")]
     plot: PathBuf,
-    /// Bins per histogram.
-    #[arg(long, value_name = "N", default_value_t = 60)]
+    #[arg(long, value_name = "N", default_value_t = 60, value_parser = limits::BINS,
+        help = limits::BINS.help("Bins per histogram."))]
     bins: usize,
     /// Draw every series in one panel (as the paper's healthy-subject figure) instead of one
     /// panel each.
     #[arg(long)]
     overlay: bool,
-    /// Panels per row.
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    #[arg(long, value_name = "N", default_value_t = 2, value_parser = limits::COLUMNS,
+        help = limits::COLUMNS.help("Panels per row."))]
     columns: usize,
     /// Figure title.
     #[arg(long, value_name = "TEXT", default_value = "RR-interval histograms")]

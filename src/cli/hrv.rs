@@ -19,6 +19,7 @@ use sh_cardio::ros::hrv_node::{run_hrv_node, HrvNodeSetup};
 use sh_cardio::ros::ros_args::RosArgs;
 use sh_cardio::ros::ServiceMappingName;
 
+use super::limits;
 use super::model_args::progress_bar;
 
 /// Arguments of `sh_cardio hrv`.
@@ -62,11 +63,11 @@ struct OfflineArgs {
     /// The heartbeat topic of a recording with several (e.g. `/patient1/heartbeat`).
     #[arg(long, requires = "input")]
     topic: Option<String>,
-    /// Window length [s] (default 300; the live node takes `window_s` from its config).
-    #[arg(long, value_name = "S", requires = "input")]
+    #[arg(long, value_name = "S", requires = "input", value_parser = limits::HRV_WINDOW_S,
+        help = limits::HRV_WINDOW_S.help("Window length [s] (default 300; the live node takes `window_s` from its config, in the same range)."))]
     window_s: Option<f64>,
-    /// Beat time between two windows [s] (default 5, the live node's update period).
-    #[arg(long, value_name = "S", requires = "input")]
+    #[arg(long, value_name = "S", requires = "input", value_parser = limits::HRV_STEP_S,
+        help = limits::HRV_STEP_S.help("Beat time between two windows [s] (default 5; the live node's update_period_s, in the same range)."))]
     step_s: Option<f64>,
     /// How the metrics are computed: `neurokit2` (default: NeuroKit2 0.3.0's defaults) or
     /// `task_force`.
@@ -88,8 +89,8 @@ struct OfflineArgs {
     /// Draw the PNG report (tachogram, PSD, Poincaré, DFA) of one window to this file.
     #[arg(long, value_name = "FILE.png", requires = "input")]
     plot: Option<PathBuf>,
-    /// The window the PNG report shows (0-based; default: the last).
-    #[arg(long, value_name = "N", requires = "plot")]
+    #[arg(long, value_name = "N", requires = "plot", value_parser = limits::PLOT_WINDOW,
+        help = limits::PLOT_WINDOW.help("The window the PNG report shows (0-based; default: the last; past the last is refused after the run)."))]
     plot_window: Option<usize>,
 }
 
@@ -184,8 +185,8 @@ pub struct LiveArgs {
     /// Service request/reply format: fastdds (ROS 2 default RMW) or cyclonedds.
     #[arg(long, value_name = "MAPPING", conflicts_with = "input")]
     service_mapping: Option<ServiceMappingName>,
-    /// Stop by itself after this many wall seconds (benchmarks, scripts).
-    #[arg(long, value_name = "S", conflicts_with = "input")]
+    #[arg(long, value_name = "S", conflicts_with = "input", value_parser = limits::WALL_DURATION_S,
+        help = limits::WALL_DURATION_S.help("Stop by itself after this many wall seconds (benchmarks, scripts)."))]
     duration_s: Option<f64>,
     /// Write the run's figures (counts, beat→hrv latency) as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE", conflicts_with = "input")]

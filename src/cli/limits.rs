@@ -78,6 +78,27 @@ pub const REPLAY_RATE: FloatRange = FloatRange::closed(RATE_RANGE.0, RATE_RANGE.
 /// is a job for the scheduler, and a typo such as 1e300 is refused.
 pub const REPLAY_WAIT_S: FloatRange = FloatRange::closed(0.0, 86_400.0, "s");
 
+/// A sweep's refusal with the flags that gave the refused numbers: `step_flag` is the
+/// command's name for the increment, `duration_flag` its name for each run's length (`None`
+/// where the length is fixed).
+pub fn blame_sweep(
+    err: sh_cardio::batch::BatchError,
+    step_flag: &str,
+    duration_flag: Option<&str>,
+) -> anyhow::Error {
+    use sh_cardio::batch::BatchError;
+    let flags = match &err {
+        BatchError::OutOfRange { name, .. } => format!("--{}", name.replace('_', "-")),
+        BatchError::TooManyValues { .. } => format!("{step_flag} (with the range swept)"),
+        BatchError::SweepTooLong { .. } => match duration_flag {
+            Some(duration) => format!("{duration} and {step_flag}"),
+            None => step_flag.to_owned(),
+        },
+        _ => return err.into(),
+    };
+    anyhow::Error::new(err).context(flags)
+}
+
 /// Why a flag's value was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LimitError {

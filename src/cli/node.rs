@@ -10,6 +10,8 @@ use sh_cardio::config::{labelled_sets, Config, LateLayer, NodeIdentity, Origin, 
 use sh_cardio::ros::ros_args::{self, RosArgs};
 use sh_cardio::ros::{run_node, MessageSink, NodeSetup, ServiceMappingName};
 
+use super::limits;
+
 /// Arguments of `sh_cardio node`. Flags override the configuration file; `ROS_DOMAIN_ID`,
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY` come from the environment.
 #[derive(Debug, clap::Args)]
@@ -30,17 +32,19 @@ pub struct NodeArgs {
     /// ROS node name.
     #[arg(long, value_name = "NAME")]
     name: Option<String>,
-    /// Simulated seconds per wall second (1 = real time, 0 = paused).
-    #[arg(long, value_name = "X")]
+    // Checked with the configuration (as `node.time_scale` from any layer is), so the error
+    // is the configuration's, naming this flag: exit status 1.
+    #[arg(long, value_name = "X", allow_negative_numbers = true,
+        help = limits::TIME_SCALE.help("Simulated seconds per wall second (1 = real time, 0 = paused)."))]
     time_scale: Option<f64>,
-    /// Rate of blood_pressure and neural_activity, wall-clock Hz (1..=1000).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true,
+        help = limits::PUBLISH_RATE_HZ.help("Rate of blood_pressure and neural_activity, wall-clock Hz."))]
     publish_rate_hz: Option<f64>,
     /// Service request/reply format: fastdds (ROS 2 default RMW) or cyclonedds.
     #[arg(long, value_name = "MAPPING")]
     service_mapping: Option<ServiceMappingName>,
-    /// Stop by itself after this many wall seconds (benchmarks, scripts).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = limits::WALL_DURATION_S,
+        help = limits::WALL_DURATION_S.help("Stop by itself after this many wall seconds (benchmarks, scripts)."))]
     duration_s: Option<f64>,
     /// Write the run's figures (jitter, drift, CPU) as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
@@ -125,7 +129,8 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
 pub(super) async fn shutdown_signal(duration_s: Option<f64>) {
     let deadline = async {
         match duration_s {
-            Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s.max(0.0))).await,
+            // In range: the flag's parser bounds it (`limits::WALL_DURATION_S`).
+            Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s)).await,
             None => std::future::pending().await,
         }
     };

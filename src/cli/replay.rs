@@ -9,13 +9,15 @@ use sh_cardio::ros::dds_threads;
 use sh_cardio::ros::network::{build_watched_context, choose_network};
 use sh_cardio::ros::NodeConfig;
 
+use super::limits;
+
 /// Arguments of `sh_cardio replay`.
 #[derive(Debug, clap::Args)]
 pub struct ReplayArgs {
     /// The MCAP recording (this project's or rosbag2's).
     file: PathBuf,
-    /// Speed relative to the recording (1 = as recorded, 10 = ten times faster).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = limits::REPLAY_RATE,
+        help = limits::REPLAY_RATE.help("Speed relative to the recording (1 = as recorded, 10 = ten times faster)."))]
     rate: f64,
     /// Start over after the last message, until Ctrl-C.
     #[arg(long = "loop")]
@@ -27,11 +29,11 @@ pub struct ReplayArgs {
     /// recording has its own /clock topic).
     #[arg(long)]
     no_clock: bool,
-    /// Wait up to this many seconds for a subscriber on every topic before starting.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = limits::REPLAY_WAIT_S,
+        help = limits::REPLAY_WAIT_S.help("Wait up to this many seconds for a subscriber on every topic before starting."))]
     wait_for_subscribers: Option<f64>,
-    /// Pause this many seconds before the first message.
-    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS", value_parser = limits::REPLAY_WAIT_S,
+        help = limits::REPLAY_WAIT_S.help("Pause this many seconds before the first message."))]
     delay: f64,
 }
 
@@ -45,7 +47,8 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         loop_playback: args.loop_playback,
         publish_clock: !args.no_clock,
         wait_for_subscribers: args.wait_for_subscribers.map(Duration::from_secs_f64),
-        delay: Duration::from_secs_f64(args.delay.max(0.0)),
+        // In range: the flags' parsers bound them (`limits::REPLAY_WAIT_S`).
+        delay: Duration::from_secs_f64(args.delay),
         ..ReplayOptions::default()
     };
     // Same discovery rules as the node: loopback unless ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET

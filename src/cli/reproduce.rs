@@ -4,7 +4,11 @@
 use std::path::PathBuf;
 
 use sh_cardio::batch::reproduce::{reproduce, ReproduceSpec};
+use sh_cardio::batch::sweep;
 use sh_cardio::model::Preset;
+
+use super::limits;
+use super::model_args::spinner;
 
 /// Arguments of `sh_cardio reproduce`.
 #[derive(Debug, clap::Args)]
@@ -19,20 +23,22 @@ pub struct ReproduceArgs {
     /// e.g. data/nsr2db/*.txt). Repeatable.
     #[arg(long, value_name = "FILE")]
     real_rr: Vec<PathBuf>,
-    /// θ_cNa increment of the bifurcation diagrams, s.
-    #[arg(long, value_name = "S", default_value_t = 0.02)]
+    #[arg(long, value_name = "S", default_value_t = 0.02, value_parser = limits::THETA_SWEEP_STEP_S,
+        help = limits::THETA_SWEEP_STEP_S.help(&format!(
+            "θ_cNa increment of the bifurcation diagrams (0 to 4 s), s; each diagram at most {} values and {:e} simulated s (values × --duration-s).",
+            sweep::MAX_VALUES, sweep::MAX_SIMULATED_S)))]
     sweep_step_s: f64,
-    /// Simulated time of each bifurcation and time-series run, s.
-    #[arg(long, value_name = "S", default_value_t = 1000.0)]
+    #[arg(long, value_name = "S", default_value_t = 1000.0, value_parser = limits::REPRODUCE_DURATION_S,
+        help = limits::REPRODUCE_DURATION_S.help("Simulated time of each bifurcation and time-series run, s."))]
     duration_s: f64,
-    /// Discarded start of every run, s.
-    #[arg(long, value_name = "S", default_value_t = 500.0)]
+    #[arg(long, value_name = "S", default_value_t = 500.0, value_parser = limits::REPRODUCE_TRANSIENT_S,
+        help = limits::REPRODUCE_TRANSIENT_S.help("Discarded start of every run, s."))]
     transient_s: f64,
-    /// Simulated time of each histogram run, s.
-    #[arg(long, value_name = "S", default_value_t = 5000.0)]
+    #[arg(long, value_name = "S", default_value_t = 5000.0, value_parser = limits::REPRODUCE_DURATION_S,
+        help = limits::REPRODUCE_DURATION_S.help("Simulated time of each histogram run, s."))]
     histogram_duration_s: f64,
-    /// Delay-noise seed.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = limits::SEED,
+        help = limits::SEED.help("Delay-noise seed."))]
     seed: u64,
 }
 
@@ -55,10 +61,16 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         seed: args.seed,
         real_rr: args.real_rr.clone(),
     };
+    spec.check()
+        .map_err(|e| limits::blame_sweep(e, "--sweep-step-s", Some("--duration-s")))?;
     let started = std::time::Instant::now();
+    let bar = spinner();
     let rows = reproduce(&spec, &|what| {
-        eprintln!("[{:6.1} s] {what}", started.elapsed().as_secs_f64())
-    })?;
+        bar.println(format!("[{:6.1} s] {what}", started.elapsed().as_secs_f64()));
+        bar.set_message(what.to_owned());
+    });
+    bar.finish_and_clear();
+    let rows = rows?;
     for (i, preset) in spec.presets.iter().enumerate() {
         let held = rows.iter().filter(|r| r.verdicts[i].holds).count();
         println!("{preset}: {held} of {} claims hold", rows.len());

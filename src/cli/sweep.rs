@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use sh_cardio::batch::{csv, sweep};
 use sh_cardio::plot::{scatter_png, Scatter};
 
+use super::limits;
 use super::model_args::{progress_bar, ModelArgs, ModelFlags, RunLength};
 
 /// Arguments of `sh_cardio sweep`.
@@ -13,14 +14,16 @@ pub struct SweepArgs {
     /// Model parameter to sweep, as named in config/default.yaml (e.g. theta_cna_s).
     #[arg(long, value_name = "NAME")]
     param: String,
-    /// First value.
-    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    #[arg(long, value_name = "A", allow_negative_numbers = true, value_parser = limits::SWEEP_END,
+        help = limits::SWEEP_END.help("First value."))]
     from: f64,
-    /// Last value.
-    #[arg(long, value_name = "B", allow_negative_numbers = true)]
+    #[arg(long, value_name = "B", allow_negative_numbers = true, value_parser = limits::SWEEP_END,
+        help = limits::SWEEP_END.help("Last value."))]
     to: f64,
-    /// Increment.
-    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = limits::SWEEP_STEP,
+        help = limits::SWEEP_STEP.help(&format!(
+            "Increment; at most {} values in all, and at most {:e} simulated s (values × --duration-s).",
+            sweep::MAX_VALUES, sweep::MAX_SIMULATED_S)))]
     step: f64,
     #[command(flatten)]
     model: ModelArgs,
@@ -32,8 +35,8 @@ pub struct SweepArgs {
     /// maxima and minima of the RR series; the mean for a regular one).
     #[arg(long, value_enum, default_value_t = sweep::Points::All)]
     points: sweep::Points,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::THREADS,
+        help = limits::THREADS.help("Worker threads (default: all cores)."))]
     threads: Option<usize>,
     /// CSV output with param_value,rr_interval_s rows.
     #[arg(long, value_name = "FILE")]
@@ -56,6 +59,8 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         transient_s: args.length.transient_s,
         points: args.points,
     };
+    spec.check()
+        .map_err(|e| limits::blame_sweep(e, "--step", Some("--duration-s")))?;
     let values = spec.values()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -72,6 +77,14 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         .collect();
     csv::write_sweep(&args.out, &rows)?;
     let failures: Vec<_> = points.iter().filter(|p| p.failure.is_some()).collect();
+    if failures.len() == points.len() {
+        anyhow::bail!(
+            "no value of the sweep ran: {} = {}: {}",
+            args.param,
+            failures[0].value,
+            failures[0].failure.as_deref().unwrap_or("")
+        );
+    }
     println!(
         "swept {} = {} ..= {} in steps of {} ({} values × {:.0} s, preset {}) in {:.1} s wall on {} threads",
         args.param,

@@ -159,6 +159,17 @@ impl Overlays {
 /// A reason when `value` cannot stand where `default` stands (a null default accepts anything:
 /// it is an optional field).
 fn type_mismatch(default: &Value, value: &Value) -> Option<String> {
+    if let (Value::Number(d), Value::Number(v)) = (default, value) {
+        // Every whole-number key of the configuration is unsigned (seed, depths, sizes): a
+        // negative or fractional value is refused here, with its key and origin, rather than
+        // by serde after the merge, which could name neither.
+        if d.is_u64() && !v.is_u64() {
+            return Some(format!(
+                "expected a whole number ≥ 0 (like the default {d}), got {}",
+                describe(value)
+            ));
+        }
+    }
     let ok = match default {
         Value::Null => true,
         Value::Number(_) => matches!(value, Value::Number(_)),

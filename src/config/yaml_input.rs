@@ -20,8 +20,8 @@ pub const MAX_NESTING: usize = 32;
 /// Why a YAML input was refused before parsing.
 #[derive(Debug, thiserror::Error)]
 pub enum YamlInputError {
-    /// The file could not be opened or read.
-    #[error("cannot read: {0}")]
+    /// The file could not be opened or read (the I/O error is the source, printed after).
+    #[error("cannot read")]
     Read(#[from] std::io::Error),
     /// Larger than [`MAX_FILE_BYTES`] (or endless, like `/dev/zero`).
     #[error("larger than {limit_bytes} bytes (a config file is a few kB): refused")]

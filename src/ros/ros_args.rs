@@ -352,7 +352,8 @@ fn read_params_file(
         path: path.to_owned(),
         reason,
     };
-    let text = crate::config::yaml_input::read_yaml_file(path).map_err(|e| fail(e.to_string()))?;
+    let text = crate::config::yaml_input::read_yaml_file(path)
+        .map_err(|e| fail(crate::error_text::one_line(&e)))?;
     let document: Value =
         serde_yaml::from_str(&text).map_err(|e| fail(format!("not valid YAML: {e}")))?;
     let Value::Mapping(sections) = document else {
