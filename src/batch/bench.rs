@@ -57,7 +57,12 @@ pub fn measure_instance(
     seed: u64,
     simulated_s: f64,
 ) -> Result<SpeedFigure, BatchError> {
-    BatchError::check_range("duration_s", simulated_s, (0.0, MAX_DURATION_S), true)?;
+    BatchError::check_range(
+        "duration_s",
+        simulated_s,
+        (super::run::MIN_DURATION_S, MAX_DURATION_S),
+        false,
+    )?;
     let mut sim = Simulation::new(params.clone(), seed)?;
     let steps = (simulated_s / params.step_s).round() as u64;
     let wall = Instant::now();

@@ -60,15 +60,25 @@ impl ReproduceSpec {
     /// Checks every length and both sweeps of every preset before anything runs, so that a
     /// bad number stops the reproduction at once rather than after an hour of work.
     pub fn check(&self) -> Result<(), BatchError> {
-        let run_range = (0.0, MAX_RUN_DURATION_S);
-        BatchError::check_range("duration_s", self.duration_s, run_range, true)?;
+        let run_range = (crate::batch::run::MIN_DURATION_S, MAX_RUN_DURATION_S);
+        BatchError::check_range("duration_s", self.duration_s, run_range, false)?;
         BatchError::check_range(
             "histogram_duration_s",
             self.histogram_duration_s,
             run_range,
-            true,
+            false,
         )?;
-        BatchError::check_range("transient_s", self.transient_s, run_range, false)?;
+        // Below both lengths: a run that is all transient has nothing to show.
+        let shortest_s = self.duration_s.min(self.histogram_duration_s);
+        BatchError::check_range("transient_s", self.transient_s, (0.0, shortest_s), false)?;
+        if self.transient_s == shortest_s {
+            return Err(BatchError::OutOfRange {
+                name: "transient_s",
+                value: self.transient_s,
+                min: 0.0,
+                max: shortest_s,
+            });
+        }
         let theta_span = runs::Sweep::THETA_CNA_RANGE_S;
         BatchError::check_range(
             "sweep_step_s",

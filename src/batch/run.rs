@@ -43,6 +43,13 @@ pub struct RunOutput {
 /// exact far beyond it.
 pub const MAX_DURATION_S: f64 = 1e7;
 
+/// Shortest batch run, simulated s: a heart period is about 0.9 s, so a shorter run has no
+/// beat to report.
+pub const MIN_DURATION_S: f64 = 1.0;
+
+/// Lowest sample rate, Hz: one sample per 1000 s.
+pub const MIN_SAMPLE_RATE_HZ: f64 = 1e-3;
+
 /// Highest sample rate, Hz: one sample per step at the smallest step the model accepts
 /// (1 µs); a run refuses more than one sample per its own step.
 pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
@@ -54,7 +61,12 @@ const MAX_RESERVED_BEATS: usize = 1 << 16;
 impl RunSpec {
     /// Checks the run's own numbers (the model checks its parameters).
     pub fn check(&self) -> Result<(), BatchError> {
-        BatchError::check_range("duration_s", self.duration_s, (0.0, MAX_DURATION_S), true)?;
+        BatchError::check_range(
+            "duration_s",
+            self.duration_s,
+            (MIN_DURATION_S, MAX_DURATION_S),
+            false,
+        )?;
         BatchError::check_range(
             "transient_s",
             self.transient_s,
@@ -68,12 +80,9 @@ impl RunSpec {
             )));
         }
         if let Some(rate) = self.sample_rate_hz {
-            let max = 1.0 / self.params.step_s;
-            if !(rate.is_finite() && rate > 0.0 && rate <= max) {
-                return Err(BatchError::Invalid(format!(
-                    "sample_rate_hz = {rate} must be in (0, {max}] (one sample per step at most)"
-                )));
-            }
+            // at most one sample per step
+            let max = (1.0 / self.params.step_s).min(MAX_SAMPLE_RATE_HZ);
+            BatchError::check_range("sample_rate_hz", rate, (MIN_SAMPLE_RATE_HZ, max), false)?;
         }
         Ok(())
     }
@@ -269,9 +278,12 @@ mod tests {
             },
         ];
         for s in bad {
-            assert!(matches!(run(&s, &mut |_| {}), Err(BatchError::Invalid(_))));
+            assert!(matches!(
+                run(&s, &mut |_| {}),
+                Err(BatchError::Invalid(_) | BatchError::OutOfRange { .. })
+            ));
         }
-        for duration_s in [-1.0, 0.0, 1e12, 1e308, f64::NAN, f64::INFINITY] {
+        for duration_s in [-1.0, 0.0, 1e-300, 1e12, 1e308, f64::NAN, f64::INFINITY] {
             let s = RunSpec {
                 duration_s,
                 ..spec()

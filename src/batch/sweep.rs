@@ -152,8 +152,8 @@ impl SweepSpec {
         BatchError::check_range(
             "duration_s",
             self.duration_s,
-            (0.0, super::run::MAX_DURATION_S),
-            true,
+            (super::run::MIN_DURATION_S, super::run::MAX_DURATION_S),
+            false,
         )?;
         BatchError::check_range(
             "transient_s",

@@ -42,12 +42,11 @@ pub struct BenchArgs {
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    // The sweep's size is checked before the model cases run, not after minutes of them.
-    if !args.skip_sweep {
-        bench::full_sweep_spec(args.sweep_step_s)
-            .check()
-            .map_err(|e| limits::blame_sweep(e, "--sweep-step-s", None))?;
-    }
+    // The sweep's size is checked before the model cases run, not after minutes of them
+    // (and with --skip-sweep too: a bad number is refused wherever it stands).
+    bench::full_sweep_spec(args.sweep_step_s)
+        .check()
+        .map_err(|e| limits::blame_sweep(e, "--sweep-step-s", None))?;
     if !args.skip_model {
         run_model_cases(&args)?;
     }

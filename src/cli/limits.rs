@@ -19,11 +19,13 @@ use sh_cardio::ros::node_config::{
 };
 
 /// Simulated time of one batch run, s.
-pub const RUN_DURATION_S: FloatRange = FloatRange::above(0.0, run::MAX_DURATION_S, "s");
+pub const RUN_DURATION_S: FloatRange =
+    FloatRange::closed(run::MIN_DURATION_S, run::MAX_DURATION_S, "s");
 /// Discarded start of a batch run, s (also below the run's duration: checked with it).
 pub const TRANSIENT_S: FloatRange = FloatRange::closed(0.0, run::MAX_DURATION_S, "s");
 /// Rate of `simulate --samples`, Hz (also at most one sample per step: checked with the model).
-pub const SAMPLE_RATE_HZ: FloatRange = FloatRange::above(0.0, run::MAX_SAMPLE_RATE_HZ, "Hz");
+pub const SAMPLE_RATE_HZ: FloatRange =
+    FloatRange::closed(run::MIN_SAMPLE_RATE_HZ, run::MAX_SAMPLE_RATE_HZ, "Hz");
 /// A mean delay θ or a noise half-width ξ̂, s (ξ̂ also at most its θ: checked by the model).
 pub const DELAY_S: FloatRange = FloatRange::closed(0.0, MAX_DELAY_S, "s");
 /// Either end of a swept range, in the swept parameter's unit.
@@ -36,12 +38,13 @@ pub const SWEEP_STEP: FloatRange = FloatRange::above(0.0, 2.0 * sweep::MAX_ABS_V
 pub const THETA_SWEEP_STEP_S: FloatRange = FloatRange::above(0.0, 4.0, "s");
 /// Simulated time of each `reproduce` run (it keeps their beats for the figures), s.
 pub const REPRODUCE_DURATION_S: FloatRange =
-    FloatRange::above(0.0, reproduce::MAX_RUN_DURATION_S, "s");
+    FloatRange::closed(run::MIN_DURATION_S, reproduce::MAX_RUN_DURATION_S, "s");
 /// Discarded start of each `reproduce` run, s.
 pub const REPRODUCE_TRANSIENT_S: FloatRange =
     FloatRange::closed(0.0, reproduce::MAX_RUN_DURATION_S, "s");
 /// Simulated time per `bench` case, s.
-pub const BENCH_DURATION_S: FloatRange = FloatRange::above(0.0, bench::MAX_DURATION_S, "s");
+pub const BENCH_DURATION_S: FloatRange =
+    FloatRange::closed(run::MIN_DURATION_S, bench::MAX_DURATION_S, "s");
 /// Worker threads of a sweep.
 pub const THREADS: IntRange<usize> = IntRange::new(1, sweep::MAX_THREADS as u64, "");
 /// A delay-noise seed (any u64).
@@ -64,9 +67,10 @@ pub const HRV_STEP_S: FloatRange =
     FloatRange::closed(UPDATE_PERIOD_RANGE_S.0, UPDATE_PERIOD_RANGE_S.1, "s");
 /// The window `hrv --plot` shows (0-based; past the last is refused after the run).
 pub const PLOT_WINDOW: IntRange<usize> = IntRange::new(0, u32::MAX as u64, "");
-/// Wall time a node (`node`, live `hrv`) runs before stopping by itself, s: about 31 years,
-/// so every real run fits and a typo such as 1e300 does not.
-pub const WALL_DURATION_S: FloatRange = FloatRange::above(0.0, 1e9, "s");
+/// Wall time a node (`node`, live `hrv`) runs before stopping by itself, s: from a
+/// millisecond to about 31 years, so every real run fits and a typo such as 1e300 or 1e-300
+/// does not.
+pub const WALL_DURATION_S: FloatRange = FloatRange::closed(1e-3, 1e9, "s");
 /// Simulated seconds per wall second of the node (checked again with the configuration).
 pub const TIME_SCALE: FloatRange = FloatRange::closed(TIME_SCALE_RANGE.0, TIME_SCALE_RANGE.1, "");
 /// The node's publish rate, wall-clock Hz (checked again with the configuration).
@@ -90,6 +94,7 @@ pub fn blame_sweep(
     let flags = match &err {
         BatchError::OutOfRange { name, .. } => format!("--{}", name.replace('_', "-")),
         BatchError::TooManyValues { .. } => format!("{step_flag} (with the range swept)"),
+        BatchError::Invalid(_) => "--from and --to".to_owned(),
         BatchError::SweepTooLong { .. } => match duration_flag {
             Some(duration) => format!("{duration} and {step_flag}"),
             None => step_flag.to_owned(),
@@ -332,10 +337,11 @@ mod tests {
     fn a_half_open_range_refuses_its_lower_end_and_everything_outside() {
         assert_eq!(RUN_DURATION_S.parse("1000"), Ok(1000.0));
         assert_eq!(RUN_DURATION_S.parse("1e7"), Ok(1e7));
+        assert_eq!(REPLAY_WAIT_S.parse("0"), Ok(0.0));
         for text in ["0", "-3", "1e300", "1.00001e7"] {
             assert!(
                 matches!(
-                    RUN_DURATION_S.parse(text),
+                    SWEEP_STEP.parse(text).and(RUN_DURATION_S.parse(text)),
                     Err(LimitError::OutOfRange { .. })
                 ),
                 "{text}"
@@ -359,11 +365,12 @@ mod tests {
 
     #[test]
     fn ranges_read_as_intervals_with_their_unit() {
-        assert_eq!(RUN_DURATION_S.to_string(), "(0, 1e7] s");
+        assert_eq!(RUN_DURATION_S.to_string(), "[1, 1e7] s");
+        assert_eq!(SWEEP_STEP.to_string(), "(0, 2e6]");
         assert_eq!(DELAY_S.to_string(), "[0, 30] s");
         assert_eq!(BINS.to_string(), "[1, 10000]");
         let err = RUN_DURATION_S.parse("1e300").unwrap_err().to_string();
-        assert_eq!(err, "1e300 s is outside the allowed range (0, 1e7] s");
+        assert_eq!(err, "1e300 s is outside the allowed range [1, 1e7] s");
     }
 
     #[test]
