@@ -118,6 +118,12 @@ fn a_deeply_nested_config_is_refused_naming_the_file_and_line() {
             "nested more than 32 levels deep (at line 1)",
         ],
     );
+    assert_eq!(
+        refusal.stderr.matches("nested more than").count(),
+        1,
+        "the cause is said once: {}",
+        refusal.stderr
+    );
 }
 
 #[test]
