@@ -632,7 +632,9 @@ mod tests {
         ] {
             let err = load("", None, &[set]).unwrap_err().to_string();
             assert!(
-                err.starts_with(&format!("--set {set}: key `{key}`: expected a whole number")),
+                err.starts_with(&format!(
+                    "--set {set}: key `{key}`: expected a whole number"
+                )),
                 "{err}"
             );
         }

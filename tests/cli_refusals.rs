@@ -24,7 +24,15 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 /// The values every numeric flag is given.
-const HOSTILE: [&str; 7] = ["0", "-1", "1e-300", "1e300", "NaN", "inf", "18446744073709551615"];
+const HOSTILE: [&str; 7] = [
+    "0",
+    "-1",
+    "1e-300",
+    "1e300",
+    "NaN",
+    "inf",
+    "18446744073709551615",
+];
 
 /// Address space a case may use, bytes: far above what a refusal or the small valid runs need,
 /// far below the allocations the unchecked numbers used to ask for.
@@ -111,11 +119,7 @@ const BENCH: Cmd = Cmd {
 };
 const HRV_OFFLINE: Cmd = Cmd {
     path: &["hrv"],
-    args: &[
-        "--input={beats}",
-        "--csv={dir}/w.csv",
-        "--plot={dir}/w.png",
-    ],
+    args: &["--input={beats}", "--csv={dir}/w.csv", "--plot={dir}/w.png"],
     when_valid: Valid::Runs,
 };
 const HRV_LIVE: Cmd = Cmd {
@@ -209,11 +213,20 @@ fn fixtures() -> Fixtures {
     let root = tempfile::tempdir().unwrap();
     let beats = root.path().join("beats.csv");
     let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(["simulate", "--duration-s=400", "--transient-s=10", "--xi-cna=0.5"])
+        .args([
+            "simulate",
+            "--duration-s=400",
+            "--transient-s=10",
+            "--xi-cna=0.5",
+        ])
         .arg(format!("--beats={}", beats.display()))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let existing = root.path().join("existing.mcap");
     std::fs::write(&existing, b"an earlier recording").unwrap();
     Fixtures {
@@ -295,7 +308,12 @@ fn run_case(args: &[String]) -> Outcome {
 /// What went wrong with one case, if anything.
 fn judge(row: &Row, value: &str, args: &[String], out: &Outcome) -> Option<String> {
     let valid = row.valid.contains(&value);
-    let fail = |why: &str| Some(format!("{args:?}: {why} (status {}):\n{}", out.status, out.stderr));
+    let fail = |why: &str| {
+        Some(format!(
+            "{args:?}: {why} (status {}):\n{}",
+            out.status, out.stderr
+        ))
+    };
     if out.stderr.contains("panicked") || out.status == 101 {
         return fail("panicked");
     }

@@ -76,13 +76,19 @@ fn parse_beats(path: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
     assert!(text.ends_with('\n'), "the file ends with a whole line");
     let mut lines = text.lines();
-    assert!(lines.next().unwrap().starts_with("index,t_s,rr_interval_s,"));
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("index,t_s,rr_interval_s,"));
     let rows: Vec<Vec<f64>> = lines
         .enumerate()
         .map(|(i, line)| {
             let fields: Vec<f64> = line
                 .split(',')
-                .map(|f| f.parse().unwrap_or_else(|_| panic!("line {}: {line}", i + 2)))
+                .map(|f| {
+                    f.parse()
+                        .unwrap_or_else(|_| panic!("line {}: {line}", i + 2))
+                })
                 .collect();
             assert_eq!(fields.len(), BEAT_COLUMNS, "line {}: {line}", i + 2);
             fields

@@ -89,7 +89,10 @@ impl<W: Write> CsvStream<W> {
 
     /// Writes the buffered rows to the file.
     pub fn flush(&mut self) -> Result<(), BatchError> {
-        let result = self.out.write_all(&self.buffer).and_then(|()| self.out.flush());
+        let result = self
+            .out
+            .write_all(&self.buffer)
+            .and_then(|()| self.out.flush());
         self.buffer.clear();
         result.map_err(BatchError::io(&self.path))
     }
@@ -301,11 +304,7 @@ mod tests {
     fn a_full_disk_is_reported_once_with_the_path() {
         let err = write_sweep(Path::new("/dev/full"), &vec![(1.0, 0.8); 10_000]).unwrap_err();
         let text = format!("{:#}", anyhow::Error::new(err));
-        assert_eq!(
-            text.matches("No space left on device").count(),
-            1,
-            "{text}"
-        );
+        assert_eq!(text.matches("No space left on device").count(), 1, "{text}");
         assert!(text.starts_with("/dev/full: "), "{text}");
     }
 

@@ -88,7 +88,9 @@ impl ReproduceSpec {
         )?;
         for &preset in &self.presets {
             for which in runs::Sweep::ALL {
-                which.spec(&crate::model::Params::preset(preset), self).check()?;
+                which
+                    .spec(&crate::model::Params::preset(preset), self)
+                    .check()?;
             }
         }
         Ok(())

@@ -212,7 +212,10 @@ mod tests {
         assert!(running.summary().is_none());
         values.iter().for_each(|&v| running.push(v));
         let (a, b) = (running.summary().unwrap(), Summary::of(&values).unwrap());
-        assert_eq!((a.count, a.mean, a.min, a.max), (b.count, b.mean, b.min, b.max));
+        assert_eq!(
+            (a.count, a.mean, a.min, a.max),
+            (b.count, b.mean, b.min, b.max)
+        );
         assert!((a.sd - b.sd).abs() < 1e-12 * b.sd, "{} vs {}", a.sd, b.sd);
         let mut one = RunningSummary::default();
         one.push(0.8);

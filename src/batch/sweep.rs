@@ -294,7 +294,13 @@ mod tests {
             .values()
             .unwrap_err();
             assert!(
-                matches!(err, BatchError::TooManyValues { max: MAX_VALUES, .. }),
+                matches!(
+                    err,
+                    BatchError::TooManyValues {
+                        max: MAX_VALUES,
+                        ..
+                    }
+                ),
                 "{err}"
             );
         }
@@ -304,7 +310,10 @@ mod tests {
         }
         .check()
         .unwrap_err();
-        assert!(matches!(err, BatchError::OutOfRange { name: "to", .. }), "{err}");
+        assert!(
+            matches!(err, BatchError::OutOfRange { name: "to", .. }),
+            "{err}"
+        );
         let err = SweepSpec {
             duration_s: 1e300,
             ..spec.clone()
@@ -312,7 +321,13 @@ mod tests {
         .check()
         .unwrap_err();
         assert!(
-            matches!(err, BatchError::OutOfRange { name: "duration_s", .. }),
+            matches!(
+                err,
+                BatchError::OutOfRange {
+                    name: "duration_s",
+                    ..
+                }
+            ),
             "{err}"
         );
         let err = SweepSpec {
@@ -321,7 +336,10 @@ mod tests {
         }
         .check()
         .unwrap_err();
-        assert!(matches!(err, BatchError::SweepTooLong { values: 401, .. }), "{err}");
+        assert!(
+            matches!(err, BatchError::SweepTooLong { values: 401, .. }),
+            "{err}"
+        );
     }
 
     #[test]

@@ -66,7 +66,10 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let bar = spinner();
     let rows = reproduce(&spec, &|what| {
-        bar.println(format!("[{:6.1} s] {what}", started.elapsed().as_secs_f64()));
+        bar.println(format!(
+            "[{:6.1} s] {what}",
+            started.elapsed().as_secs_f64()
+        ));
         bar.set_message(what.to_owned());
     });
     bar.finish_and_clear();

@@ -148,7 +148,13 @@ impl RunSink for StreamingSink {
     }
 }
 
-fn print_summary(args: &SimulateArgs, config: &Config, sink: &StreamingSink, t_s: f64, wall_s: f64) {
+fn print_summary(
+    args: &SimulateArgs,
+    config: &Config,
+    sink: &StreamingSink,
+    t_s: f64,
+    wall_s: f64,
+) {
     let p = &config.model;
     println!(
         "simulated {:.0} s (preset {}, seed {}, θ_cNa {} s ± {}, θ_vNa {} s ± {}, {}, respiration {}) in {:.2} s wall ({:.0}× real time)",
