@@ -272,6 +272,11 @@ fn bad_configuration_stops_with_file_key_and_reason() {
     );
     let err = refused(&["simulate", "--beats", p(&beats), "--set", "theta_cna_s=-1"]);
     assert!(err.contains("theta_cna_s = -1 is out of range"), "{err}");
+    let err = refused(&["simulate", "--beats", p(&beats), "--xi-cna", "2"]);
+    assert!(
+        err.contains("--xi-cna: key `model.xi_cna_s`: xi_cna_s = 2 s exceeds"),
+        "blamed on the flag typed: {err}"
+    );
     let err = refused(&[
         "simulate",
         "--beats",

@@ -132,7 +132,8 @@ impl SweepSpec {
         BatchError::check_range("from", self.from, range, false)?;
         BatchError::check_range("to", self.to, range, false)?;
         let n = ((self.to - self.from) / self.step + 1e-9).floor() + 1.0;
-        if !(n <= MAX_VALUES as f64) {
+        // n is finite or +inf here (finite ends, a positive step)
+        if n > MAX_VALUES as f64 {
             return Err(BatchError::TooManyValues {
                 from: self.from,
                 to: self.to,

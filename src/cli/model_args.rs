@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use sh_cardio::config::Config;
+use serde_yaml::Value;
+use sh_cardio::config::{labelled_sets, Config, Origin, Override};
 
 use super::limits;
 
@@ -27,13 +28,13 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// Loads the configuration with `extra` overrides applied after the user's `--set`s
     /// (the subcommand's own flags, such as `--theta-cna`).
-    pub fn load(&self, extra: &[String]) -> anyhow::Result<Config> {
-        let mut sets = self.sets.clone();
-        sets.extend_from_slice(extra);
-        Ok(Config::load(
+    pub fn load(&self, extra: &[Override]) -> anyhow::Result<Config> {
+        let mut overrides = labelled_sets(&self.sets)?;
+        overrides.extend_from_slice(extra);
+        Ok(Config::load_with_origins(
             self.config.as_deref(),
             self.preset.as_deref(),
-            &sets,
+            &overrides,
         )?)
     }
 }
@@ -100,28 +101,46 @@ pub struct ModelFlags {
 }
 
 impl ModelFlags {
-    /// The `--set` arguments these flags stand for.
-    pub fn sets(&self) -> anyhow::Result<Vec<String>> {
-        let mut sets = Vec::new();
-        let mut push = |key: &str, value: Option<String>| {
+    /// The overrides these flags stand for, each labelled with its flag, so that a value the
+    /// model refuses (`--xi-cna 2` above θ_cNa) is blamed on the flag the user typed.
+    pub fn overrides(&self) -> anyhow::Result<Vec<Override>> {
+        let mut overrides = Vec::new();
+        let mut push = |flag: &'static str, key: &str, value: Option<Value>| {
             if let Some(value) = value {
-                sets.push(format!("{key}={value}"));
+                overrides.push(Override {
+                    origin: Origin::Flag(flag),
+                    key: key.into(),
+                    value,
+                });
             }
         };
-        push("model.theta_cna_s", self.theta_cna.map(|v| v.to_string()));
-        push("model.theta_vna_s", self.theta_vna.map(|v| v.to_string()));
-        push("model.xi_cna_s", self.xi_cna.map(|v| v.to_string()));
-        push("model.xi_vna_s", self.xi_vna.map(|v| v.to_string()));
+        push(
+            "theta-cna",
+            "model.theta_cna_s",
+            self.theta_cna.map(Value::from),
+        );
+        push(
+            "theta-vna",
+            "model.theta_vna_s",
+            self.theta_vna.map(Value::from),
+        );
+        push("xi-cna", "model.xi_cna_s", self.xi_cna.map(Value::from));
+        push("xi-vna", "model.xi_vna_s", self.xi_vna.map(Value::from));
         if let Some(mode) = &self.noise_mode {
             let mode: sh_cardio::model::NoiseMode = mode.parse()?;
-            push("model.noise_mode", Some(mode.to_string()));
+            push(
+                "noise-mode",
+                "model.noise_mode",
+                Some(Value::from(mode.to_string())),
+            );
         }
         push(
+            "respiration",
             "model.respiration",
-            self.respiration.map(|r| (r == OnOff::On).to_string()),
+            self.respiration.map(|r| Value::from(r == OnOff::On)),
         );
-        push("seed", self.seed.map(|v| v.to_string()));
-        Ok(sets)
+        push("seed", "seed", self.seed.map(Value::from));
+        Ok(overrides)
     }
 }
 

@@ -46,8 +46,7 @@ pub struct SimulateArgs {
 const FLUSH_EVERY_S: f64 = 60.0;
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
-    let sets = args.flags.sets()?;
-    let config = args.model.load(&sets)?;
+    let config = args.model.load(&args.flags.overrides()?)?;
     let spec = run::RunSpec {
         params: config.model.clone(),
         seed: config.seed,

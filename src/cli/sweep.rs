@@ -47,7 +47,7 @@ pub struct SweepArgs {
 }
 
 pub fn run(args: SweepArgs) -> anyhow::Result<()> {
-    let config = args.model.load(&args.flags.sets()?)?;
+    let config = args.model.load(&args.flags.overrides()?)?;
     let spec = sweep::SweepSpec {
         base: config.model.clone(),
         seed: config.seed,
