@@ -88,7 +88,7 @@ pub fn read(path: &Path, topic: Option<&str>) -> Result<BeatFile, HrvFileError> 
     )
     .map_err(|e| HrvFileError::Mcap {
         path: path.into(),
-        reason: e.to_string(),
+        reason: crate::error_text::one_line(&e),
     })?;
     let chosen = choose_topic(path, &found, topic)?;
     let mut messages: Vec<(u64, FileBeat)> = found

@@ -158,8 +158,9 @@ pub enum ScanError<E: std::error::Error + 'static> {
     /// The input does not start with the MCAP magic: not an MCAP file.
     #[error("not an MCAP file: expected the magic bytes 89 4D 43 41 50 30 0D 0A at offset 0")]
     NotMcap,
-    /// Reading the input failed.
-    #[error("reading the input failed: {0}")]
+    /// Reading the input failed (the I/O error is the source, printed after by `{:#}` or
+    /// [`crate::error_text::one_line`]).
+    #[error("reading the input failed")]
     Io(#[from] std::io::Error),
     /// Not a single record could be read (the file ends inside its header, or garbage follows
     /// the magic): there is nothing to show or recover.

@@ -140,7 +140,7 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
             Ok::<(), std::convert::Infallible>(())
         },
     )
-    .map_err(|e| read_err(e.to_string()))?;
+    .map_err(|e| read_err(crate::error_text::one_line(&e)))?;
     if let Some((offset, why)) = report.stopped {
         log::warn!(
             "{}: reading stopped at byte {offset} ({why}); replaying what came before",
