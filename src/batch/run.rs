@@ -37,7 +37,7 @@ pub struct RunOutput {
 
 /// Longest batch run, simulated s (about 116 days). What a run holds in memory no longer
 /// grows with its length (beats and samples stream to their files), so the bound is the time
-/// it takes: at the measured ~6000 simulated s per CPU s (docs/PERFORMANCE.md) this is about half
+/// it takes: at the speed the README reports (~6000 simulated s per CPU s) this is about half
 /// an hour of one core, 10^4 times the paper's 1000 s runs; its beats.csv is about 2 GB. Step
 /// counts (≤ 10^13 at the smallest step) and beat times (f64, 2 ns resolution at 10^7 s) stay
 /// exact far beyond it.
