@@ -132,6 +132,11 @@ const NODE: Cmd = Cmd {
     args: &["--record={existing}"],
     when_valid: Valid::RefusedLater("already exists"),
 };
+const COHORT: Cmd = Cmd {
+    path: &["cohort"],
+    args: &["--record={existing}", "--patients=2"],
+    when_valid: Valid::RefusedLater("already exists"),
+};
 const REPLAY: Cmd = Cmd {
     path: &["replay"],
     args: &["{dir}/missing.mcap"],
@@ -197,6 +202,11 @@ const TABLE: &[Row] = &[
     row(&NODE, "--time-scale", &["0", "1e-300"]),
     row(&NODE, "--publish-rate-hz", &[]),
     row(&NODE, "--duration-s", &[]),
+    row(&COHORT, "--patients", &[]),
+    row(&COHORT, "--cohort-seed", SEED_VALID),
+    row(&COHORT, "--threads", &[]),
+    row(&COHORT, "--time-scale", &["0", "1e-300"]),
+    row(&COHORT, "--duration-s", &[]),
     row(&REPLAY, "--rate", &[]),
     row(&REPLAY, "--wait-for-subscribers", WAIT_VALID),
     row(&REPLAY, "--delay", WAIT_VALID),

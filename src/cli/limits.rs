@@ -11,12 +11,12 @@ use std::fmt;
 use std::marker::PhantomData;
 
 use sh_cardio::batch::{bench, histogram, reproduce, run, sweep};
+use sh_cardio::config::node::{
+    MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ, TIME_SCALE_RANGE,
+};
 use sh_cardio::model::params::MAX_DELAY_S;
 use sh_cardio::replay::RATE_RANGE;
 use sh_cardio::ros::hrv_node::settings::{UPDATE_PERIOD_RANGE_S, WINDOW_RANGE_S};
-use sh_cardio::ros::node_config::{
-    MAX_PUBLISH_RATE_HZ, MAX_SPIN_WAIT_US, MIN_PUBLISH_RATE_HZ, TIME_SCALE_RANGE,
-};
 
 /// Simulated time of one batch run, s.
 pub const RUN_DURATION_S: FloatRange =
