@@ -20,8 +20,8 @@ const THREADS: IntRange<usize> = IntRange::new(1, 64, "");
 #[derive(Debug, clap::Args)]
 pub struct CohortArgs {
     /// Patients to host: a count N (patients 0..N) or an index range A..B (a part of a cohort
-    /// split over processes or hosts). Default: the cohort file's `patients`, else 10. At most
-    /// 500 per process.
+    /// split over processes or hosts). Default: the cohort file's `patients`, else 10.
+    /// Allowed: [1, 500] patients per process, indices below 1000000.
     #[arg(long, value_name = "N|A..B")]
     patients: Option<String>,
     /// The cohort file: each model parameter fixed or drawn from a distribution, per-patient
