@@ -10,31 +10,32 @@ use sh_cardio::config::{labelled_sets, Origin, Override};
 use sh_cardio::ports::MessageSink;
 use sh_cardio::ros::ward::{run_ward, WardSetup};
 
-/// Most simulation threads a ward may ask for: more than the cores only adds switching.
-const MAX_THREADS: usize = 64;
+use super::limits::{self, IntRange};
+
+/// Simulation threads a ward may ask for: more than the cores only adds switching.
+const THREADS: IntRange<usize> = IntRange::new(1, 64, "");
 
 /// Arguments of `sh_cardio cohort`. The base configuration (file, preset, `--set`) applies to
 /// every patient; the cohort file varies them.
 #[derive(Debug, clap::Args)]
 pub struct CohortArgs {
     /// Patients to host: a count N (patients 0..N) or an index range A..B (a part of a cohort
-    /// split over processes or hosts). Default: the cohort file's `patients`, else 10. At most
-    /// 500 per process.
+    /// split over processes or hosts). Default: the cohort file's `patients`, else 10.
+    /// Allowed: [1, 500] patients per process, indices below 1000000.
     #[arg(long, value_name = "N|A..B")]
     patients: Option<String>,
     /// The cohort file: each model parameter fixed or drawn from a distribution, per-patient
     /// overrides (see config/ward.yaml).
     #[arg(long = "cohort", value_name = "FILE")]
     cohort_file: Option<PathBuf>,
-    /// Cohort seed (over the file's `seed`): patient i's model seed and draws derive from it
-    /// and i alone.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::SEED,
+        help = limits::SEED.help("Cohort seed (over the file's `seed`): patient i's model seed and draws derive from it and i alone."))]
     cohort_seed: Option<u64>,
     /// Namespace prefix (over the file's): patient 7 is /<prefix>007. Default `patient_`.
     #[arg(long, value_name = "PREFIX")]
     prefix: Option<String>,
-    /// Simulation threads stepping all patients (1 ..= 64). Default: the number of cores.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = THREADS,
+        help = THREADS.help("Simulation threads stepping all patients. Default: the number of cores."))]
     threads: Option<usize>,
     /// Base configuration file (default: the built-in copy of config/default.yaml).
     #[arg(long, value_name = "FILE")]
@@ -45,11 +46,13 @@ pub struct CohortArgs {
     /// Override one base configuration value for every patient (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
-    /// Simulated seconds per wall second, one for the whole cohort (0 ..= 1000).
-    #[arg(long, value_name = "X")]
+    // Checked with the configuration (as `node.time_scale` from any layer is), naming this
+    // flag: exit status 1.
+    #[arg(long, value_name = "X", allow_negative_numbers = true,
+        help = limits::TIME_SCALE.help("Simulated seconds per wall second, one for the whole cohort."))]
     time_scale: Option<f64>,
-    /// Stop by itself after this many wall seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = limits::WALL_DURATION_S,
+        help = limits::WALL_DURATION_S.help("Stop by itself after this many wall seconds."))]
     duration_s: Option<f64>,
     /// Record every patient's topics to this one MCAP file from the start.
     #[arg(long, value_name = "FILE")]
@@ -123,11 +126,11 @@ pub fn run(args: CohortArgs) -> anyhow::Result<()> {
         (None, Some(n)) => PatientRange::new(0, n)?,
         (None, None) => PatientRange::new(0, 10)?,
     };
-    let threads = match args.threads {
-        Some(k) if (1..=MAX_THREADS).contains(&k) => k,
-        Some(k) => anyhow::bail!("--threads {k}: allowed 1 ..= {MAX_THREADS}"),
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = args.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(64)
+    });
     let plan = cohort::plan(&inputs(&args, file.clone())?, &range)?;
     if args.dry_run {
         print_plan(&plan);
