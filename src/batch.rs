@@ -4,16 +4,20 @@
 //! | module | owns |
 //! |---|---|
 //! | [`run`] | one run: transient, beats after it, samples at a chosen rate, progress callback |
+//! | [`attractor`] | the beats of one run after its transient (RR, pressures): one point of a sweep or a map |
 //! | [`csv`] | the `beats.csv` / `samples.csv` / `sweep.csv` formats |
 //! | [`sweep`] | a parameter swept over a range, one run per value, on all cores |
+//! | [`map`] | regime maps over two or three parameters, sharded for clusters, results in Parquet |
 //! | [`stats`] | summary statistics of RR series: moments, extrema, dominant oscillation period |
 //! | [`histogram`] | probability histograms of RR intervals; the real-data reader (nsr2db format) |
 //! | [`reproduce`] | every figure and claim of the paper, under each preset, and `REPRODUCTION.md`, from tables of runs, figures and claims |
 //! | [`bench`] | simulated seconds per CPU second; the full sweep's wall time |
 
+pub mod attractor;
 pub mod bench;
 pub mod csv;
 pub mod histogram;
+pub mod map;
 pub mod reproduce;
 pub mod run;
 pub mod stats;

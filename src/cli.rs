@@ -5,6 +5,7 @@ mod bench;
 mod export;
 mod histogram;
 mod hrv;
+mod map;
 mod mcap;
 mod model_args;
 mod node;
@@ -30,6 +31,9 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Bifurcation diagram: RR intervals against one swept parameter (all cores).
     Sweep(sweep::SweepArgs),
+    /// Regime map over two or three parameters (all cores, shardable for a cluster), Parquet
+    /// results and heat maps; `map merge DIR` joins the shards.
+    Map(map::MapArgs),
     /// RR-interval histograms with a log-scale probability axis, model and/or real data.
     Histogram(histogram::HistogramArgs),
     /// Regenerate every figure of the paper the model can produce, with a claims report.
@@ -58,6 +62,7 @@ pub fn run(cli: Cli, ros_tokens: &[String]) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Map(args) => map::run(args),
         Command::Histogram(args) => histogram::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),

@@ -14,6 +14,7 @@
 //! | [`histograms_png`] | a grid of histogram panels (e.g. 2×2) with a log-scale probability axis |
 //! | [`overlaid_histograms_png`] | several histograms in one panel as coloured step lines with a legend |
 //! | [`time_series_png`] | vertically stacked traces sharing the time axis (the paper's Fig. 3) |
+//! | [`heatmap_png`] | one cell per grid point coloured by category or value, with marked lines (regime maps) |
 //! | [`hrv_report_png`] | the HRV report: tachogram, PSD with bands, Poincaré plot, DFA fit (2×2) |
 //!
 //! Common rules: non-finite values (NaN, ±inf) are skipped; if nothing finite remains the call
@@ -40,6 +41,7 @@
 //! ```
 
 mod error;
+mod heatmap;
 mod histogram;
 mod hrv_report;
 pub mod range;
@@ -47,6 +49,9 @@ mod scatter;
 mod time_series;
 
 pub use error::PlotError;
+pub use heatmap::{
+    heatmap_png, viridis, Colouring, HeatCell, Heatmap, MarkedLine, HEATMAP_SIZE_PX,
+};
 pub use histogram::{
     histograms_png, histograms_size_px, overlaid_histograms_png, HistogramPanel, HistogramSeries,
     HISTOGRAM_PANEL_SIZE_PX, OVERLAID_HISTOGRAM_SIZE_PX,

@@ -8,7 +8,7 @@ use serde_yaml::Value;
 
 use crate::model::Params;
 
-use super::run::rr_intervals;
+use super::attractor;
 use super::BatchError;
 
 /// Which RR intervals of each run go into the diagram.
@@ -130,10 +130,16 @@ pub fn sweep(
                     failure: Some(e.to_string()),
                 },
                 Ok(params) => {
-                    match rr_intervals(&params, spec.seed, spec.duration_s, spec.transient_s) {
-                        Ok(rr) => SweepPoint {
+                    // the run a map point makes (`batch::map`), so the two agree bit for bit
+                    match attractor::after_transient(
+                        &params,
+                        spec.seed,
+                        spec.duration_s,
+                        spec.transient_s,
+                    ) {
+                        Ok(run) => SweepPoint {
                             value,
-                            rr_s: select(&rr, spec.points),
+                            rr_s: select(&run.rr_s, spec.points),
                             failure: None,
                         },
                         Err(e) => SweepPoint {
