@@ -38,7 +38,7 @@ pub struct MapArgs {
     model: ModelArgs,
     #[command(flatten)]
     flags: ModelFlags,
-    /// Simulated time of each run, s, transient included (as `sweep`; > 0 and ≤ 100000).
+    /// Simulated time of each run, s, transient included (as `sweep`; 0.001 ..= 100000).
     #[arg(
         long,
         value_name = "S",
@@ -214,6 +214,7 @@ mod tests {
         assert_eq!(grid::MAX_RUNS, 10_000_000);
         assert_eq!(spec::MAX_SEEDS_PER_POINT, 1_000);
         assert_eq!(spec::MAX_DURATION_S, 100_000.0);
+        assert_eq!(spec::MIN_DURATION_S, 0.001);
         assert_eq!(shard::MAX_SHARDS, 1_000_000);
         assert_eq!(super::MAX_THREADS, 1024);
     }

@@ -29,21 +29,21 @@ pub enum MapError {
     #[error("parameter `{name}` is on two axes")]
     DuplicateParameter { name: String },
     /// One axis has more values than [`super::grid::MAX_AXIS_VALUES`].
-    #[error("axis `{axis}` has {count} values: at most {max} per axis")]
+    #[error("axis `{axis}` has {} values: at most {max} per axis", number(*count))]
     AxisTooLong {
         axis: String,
         count: f64,
         max: usize,
     },
     /// The grid has more points (or runs, with seeds) than the limits allow.
-    #[error("the grid has {count} {what}: at most {max}")]
+    #[error("the grid has {} {what}: at most {max}", number(*count))]
     GridTooLarge {
         what: &'static str,
         count: f64,
         max: u64,
     },
     /// A run-length, seed-count or thread-count setting outside its stated range.
-    #[error("{name} = {value}: allowed {min} ..= {max}")]
+    #[error("{name} = {}: allowed {} ..= {}", number(*value), number(*min), number(*max))]
     BadSetting {
         name: &'static str,
         value: f64,
@@ -98,5 +98,14 @@ impl MapError {
     pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> MapError {
         let path = path.into();
         move |source| MapError::Io { path, source }
+    }
+}
+
+/// A number as people write it: `1000`, `0.05`, but `1e300` rather than 301 digits.
+fn number(value: f64) -> String {
+    if value == 0.0 || (1e-4..1e15).contains(&value.abs()) || !value.is_finite() {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
     }
 }

@@ -13,6 +13,9 @@ use super::regime::{DISTINCT_TOLERANCE_S, MAX_PERIOD};
 /// Longest run per point, s of simulated time: memory per run grows with the beats (about 24
 /// bytes per beat), and 10⁵ s is 100 times the paper's 1000 s.
 pub const MAX_DURATION_S: f64 = 100_000.0;
+/// Shortest run per point, s: one step of the finest step the model accepts is 1 µs, but a
+/// run shorter than a millisecond has no beat to keep.
+pub const MIN_DURATION_S: f64 = 0.001;
 /// Most seeds per point.
 pub const MAX_SEEDS_PER_POINT: u32 = 1_000;
 
@@ -73,7 +76,7 @@ impl MapSpec {
             1.0,
             f64::from(MAX_SEEDS_PER_POINT),
         )?;
-        setting("duration_s", duration_s, f64::MIN_POSITIVE, MAX_DURATION_S)?;
+        setting("duration_s", duration_s, MIN_DURATION_S, MAX_DURATION_S)?;
         setting("transient_s", transient_s, 0.0, MAX_DURATION_S)?;
         if transient_s >= duration_s {
             return Err(MapError::NoBeatsKept {
