@@ -75,6 +75,8 @@ fn sh_cardio(args: &[String]) -> Output {
 
 /// Submits the map as an array job (`tasks`, e.g. `0-3`) into `dir`; returns the job id.
 fn submit(dir: &Path, tasks: &str) -> String {
+    // Slurm opens the tasks' output files but does not make their directory
+    std::fs::create_dir_all(dir).unwrap();
     let mut args: Vec<String> = vec![
         "sbatch".into(),
         "--parsable".into(),
@@ -126,6 +128,21 @@ fn rows_of(path: &Path) -> (String, Vec<String>) {
         map.spec.to_json(),
         map.rows.iter().map(|r| format!("{r:?}")).collect(),
     )
+}
+
+/// The tasks' output files, for failure messages.
+fn logs(dir: &Path) -> String {
+    let mut text = String::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with("slurm-") {
+            text += &format!(
+                "--- {name}\n{}",
+                std::fs::read_to_string(entry.path()).unwrap_or_default()
+            );
+        }
+    }
+    text
 }
 
 fn merge(dir: &Path) -> Output {
