@@ -13,7 +13,7 @@
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
-//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, statistics, histograms, the paper reproduction, the benchmark |
+//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, regime maps (sharded, Parquet), statistics, histograms, the paper reproduction, the benchmark |
 //! | [`plot`] | PNG figures (plotters, bundled DejaVu Sans font) |
 //! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
 //! | [`ros`] | the ROS 2 adapter: participant on loopback, node, publishers, services, parameters, the real-time driver |
