@@ -270,6 +270,65 @@ fn the_papers_regular_and_oscillating_points_get_their_regimes() {
     );
 }
 
+/// `--x` value, further arguments, and what the refusal must say.
+const REFUSALS: [(&str, &[&str], &str); 15] = [
+    ("theta=0,1", &[], "unknown model parameter `theta`"),
+    (
+        "respiration=0,1",
+        &[],
+        "unknown model parameter `respiration`",
+    ),
+    (
+        "theta_cna_s=0,31",
+        &[],
+        "theta_cna_s = 31 is out of range: allowed 0 ..= 30",
+    ),
+    ("theta_cna_s=", &[], "`` is not a number"),
+    ("theta_cna_s=2:1:0.1", &[], "to = 1 is below from = 2"),
+    ("theta_cna_s=0:4:0", &[], "step = 0 must be > 0"),
+    ("theta_cna_s=0:4:1e-300", &[], "at most 10000 per axis"),
+    (
+        "theta_vna_s=1,2",
+        &[],
+        "parameter `theta_vna_s` is on two axes",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--seeds", "0"],
+        "seeds = 0: allowed 1 ..= 1000",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--duration-s", "1e300"],
+        "duration_s = 1e300: allowed",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--transient-s", "2000"],
+        "leaves nothing of duration_s = 1000 s",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--shard", "4/4"],
+        "K = 4 must be below N = 4",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--shard", "0/0"],
+        "N = 0: allowed 1 ..= 1000000",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--threads", "0"],
+        "threads = 0: allowed 1 ..= 1024",
+    ),
+    (
+        "theta_cna_s=1,2",
+        &["--threads", "100000000"],
+        "threads = 100000000: allowed 1 ..= 1024",
+    ),
+];
+
 #[test]
 fn bad_input_is_refused_naming_the_cause() {
     let dir = tempfile::tempdir().unwrap();
@@ -279,63 +338,7 @@ fn bad_input_is_refused_naming_the_cause() {
         args.extend(extra);
         refused(&args)
     };
-    for (x, extra, cause) in [
-        ("theta=0,1", &[][..], "unknown model parameter `theta`"),
-        (
-            "respiration=0,1",
-            &[],
-            "unknown model parameter `respiration`",
-        ),
-        (
-            "theta_cna_s=0,31",
-            &[],
-            "theta_cna_s = 31 is out of range: allowed 0 ..= 30",
-        ),
-        ("theta_cna_s=", &[], "`` is not a number"),
-        ("theta_cna_s=2:1:0.1", &[], "to = 1 is below from = 2"),
-        ("theta_cna_s=0:4:0", &[], "step = 0 must be > 0"),
-        ("theta_cna_s=0:4:1e-300", &[], "at most 10000 per axis"),
-        (
-            "theta_vna_s=1,2",
-            &[],
-            "parameter `theta_vna_s` is on two axes",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--seeds", "0"],
-            "seeds = 0: allowed 1 ..= 1000",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--duration-s", "1e300"],
-            "duration_s = 1e300: allowed",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--transient-s", "2000"],
-            "leaves nothing of duration_s = 1000 s",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--shard", "4/4"],
-            "K = 4 must be below N = 4",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--shard", "0/0"],
-            "N = 0: allowed 1 ..= 1000000",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--threads", "0"],
-            "threads = 0: allowed 1 ..= 1024",
-        ),
-        (
-            "theta_cna_s=1,2",
-            &["--threads", "100000000"],
-            "threads = 100000000: allowed 1 ..= 1024",
-        ),
-    ] {
+    for (x, extra, cause) in REFUSALS {
         let stderr = map(x, extra);
         assert!(stderr.contains(cause), "--x {x} {extra:?}: {stderr}");
     }
@@ -372,88 +375,76 @@ fn bad_input_is_refused_naming_the_cause() {
     assert!(!out.exists(), "nothing was written");
 }
 
+/// `map` over θ_cNa = 1, 2 at θ_vNa = 1.65 s, one shard of it, runs of `duration` s.
+fn small_map(shard: &str, duration: &str, out: &Path) -> Vec<String> {
+    let args = [
+        "map",
+        "--x",
+        "theta_cna_s=1,2",
+        "--y",
+        "theta_vna_s=1.65",
+        "--duration-s",
+        duration,
+        "--transient-s",
+        "100",
+        "--shard",
+        shard,
+        "--out",
+        p(out),
+    ];
+    args.map(String::from).to_vec()
+}
+
+fn strs(args: &[String]) -> Vec<&str> {
+    args.iter().map(String::as_str).collect()
+}
+
 #[test]
-fn shards_of_another_map_and_damaged_files_are_refused_and_left_as_they_are() {
+fn shards_of_another_map_or_split_are_refused_before_computing_and_in_a_merge() {
     let dir = tempfile::tempdir().unwrap();
     let shards = dir.path().join("shards");
-    let map = |shard: &str, duration: &str| -> Vec<String> {
-        [
-            "map",
-            "--x",
-            "theta_cna_s=1,2",
-            "--y",
-            "theta_vna_s=1.65",
-            "--duration-s",
-            duration,
-            "--transient-s",
-            "100",
-            "--shard",
-            shard,
-            "--out",
-            p(&shards),
-        ]
-        .map(String::from)
-        .to_vec()
-    };
-    let strs = |v: &[String]| v.iter().map(String::clone).collect::<Vec<_>>();
-    let run_ok = |v: Vec<String>| ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
-    let run_refused = |v: Vec<String>| refused(&v.iter().map(String::as_str).collect::<Vec<_>>());
-    run_ok(strs(&map("0/2", "300")));
+    ok(&strs(&small_map("0/2", "300", &shards)));
     let shard_0 = shards.join("shard-0000-of-0002.parquet");
     let original = std::fs::read(&shard_0).unwrap();
-
-    // another map's shard into the same directory: refused before computing
-    let stderr = run_refused(map("1/2", "400"));
+    let stderr = refused(&strs(&small_map("1/2", "400", &shards)));
     assert!(
         stderr.contains("belongs to another map: duration_s differs (expected 400.0, found 300.0)"),
         "{stderr}"
     );
-    // the same map split differently
-    let stderr = run_refused(map("1/3", "300"));
+    let stderr = refused(&strs(&small_map("1/3", "300", &shards)));
     assert!(
         stderr.contains("shard count differs (expected 3, found 2)"),
         "{stderr}"
     );
+    assert_eq!(std::fs::read(&shard_0).unwrap(), original);
 
-    // a merge of two maps' shards: shard 1/2 of another map computed elsewhere, copied in
+    // shard 1/2 of another map, computed elsewhere and copied in
     let elsewhere = dir.path().join("elsewhere");
-    run_ok(
-        [
-            "map",
-            "--x",
-            "theta_cna_s=1,2",
-            "--y",
-            "theta_vna_s=1.65",
-            "--duration-s",
-            "400",
-            "--transient-s",
-            "100",
-            "--shard",
-            "1/2",
-            "--out",
-            p(&elsewhere),
-        ]
-        .map(String::from)
-        .to_vec(),
-    );
-    std::fs::copy(
-        elsewhere.join("shard-0001-of-0002.parquet"),
-        shards.join("shard-0001-of-0002.parquet"),
-    )
-    .unwrap();
+    ok(&strs(&small_map("1/2", "400", &elsewhere)));
+    let name = "shard-0001-of-0002.parquet";
+    std::fs::copy(elsewhere.join(name), shards.join(name)).unwrap();
     let stderr = refused(&["map", "merge", p(&shards)]);
     assert!(
         stderr.contains("shard-0001-of-0002.parquet: belongs to another map: duration_s differs"),
         "{stderr}"
     );
-    std::fs::remove_file(shards.join("shard-0001-of-0002.parquet")).unwrap();
+    std::fs::remove_file(shards.join(name)).unwrap();
     let stderr = refused(&["map", "merge", p(&shards)]);
     assert!(
         stderr.contains("1 of 2 points are missing: shards 1 of 2 have not been written"),
         "{stderr}"
     );
+    assert!(!shards.join("map.parquet").exists());
+}
 
-    // a damaged shard: the merge and the shard's own rerun name it and leave it alone
+#[test]
+fn damaged_shard_files_are_named_and_left_as_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let shards = dir.path().join("shards");
+    ok(&strs(&small_map("0/2", "300", &shards)));
+    let shard_0 = shards.join("shard-0000-of-0002.parquet");
+    let original = std::fs::read(&shard_0).unwrap();
+    // truncated: the merge and the shard's own rerun name it and leave it alone
     std::fs::write(&shard_0, &original[..original.len() - 100]).unwrap();
     let damaged = std::fs::read(&shard_0).unwrap();
     let stderr = refused(&["map", "merge", p(&shards)]);
@@ -461,9 +452,10 @@ fn shards_of_another_map_and_damaged_files_are_refused_and_left_as_they_are() {
         stderr.contains("shard-0000-of-0002.parquet: damaged or not a map shard"),
         "{stderr}"
     );
-    let stderr = run_refused(map("0/2", "300"));
+    let stderr = refused(&strs(&small_map("0/2", "300", &shards)));
     assert!(stderr.contains("damaged or not a map shard"), "{stderr}");
     assert_eq!(std::fs::read(&shard_0).unwrap(), damaged);
+    // not Parquet at all
     std::fs::write(&shard_0, b"not parquet at all").unwrap();
     assert!(refused(&["map", "merge", p(&shards)]).contains("damaged or not a map shard"));
     assert!(!shards.join("map.parquet").exists());

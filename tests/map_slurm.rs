@@ -153,19 +153,47 @@ fn merge(dir: &Path) -> Output {
     ])
 }
 
+/// The local cluster, stopped again when dropped if this test started it.
+struct Cluster {
+    started_here: bool,
+}
+
+impl Cluster {
+    fn start() -> Cluster {
+        let out = Command::new("bash")
+            .arg(repo().join("scripts/slurm-local.sh"))
+            .arg("start")
+            .output()
+            .expect("bash runs");
+        let stdout = checked(out, "scripts/slurm-local.sh start");
+        Cluster {
+            started_here: !stdout.contains("already running"),
+        }
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        if self.started_here {
+            let _ = Command::new("bash")
+                .arg(repo().join("scripts/slurm-local.sh"))
+                .arg("stop")
+                .output();
+        }
+    }
+}
+
 #[test]
 fn a_map_sharded_over_a_slurm_array_equals_the_map_computed_in_one_process() {
     // SAFETY: geteuid has no preconditions.
     if unsafe { libc::geteuid() } != 0 {
-        eprintln!("map_slurm: skipped: not root (the local Slurm cluster's daemons run as root; CI runs this as root)");
+        eprintln!(
+            "map_slurm: skipped: not root (the local Slurm cluster's daemons run as root; CI runs \
+             this as root)"
+        );
         return;
     }
-    let start = Command::new("bash")
-        .arg(repo().join("scripts/slurm-local.sh"))
-        .arg("start")
-        .output()
-        .expect("bash runs");
-    checked(start, "scripts/slurm-local.sh start");
+    let _cluster = Cluster::start();
     let dir = tempfile::tempdir().unwrap();
     let single = dir.path().join("single");
     let mut args = vec![
@@ -177,23 +205,30 @@ fn a_map_sharded_over_a_slurm_array_equals_the_map_computed_in_one_process() {
     checked(sh_cardio(&args), "the map in one process");
     let expected = rows_of(&single.join("map.parquet"));
     assert_eq!(expected.1.len(), 12);
+    whole_array(&dir.path().join("clean"), &expected);
+    killed_task_and_resubmission(&dir.path().join("killed"), &expected);
+}
 
-    // 1. the whole array
-    let clean = dir.path().join("clean");
-    let job = submit(&clean, &format!("0-{}", SHARDS - 1));
+/// The whole array, merged: the rows of the single process.
+fn whole_array(dir: &Path, expected: &(String, Vec<String>)) {
+    let job = submit(dir, &format!("0-{}", SHARDS - 1));
     wait_for("the array job to leave the queue", || {
         queued(&job).is_empty()
     });
     assert_eq!(
         final_states(&job),
-        vec!["JobState=COMPLETED"; SHARDS as usize]
+        vec!["JobState=COMPLETED"; SHARDS as usize],
+        "{}",
+        logs(dir)
     );
-    checked(merge(&clean), "map merge");
-    assert_eq!(rows_of(&clean.join("shards/map.parquet")), expected);
+    checked(merge(dir), "map merge");
+    assert_eq!(&rows_of(&dir.join("shards/map.parquet")), expected);
+}
 
-    // 2. one task killed mid-way, then the array resubmitted
-    let killed = dir.path().join("killed");
-    let job = submit(&killed, &format!("0-{}", SHARDS - 1));
+/// Task 1 cancelled while it runs: the merge names its shard; the array resubmitted: the
+/// complete shards are skipped and the merge gives the rows of the single process.
+fn killed_task_and_resubmission(dir: &Path, expected: &(String, Vec<String>)) {
+    let job = submit(dir, &format!("0-{}", SHARDS - 1));
     let task = format!("{job}_1");
     wait_for("task 1 to run", || {
         let states = queued(&job);
@@ -205,38 +240,40 @@ fn a_map_sharded_over_a_slurm_array_equals_the_map_computed_in_one_process() {
     wait_for("the array job to leave the queue", || {
         queued(&job).is_empty()
     });
-    let shard_1 = killed.join("shards/shard-0001-of-0004.parquet");
     assert!(
-        !shard_1.exists(),
+        !dir.join("shards/shard-0001-of-0004.parquet").exists(),
         "task 1 finished before scancel reached it; the kill did not happen mid-way"
     );
+    let states = final_states(&job);
     assert!(
-        final_states(&job).iter().any(|s| s == "JobState=CANCELLED"),
-        "{:?}",
-        final_states(&job)
+        states.iter().any(|s| s == "JobState=CANCELLED"),
+        "{states:?}"
     );
-    let incomplete = merge(&killed);
+    let incomplete = merge(dir);
     let stderr = String::from_utf8_lossy(&incomplete.stderr);
     assert!(!incomplete.status.success());
     assert!(
         stderr.contains("3 of 12 points are missing: shards 1 of 4"),
         "{stderr}"
     );
-    assert!(!killed.join("shards/map.parquet").exists());
+    assert!(!dir.join("shards/map.parquet").exists());
 
-    let job = submit(&killed, &format!("0-{}", SHARDS - 1));
+    let job = submit(dir, &format!("0-{}", SHARDS - 1));
     wait_for("the resubmitted array to leave the queue", || {
         queued(&job).is_empty()
     });
     assert_eq!(
         final_states(&job),
-        vec!["JobState=COMPLETED"; SHARDS as usize]
+        vec!["JobState=COMPLETED"; SHARDS as usize],
+        "{}",
+        logs(dir)
     );
     let skipped = (0..SHARDS)
         .filter(|k| {
-            let log = std::fs::read_to_string(killed.join(format!("slurm-{job}_{k}.out")))
-                .unwrap_or_default();
-            log.contains("skipped")
+            let log = dir.join(format!("slurm-{job}_{k}.out"));
+            std::fs::read_to_string(log)
+                .unwrap_or_default()
+                .contains("skipped")
         })
         .count();
     assert_eq!(
@@ -244,6 +281,6 @@ fn a_map_sharded_over_a_slurm_array_equals_the_map_computed_in_one_process() {
         SHARDS as usize - 1,
         "the complete shards are skipped"
     );
-    checked(merge(&killed), "map merge after the resubmission");
-    assert_eq!(rows_of(&killed.join("shards/map.parquet")), expected);
+    checked(merge(dir), "map merge after the resubmission");
+    assert_eq!(&rows_of(&dir.join("shards/map.parquet")), expected);
 }

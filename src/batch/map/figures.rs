@@ -10,6 +10,8 @@ use plotters::style::RGBColor;
 use crate::plot::{heatmap_png, Colouring, HeatCell, Heatmap, MarkedLine};
 
 use super::error::MapError;
+use super::point::PointResult;
+use super::regime::MAX_PERIOD;
 use super::table::MapFile;
 
 /// The paper's sweeps: θ_vNa values at which it swept θ_cNa, with the figure that shows each.
@@ -21,45 +23,38 @@ pub const PAPER_SWEEPS: [(f64, &str); 2] = [
 /// Periods up to this get a legend entry each; longer ones share one.
 const SEPARATE_PERIODS: i32 = 8;
 
-/// The regime categories in legend order: (label, colour, which `period` values it takes).
-fn categories() -> Vec<(String, RGBColor, fn(i32) -> bool)> {
-    let mut cats: Vec<(String, RGBColor, fn(i32) -> bool)> =
-        vec![("regular".into(), RGBColor(31, 119, 180), |p| p == 1)];
-    const PERIODIC: [fn(i32) -> bool; 7] = [
-        |p| p == 2,
-        |p| p == 3,
-        |p| p == 4,
-        |p| p == 5,
-        |p| p == 6,
-        |p| p == 7,
-        |p| p == 8,
-    ];
-    for (k, test) in (2..=SEPARATE_PERIODS).zip(PERIODIC) {
-        // light to dark orange as k grows
+/// The regime categories in legend order, with their colours: regular (blue), periodic-2 to
+/// periodic-8 from light to dark orange, longer periods together (brown), irregular (red), and
+/// the points that did not run (grey, black).
+fn categories() -> Vec<(String, RGBColor)> {
+    let mut cats = vec![("regular".to_owned(), RGBColor(31, 119, 180))];
+    for k in 2..=SEPARATE_PERIODS {
         let f = f64::from(k - 2) / f64::from(SEPARATE_PERIODS - 2);
         let shade = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
-        cats.push((
-            format!("periodic-{k}"),
-            RGBColor(shade(253.0, 166.0), shade(190.0, 54.0), shade(133.0, 3.0)),
-            test,
-        ));
+        let colour = RGBColor(shade(253.0, 166.0), shade(190.0, 54.0), shade(133.0, 3.0));
+        cats.push((format!("periodic-{k}"), colour));
     }
-    cats.push((
-        format!(
-            "periodic-{}..{}",
-            SEPARATE_PERIODS + 1,
-            super::regime::MAX_PERIOD
-        ),
-        RGBColor(127, 39, 4),
-        |p| p > SEPARATE_PERIODS,
-    ));
-    cats.push(("irregular".into(), RGBColor(214, 39, 40), |p| p == 0));
-    cats.push(("invalid (ξ̂ > θ)".into(), RGBColor(210, 210, 210), |p| {
-        p == -1
-    }));
-    cats.push(("diverged".into(), RGBColor(0, 0, 0), |p| p == -2));
-    cats.push(("no beats".into(), RGBColor(120, 120, 120), |p| p == -3));
+    let longer = format!("periodic-{}..{}", SEPARATE_PERIODS + 1, MAX_PERIOD);
+    cats.push((longer, RGBColor(127, 39, 4)));
+    cats.push(("irregular".into(), RGBColor(214, 39, 40)));
+    cats.push(("invalid (ξ̂ > θ)".into(), RGBColor(210, 210, 210)));
+    cats.push(("diverged".into(), RGBColor(0, 0, 0)));
+    cats.push(("no beats".into(), RGBColor(120, 120, 120)));
     cats
+}
+
+/// The index in [`categories`] of a row's `period` (see [`super::point::PointResult::period`]).
+fn category(period: i32) -> usize {
+    let separate = SEPARATE_PERIODS as usize;
+    match period {
+        1 => 0,
+        k @ 2..=SEPARATE_PERIODS => k as usize - 1,
+        k if k > SEPARATE_PERIODS => separate,
+        0 => separate + 1,
+        -1 => separate + 2,
+        -2 => separate + 3,
+        _ => separate + 4,
+    }
 }
 
 /// An axis label for a parameter name: `theta_cna_s` → `θ_cNa (s)`; parts of `a+b` joined.
@@ -80,88 +75,92 @@ pub fn axis_label(name: &str) -> String {
     name.split('+').map(symbol).collect::<Vec<_>>().join(" = ")
 }
 
-/// Writes the figures of `map` into `dir`; returns their paths.
+/// Writes the figures of `map` into `dir`, a regime map and an RR-spread map per slice of the
+/// third axis (or one of each); returns their paths.
 pub fn write_figures(map: &MapFile, dir: &Path) -> Result<Vec<PathBuf>, MapError> {
     let axes = &map.spec.grid.axes;
-    let (x, y) = (&axes[0], &axes[1]);
     let slices: Vec<Option<(String, f64)>> = match axes.get(2) {
         Some(z) => z.values.iter().map(|&v| Some((z.name(), v))).collect(),
         None => vec![None],
     };
-    let lines = paper_lines(&x.name(), &y.name());
-    let cats = categories();
-    let legend: Vec<(&str, RGBColor)> = cats.iter().map(|(l, c, _)| (l.as_str(), *c)).collect();
-    let per_slice = x.len() * y.len();
+    let per_slice = axes[0].len() * axes[1].len();
     let mut written = Vec::new();
     for (k, slice) in slices.iter().enumerate() {
         let rows = &map.rows[k * per_slice..(k + 1) * per_slice];
-        let suffix = slice
-            .as_ref()
-            .map_or(String::new(), |(n, v)| format!("_{n}_{v}"));
-        let context = slice
-            .as_ref()
-            .map_or(String::new(), |(n, v)| format!(", {} = {v}", axis_label(n)));
-        let setting = format!(
-            "{}, {} s per run after {} s, {} seed(s) per point{context}",
-            map.spec.preset,
-            map.spec.duration_s - map.spec.transient_s,
-            map.spec.transient_s,
-            map.spec.seeds_per_point
-        );
-        let regime_cells: Vec<HeatCell> = rows
-            .iter()
-            .map(|r| {
-                cats.iter()
-                    .position(|(_, _, t)| t(r.period))
-                    .map_or(HeatCell::Empty, HeatCell::Category)
-            })
-            .collect();
-        let spread_cells: Vec<HeatCell> = rows
-            .iter()
-            .map(|r| HeatCell::Value(r.rr_max_s - r.rr_min_s))
-            .collect();
-        let (x_label, y_label) = (axis_label(&x.name()), axis_label(&y.name()));
-        let figures = [
-            (
-                format!("regime{suffix}.png"),
-                format!("Regime ({setting})"),
-                regime_cells,
-                Colouring::Categories(&legend),
-            ),
-            (
-                format!("rr_spread{suffix}.png"),
-                format!("RR spread max − min ({setting})"),
-                spread_cells,
-                Colouring::Values {
-                    label: "RR max − min (s)",
-                },
-            ),
-        ];
-        for (name, title, cells, colouring) in figures {
-            let path = dir.join(name);
-            let marked: Vec<MarkedLine> = lines
-                .iter()
-                .map(|(h, v, l)| MarkedLine {
-                    horizontal: *h,
-                    value: *v,
-                    label: l,
-                })
-                .collect();
-            heatmap_png(
-                &path,
-                &Heatmap {
-                    title: &title,
-                    x_label: &x_label,
-                    y_label: &y_label,
-                    x_values: &x.values,
-                    y_values: &y.values,
-                    cells: &cells,
-                    colouring,
-                    lines: &marked,
-                },
-            )?;
-            written.push(path);
-        }
+        written.extend(slice_figures(map, rows, slice.as_ref(), dir)?);
+    }
+    Ok(written)
+}
+
+/// The two figures of one slice (`rows` in point order).
+fn slice_figures(
+    map: &MapFile,
+    rows: &[PointResult],
+    slice: Option<&(String, f64)>,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, MapError> {
+    let spec = &map.spec;
+    let (x, y) = (&spec.grid.axes[0], &spec.grid.axes[1]);
+    let suffix = slice.map_or(String::new(), |(n, v)| format!("_{n}_{v}"));
+    let context = slice.map_or(String::new(), |(n, v)| format!(", {} = {v}", axis_label(n)));
+    let setting = format!(
+        "{}, {} s per run after {} s, {} seed(s) per point{context}",
+        spec.preset,
+        spec.duration_s - spec.transient_s,
+        spec.transient_s,
+        spec.seeds_per_point
+    );
+    let cats = categories();
+    let legend: Vec<(&str, RGBColor)> = cats.iter().map(|(l, c)| (l.as_str(), *c)).collect();
+    let regime_cells: Vec<HeatCell> = rows
+        .iter()
+        .map(|r| HeatCell::Category(category(r.period)))
+        .collect();
+    let spread_cells: Vec<HeatCell> = rows
+        .iter()
+        .map(|r| HeatCell::Value(r.rr_max_s - r.rr_min_s))
+        .collect();
+    let lines = paper_lines(&x.name(), &y.name());
+    let marked: Vec<MarkedLine> = lines
+        .iter()
+        .map(|&(horizontal, value, label)| MarkedLine {
+            horizontal,
+            value,
+            label,
+        })
+        .collect();
+    let (x_label, y_label) = (axis_label(&x.name()), axis_label(&y.name()));
+    let figures = [
+        (
+            "regime",
+            format!("Regime ({setting})"),
+            regime_cells,
+            Colouring::Categories(&legend),
+        ),
+        (
+            "rr_spread",
+            format!("RR spread max − min ({setting})"),
+            spread_cells,
+            Colouring::Values {
+                label: "RR max − min (s)",
+            },
+        ),
+    ];
+    let mut written = Vec::new();
+    for (name, title, cells, colouring) in figures {
+        let path = dir.join(format!("{name}{suffix}.png"));
+        let fig = Heatmap {
+            title: &title,
+            x_label: &x_label,
+            y_label: &y_label,
+            x_values: &x.values,
+            y_values: &y.values,
+            cells: &cells,
+            colouring,
+            lines: &marked,
+        };
+        heatmap_png(&path, &fig)?;
+        written.push(path);
     }
     Ok(written)
 }
@@ -185,12 +184,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_period_has_exactly_one_category() {
+    fn every_period_has_the_category_of_its_label() {
         let cats = categories();
-        for period in -3..=super::super::regime::MAX_PERIOD as i32 {
-            let n = cats.iter().filter(|(_, _, t)| t(period)).count();
-            assert_eq!(n, 1, "period {period}");
-        }
+        assert_eq!(cats[category(1)].0, "regular");
+        assert_eq!(cats[category(5)].0, "periodic-5");
+        assert_eq!(cats[category(20)].0, "periodic-9..24");
+        assert_eq!(cats[category(0)].0, "irregular");
+        assert!(cats[category(-1)].0.starts_with("invalid"));
+        assert_eq!(cats[category(-2)].0, "diverged");
+        assert_eq!(cats[category(-3)].0, "no beats");
     }
 
     #[test]

@@ -327,7 +327,7 @@ mod tests {
             matches!(err, MapError::AxisTooLong { max: MAX_AXIS_VALUES, count, .. } if count > 1e299),
             "{err}"
         );
-        assert!(Axis::parse("theta_cna_s=0:1:0.0001").is_ok());
+        assert_eq!(Axis::parse("theta_cna_s=0:0.9999:0.0001").unwrap().len(), 10_000);
         assert!(matches!(
             Axis::parse("theta_cna_s=0:1:0.00001"),
             Err(MapError::AxisTooLong { .. })
