@@ -120,7 +120,10 @@ fn check(fig: &Heatmap) -> Result<(), PlotError> {
                 what: format!("heat map '{}' {what}", fig.title),
             });
         }
-        if let Some(w) = values.windows(2).find(|w| !(w[0] < w[1])) {
+        if let Some(w) = values
+            .windows(2)
+            .find(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+        {
             return Err(PlotError::BadRange {
                 what: format!("heat map {what}"),
                 low: w[0],

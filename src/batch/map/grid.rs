@@ -113,7 +113,7 @@ fn range(spec: &str, from: f64, to: f64, step: f64) -> Result<Vec<f64>, MapError
     }
     // counted in f64 first: a tiny step must be refused, not allocated
     let count = ((to - from) / step + RANGE_SLACK).floor() + 1.0;
-    if !(count <= MAX_AXIS_VALUES as f64) {
+    if count.is_nan() || count > MAX_AXIS_VALUES as f64 {
         return Err(MapError::AxisTooLong {
             axis: spec.to_owned(),
             count,
@@ -327,7 +327,10 @@ mod tests {
             matches!(err, MapError::AxisTooLong { max: MAX_AXIS_VALUES, count, .. } if count > 1e299),
             "{err}"
         );
-        assert_eq!(Axis::parse("theta_cna_s=0:0.9999:0.0001").unwrap().len(), 10_000);
+        assert_eq!(
+            Axis::parse("theta_cna_s=0:0.9999:0.0001").unwrap().len(),
+            10_000
+        );
         assert!(matches!(
             Axis::parse("theta_cna_s=0:1:0.00001"),
             Err(MapError::AxisTooLong { .. })
