@@ -20,8 +20,8 @@
 # (`exec` does it with nsenter), and so do the jobs slurmd starts. munge talks over a Unix
 # socket. Nothing is started by systemd and nothing outside the directory above is written.
 #
-# Needs root and Debian's packages: apt-get install -y slurm-wlm munge (and util-linux and
-# iproute2 for unshare, nsenter and ip).
+# Needs root and Debian's packages: apt-get install -y slurm-wlm munge iproute2 (and util-linux,
+# always there, for unshare and nsenter).
 set -euo pipefail
 dir="${SH_CARDIO_SLURM_DIR:-/var/lib/sh_cardio-slurm}"
 conf="$dir/slurm.conf"
@@ -101,7 +101,7 @@ CONF
 start() {
   [ "$(id -u)" = 0 ] || die "must run as root (it starts munged, slurmctld and slurmd)"
   for bin in munged slurmctld slurmd sbatch unshare nsenter ip; do
-    command -v "$bin" >/dev/null || die "$bin not found: apt-get install -y slurm-wlm munge"
+    command -v "$bin" >/dev/null || die "$bin not found: apt-get install -y slurm-wlm munge iproute2"
   done
   if netns >/dev/null && in_cluster scontrol ping 2>/dev/null | grep -q UP; then
     echo "slurm-local: already running (SLURM_CONF=$conf)"
