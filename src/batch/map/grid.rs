@@ -155,7 +155,35 @@ impl Grid {
                 names.push(name);
             }
         }
-        let points: f64 = axes.iter().map(|a| a.len() as f64).product();
+        let grid = Grid { axes };
+        grid.check_size(seeds)?;
+        let tree = serde_yaml::to_value(base).unwrap_or(Value::Null);
+        for axis in &grid.axes {
+            check_axis(axis, base, &tree)?;
+        }
+        Ok(grid)
+    }
+
+    /// Checks the shape alone: two or three axes, each with 1 ..= [`MAX_AXIS_VALUES`] values, at
+    /// most [`MAX_POINTS`] points and [`MAX_RUNS`] runs with `seeds` per point. Also what a grid
+    /// read back from a file must pass before anything is sized by it.
+    pub fn check_size(&self, seeds: u32) -> Result<(), MapError> {
+        if !(2..=3).contains(&self.axes.len()) {
+            return Err(MapError::BadAxis {
+                spec: format!("{} axes", self.axes.len()),
+                reason: "a map has two or three axes".into(),
+            });
+        }
+        for axis in &self.axes {
+            if axis.is_empty() || axis.len() > MAX_AXIS_VALUES {
+                return Err(MapError::AxisTooLong {
+                    axis: axis.name(),
+                    count: axis.len() as f64,
+                    max: MAX_AXIS_VALUES,
+                });
+            }
+        }
+        let points: f64 = self.axes.iter().map(|a| a.len() as f64).product();
         if points > MAX_POINTS as f64 {
             return Err(MapError::GridTooLarge {
                 what: "points",
@@ -170,11 +198,7 @@ impl Grid {
                 max: MAX_RUNS,
             });
         }
-        let tree = serde_yaml::to_value(base).unwrap_or(Value::Null);
-        for axis in &axes {
-            check_axis(axis, base, &tree)?;
-        }
-        Ok(Grid { axes })
+        Ok(())
     }
 
     /// Number of points.
@@ -368,6 +392,8 @@ mod tests {
             grid("theta_cna_s=0:1:0.001", "theta_vna_s=0:1:0.01", 100),
             Err(MapError::GridTooLarge { .. })
         ));
+        let one_axis = Grid::new(vec![axis("theta_cna_s=1,2")], &base, 1);
+        assert!(matches!(one_axis, Err(MapError::BadAxis { .. })));
     }
 
     #[test]

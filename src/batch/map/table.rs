@@ -382,5 +382,9 @@ fn identity_of(kv: &[KeyValue]) -> Result<(MapSpec, Option<Shard>), String> {
         Some(text) => Some(text.parse().map_err(|e: MapError| e.to_string())?),
         None => return Err(format!("no `{SHARD_KEY}` metadata")),
     };
+    // nothing is sized by a grid read from a file before it passes the limits a new one does
+    spec.grid
+        .check_size(spec.seeds_per_point)
+        .map_err(|e| format!("`{SPEC_KEY}` metadata: {e}"))?;
     Ok((spec, shard))
 }
