@@ -187,10 +187,11 @@ impl Drop for Cluster {
 fn a_map_sharded_over_a_slurm_array_equals_the_map_computed_in_one_process() {
     // SAFETY: geteuid has no preconditions.
     if unsafe { libc::geteuid() } != 0 {
-        eprintln!(
-            "map_slurm: skipped: not root (the local Slurm cluster's daemons run as root; CI runs \
-             this as root)"
-        );
+        // straight to fd 2, past libtest's capture, so that `cargo test` shows it
+        let note = "map_slurm: SKIPPED: not root (the local Slurm cluster's daemons run as root; \
+                    CI runs this as root)\n";
+        // SAFETY: writing a valid buffer to fd 2.
+        unsafe { libc::write(2, note.as_ptr().cast(), note.len()) };
         return;
     }
     let _cluster = Cluster::start();
