@@ -15,7 +15,7 @@
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
 //! | [`cohort`] | planning a ward: the cohort file, per-patient distributions and seeds (pure; [`ros::ward`] runs it) |
-//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, statistics, histograms, the paper reproduction, the benchmark |
+//! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, regime maps (sharded, Parquet), statistics, histograms, the paper reproduction, the benchmark |
 //! | [`plot`] | PNG figures (plotters, bundled DejaVu Sans font) |
 //! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
 //! | [`ports`] | the types the simulation driver, the recorder, replay and the ROS adapter share: topics, published messages, the recorder hook, the output port, the logger |
