@@ -26,6 +26,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod ecg;
 pub mod hrv;
 pub mod hrv_files;
 pub mod interfaces;

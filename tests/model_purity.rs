@@ -1,5 +1,5 @@
-//! The simulation core and the HRV analysis are pure: nothing under `src/model` or `src/hrv`
-//! imports ROS, async runtimes, files, clocks, threads, networking or printing. This reads the
+//! The simulation core, the HRV analysis and the ECG synthesiser are pure: nothing under
+//! `src/model`, `src/hrv` or `src/ecg` imports ROS, async runtimes, files, clocks, threads, networking or printing. This reads the
 //! sources and fails on any such use.
 
 use std::path::Path;
@@ -101,6 +101,19 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
     assert!(
         offences.is_empty(),
         "the HRV analysis must stay pure:\n{}",
+        offences.join("\n")
+    );
+}
+
+/// The ECG synthesiser is pure the same way: the batch run and a live publisher feed it beats.
+#[test]
+fn the_ecg_module_has_no_io_runtime_or_clock_imports() {
+    let files = module_files("ecg");
+    assert!(files.len() >= 7, "found only {files:?}");
+    let offences = offences(&files);
+    assert!(
+        offences.is_empty(),
+        "the ECG synthesiser must stay pure:\n{}",
         offences.join("\n")
     );
 }

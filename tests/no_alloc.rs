@@ -1,5 +1,6 @@
 //! The step loop allocates nothing: a counting global allocator watches 100 simulated seconds
-//! of stepping (deterministic, per-beat and per-step noise) after construction.
+//! of stepping (deterministic, per-beat and per-step noise) after construction, and as much of
+//! the ECG synthesiser fed by it, sample by sample.
 //!
 //! The counter (`tests/alloc_support`) counts the measuring thread's allocations only.
 
@@ -7,6 +8,7 @@
 mod alloc_support;
 
 use alloc_support::allocations_of;
+use sh_cardio::ecg::{EcgConfig, EcgSynthesiser, Respiration};
 use sh_cardio::model::{NoiseMode, Params, Simulation};
 
 #[test]
@@ -60,4 +62,40 @@ fn stepping_allocates_nothing() {
         assert!(beats > 80, "the run did beat ({beats})");
         assert_eq!(allocations, 0, "{xi} s {mode}: {allocations} allocations");
     }
+}
+
+#[test]
+fn synthesising_the_ecg_allocates_nothing() {
+    let params = Params {
+        xi_cna_s: 1.0,
+        xi_vna_s: 1.0,
+        respiration: true,
+        ..Params::default()
+    };
+    let config = EcgConfig {
+        sample_rate_hz: 1000.0,
+        noise_mv: 0.05,
+        wander_mv: 0.05,
+        mains_mv: 0.01,
+        ..EcgConfig::default()
+    };
+    let mut sim = Simulation::new(params.clone(), 1).unwrap();
+    let mut ecg = EcgSynthesiser::new(config, 1, Respiration::of(&params)).unwrap();
+    let (mut samples, mut peaks) = (0u64, 0u64);
+    let allocations = allocations_of(|| {
+        for _ in 0..100_000 {
+            if let Some(beat) = sim.step().unwrap() {
+                ecg.push_beat((&beat).into()).unwrap();
+            }
+            for sample in ecg.ready(sim.time_s()) {
+                samples += 1;
+                peaks += u64::from(sample.r_peak_beat.is_some());
+            }
+        }
+    });
+    assert!(
+        samples > 99_000 && peaks > 80,
+        "{samples} samples, {peaks} peaks"
+    );
+    assert_eq!(allocations, 0, "{allocations} allocations");
 }

@@ -1,0 +1,279 @@
+//! The streaming synthesiser: fed the model's beats (and respiration changes) as the simulation
+//! advances, it emits samples up to `now − LATENCY_S`, each stamped with its true time.
+//!
+//! A P wave precedes its R peak, and the R peak is the model's beat, known only when the model
+//! reaches it. So sample n (at `t_n = n / f_s`) is final once every beat up to
+//! `t_n + lead` is known; the stream holds samples back by [`LATENCY_S`] ≥ that lead. The driver
+//! (batch run or live node) calls, after each model step or tick:
+//!
+//! 1. [`EcgSynthesiser::push_beat`] for the beat the step returned, if any;
+//! 2. [`EcgSynthesiser::ready`] with the model's current time, and takes the samples it yields.
+//!
+//! A sample's value depends only on its index, the beats and the noise sequence (drawn in index
+//! order), never on when or in what blocks it was asked for: a live stream cut into publish
+//! periods and a batch run give the same samples, bit for bit, for the same seed.
+
+use std::collections::VecDeque;
+
+use crate::model::Beat;
+
+use super::config::EcgConfig;
+use super::error::{EcgConfigError, EcgStreamError};
+use super::morphology::{Morphology, Wave};
+use super::noise::MeasurementNoise;
+use super::respiration::Respiration;
+
+/// How far the stream runs behind the model, s: the earliest wave of a beat (the P wave, 6σ
+/// before its centre) starts [`Morphology::lead_s`] ≈ 0.405 s before the R peak; rounded up to
+/// a round figure a live subscriber can be told.
+pub const LATENCY_S: f64 = 0.5;
+
+/// Room for the beats whose waves can overlap one sample (latency + longest T wave over the
+/// shortest RR) without allocating.
+const BEAT_CAPACITY: usize = 16;
+
+/// A model beat as the ECG needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EcgBeat {
+    /// The model's beat index.
+    pub index: u64,
+    /// R peak time (the model's beat instant t_i), s.
+    pub t_s: f64,
+    /// The RR interval this beat ends, s: it shapes the beat's T wave.
+    pub rr_interval_s: f64,
+}
+
+impl From<&Beat> for EcgBeat {
+    fn from(beat: &Beat) -> Self {
+        EcgBeat {
+            index: beat.index,
+            t_s: beat.t_s,
+            rr_interval_s: beat.rr_interval_s,
+        }
+    }
+}
+
+/// One ECG sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EcgSample {
+    /// Sample number since t = 0: the sample is at `index / sample_rate_hz`.
+    pub index: u64,
+    /// Its time, s of simulated time.
+    pub t_s: f64,
+    /// The lead's voltage, mV.
+    pub ecg_mv: f64,
+    /// The model beat whose R peak is nearest this sample (`round(t_R·f_s) = index`), if any.
+    pub r_peak_beat: Option<u64>,
+}
+
+/// A beat's waves with what the stream needs to place them.
+#[derive(Debug, Clone, Copy)]
+struct LiveBeat {
+    index: u64,
+    t_s: f64,
+    r_sample: u64,
+    waves: [Wave; 5],
+    /// Support of the waves, absolute times, s.
+    start_s: f64,
+    end_s: f64,
+}
+
+/// The synthesiser of one lead. See the [module docs](self).
+#[derive(Debug, Clone)]
+pub struct EcgSynthesiser {
+    config: EcgConfig,
+    morphology: Morphology,
+    respiration: Respiration,
+    /// Respiration changes not yet in force: (from time s, settings).
+    pending_respiration: VecDeque<(f64, Respiration)>,
+    beats: VecDeque<LiveBeat>,
+    last_beat_s: f64,
+    /// Every beat up to this time has been pushed, s.
+    known_s: f64,
+    next_index: u64,
+    noise: MeasurementNoise,
+}
+
+impl EcgSynthesiser {
+    /// A synthesiser at t = 0 with `config` (checked first), noise seeded by `seed`, breathing
+    /// as `respiration`.
+    pub fn new(
+        config: EcgConfig,
+        seed: u64,
+        respiration: Respiration,
+    ) -> Result<EcgSynthesiser, EcgConfigError> {
+        config.validate()?;
+        Ok(EcgSynthesiser {
+            noise: MeasurementNoise::new(&config, seed),
+            config,
+            morphology: Morphology::ecgsyn(),
+            respiration,
+            pending_respiration: VecDeque::with_capacity(4),
+            beats: VecDeque::with_capacity(BEAT_CAPACITY),
+            last_beat_s: f64::NEG_INFINITY,
+            known_s: 0.0,
+            next_index: 0,
+        })
+    }
+
+    /// The settings in force.
+    pub fn config(&self) -> &EcgConfig {
+        &self.config
+    }
+
+    /// The beat shapes in use.
+    pub fn morphology(&self) -> &Morphology {
+        &self.morphology
+    }
+
+    /// The time of sample `index`, s (`index / f_s`, never a running sum).
+    #[inline]
+    pub fn sample_time_s(&self, index: u64) -> f64 {
+        index as f64 / self.config.sample_rate_hz
+    }
+
+    /// The index of the next sample [`Self::ready`] will yield.
+    pub fn next_index(&self) -> u64 {
+        self.next_index
+    }
+
+    /// Adds a model beat. Beats must come in time order and not before the time last passed to
+    /// [`Self::ready`]; a refused beat changes nothing.
+    pub fn push_beat(&mut self, beat: EcgBeat) -> Result<(), EcgStreamError> {
+        if !(beat.t_s.is_finite() && beat.rr_interval_s.is_finite() && beat.rr_interval_s > 0.0) {
+            return Err(EcgStreamError::BadBeat {
+                index: beat.index,
+                t_s: beat.t_s,
+                rr_interval_s: beat.rr_interval_s,
+            });
+        }
+        if beat.t_s <= self.last_beat_s {
+            return Err(EcgStreamError::OutOfOrder {
+                index: beat.index,
+                t_s: beat.t_s,
+                previous_s: self.last_beat_s,
+            });
+        }
+        if beat.t_s < self.known_s {
+            return Err(EcgStreamError::Late {
+                what: "beat",
+                t_s: beat.t_s,
+                known_s: self.known_s,
+            });
+        }
+        let waves = self.morphology.beat(beat.rr_interval_s);
+        let start = waves
+            .iter()
+            .map(Wave::start_s)
+            .fold(f64::INFINITY, f64::min);
+        let end = waves
+            .iter()
+            .map(Wave::end_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.beats.push_back(LiveBeat {
+            index: beat.index,
+            t_s: beat.t_s,
+            r_sample: (beat.t_s * self.config.sample_rate_hz).round() as u64,
+            waves,
+            start_s: beat.t_s + start,
+            end_s: beat.t_s + end,
+        });
+        self.last_beat_s = beat.t_s;
+        Ok(())
+    }
+
+    /// Changes the breathing from `from_s` on (the model's respiration was switched then).
+    pub fn set_respiration(
+        &mut self,
+        from_s: f64,
+        respiration: Respiration,
+    ) -> Result<(), EcgStreamError> {
+        if !(from_s >= self.known_s) {
+            return Err(EcgStreamError::Late {
+                what: "respiration change",
+                t_s: from_s,
+                known_s: self.known_s,
+            });
+        }
+        self.pending_respiration.push_back((from_s, respiration));
+        Ok(())
+    }
+
+    /// Declares every beat up to `now_s` pushed and yields the samples that are now final: those
+    /// at or before `now_s − LATENCY_S` not yielded yet.
+    pub fn ready(&mut self, now_s: f64) -> Ready<'_> {
+        if now_s > self.known_s {
+            self.known_s = now_s;
+        }
+        let until_s = self.known_s - LATENCY_S;
+        Ready {
+            synth: self,
+            until_s,
+        }
+    }
+
+    /// Computes sample `next_index` and moves on.
+    fn emit(&mut self) -> EcgSample {
+        let index = self.next_index;
+        let t_s = self.sample_time_s(index);
+        while let Some(&(from_s, respiration)) = self.pending_respiration.front() {
+            if from_s > t_s {
+                break;
+            }
+            self.respiration = respiration;
+            self.pending_respiration.pop_front();
+        }
+        while self.beats.front().is_some_and(|b| b.end_s < t_s) {
+            self.beats.pop_front();
+        }
+        let mut clean_mv = 0.0;
+        let mut r_peak_beat = None;
+        for beat in &self.beats {
+            if t_s < beat.start_s {
+                break; // this beat and every later one start later
+            }
+            if t_s <= beat.end_s {
+                let dt = t_s - beat.t_s;
+                for wave in &beat.waves {
+                    clean_mv += wave.at(dt);
+                }
+            }
+            if beat.r_sample == index {
+                r_peak_beat = Some(beat.index);
+            }
+        }
+        let rho = self.respiration.rho(t_s);
+        let ecg_mv = (1.0 + self.config.respiratory_modulation * rho) * clean_mv
+            + self.config.respiratory_baseline_mv * rho
+            + self.noise.next(index);
+        self.next_index += 1;
+        EcgSample {
+            index,
+            t_s,
+            ecg_mv,
+            r_peak_beat,
+        }
+    }
+}
+
+/// The samples [`EcgSynthesiser::ready`] releases, in index order.
+pub struct Ready<'a> {
+    synth: &'a mut EcgSynthesiser,
+    until_s: f64,
+}
+
+impl Iterator for Ready<'_> {
+    type Item = EcgSample;
+
+    #[inline]
+    fn next(&mut self) -> Option<EcgSample> {
+        if self.synth.sample_time_s(self.synth.next_index) <= self.until_s {
+            Some(self.synth.emit())
+        } else {
+            None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

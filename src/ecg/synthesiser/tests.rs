@@ -1,0 +1,173 @@
+use super::*;
+
+/// Beats with a varying RR, as a model in its oscillating regime makes them.
+fn beats(n: u64) -> Vec<EcgBeat> {
+    let mut t = 0.0;
+    (0..n)
+        .map(|i| {
+            let rr = 0.8 + 0.25 * (i as f64 * 0.7).sin();
+            t += rr;
+            EcgBeat {
+                index: i,
+                t_s: t,
+                rr_interval_s: rr,
+            }
+        })
+        .collect()
+}
+
+fn noisy() -> EcgConfig {
+    EcgConfig {
+        noise_mv: 0.05,
+        wander_mv: 0.05,
+        mains_mv: 0.02,
+        ..EcgConfig::default()
+    }
+}
+
+/// Runs a synthesiser over `beats` as a driver with a step of `step_s` would, returning every
+/// sample up to `end_s − LATENCY_S`.
+fn stream(config: EcgConfig, beats: &[EcgBeat], step_s: f64, end_s: f64) -> Vec<EcgSample> {
+    let respiration = Respiration {
+        on: true,
+        hz: 0.2,
+        phase_rad: 0.0,
+    };
+    let mut synth = EcgSynthesiser::new(config, 7, respiration).unwrap();
+    let mut out = Vec::new();
+    let mut next = beats.iter().peekable();
+    let steps = (end_s / step_s).round() as u64;
+    for k in 1..=steps {
+        let now = k as f64 * step_s;
+        while let Some(b) = next.next_if(|b| b.t_s <= now) {
+            synth.push_beat(*b).unwrap();
+        }
+        out.extend(synth.ready(now));
+    }
+    out
+}
+
+#[test]
+fn every_r_peak_is_the_local_maximum_within_one_sample_of_its_beat() {
+    let config = EcgConfig {
+        respiratory_baseline_mv: 0.0,
+        ..EcgConfig::default()
+    };
+    let beats = beats(60);
+    let samples = stream(config, &beats, 1e-3, 50.0);
+    let fs = config.sample_rate_hz;
+    let mut checked = 0;
+    for beat in beats.iter().filter(|b| b.t_s < 49.0) {
+        let centre = (beat.t_s * fs).round() as usize;
+        let window = &samples[centre - 25..=centre + 25];
+        let (argmax, _) = window
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.ecg_mv.total_cmp(&b.1.ecg_mv))
+            .unwrap();
+        let peak_s = window[argmax].t_s;
+        assert!(
+            (peak_s - beat.t_s).abs() <= 1.0 / fs,
+            "beat {} at {} s, peak at {peak_s} s",
+            beat.index,
+            beat.t_s
+        );
+        assert_eq!(samples[centre].r_peak_beat, Some(beat.index));
+        checked += 1;
+    }
+    assert!(checked > 50);
+    let marked = samples.iter().filter(|s| s.r_peak_beat.is_some()).count();
+    assert_eq!(marked, checked);
+}
+
+#[test]
+fn the_samples_do_not_depend_on_how_the_stream_is_stepped() {
+    let beats = beats(40);
+    let fine = stream(noisy(), &beats, 1e-3, 30.0);
+    let coarse = stream(noisy(), &beats, 0.1, 30.0);
+    let odd = stream(noisy(), &beats, 0.0137, 30.0);
+    let n = fine.len().min(coarse.len()).min(odd.len());
+    assert!(n > 14_000, "{n}");
+    assert_eq!(fine[..n], coarse[..n]);
+    assert_eq!(fine[..n], odd[..n]);
+    assert!(fine.iter().enumerate().all(|(i, s)| s.index == i as u64));
+}
+
+#[test]
+fn nothing_is_released_before_the_latency_has_passed() {
+    let mut synth = EcgSynthesiser::new(EcgConfig::default(), 1, Respiration::off()).unwrap();
+    assert_eq!(synth.ready(LATENCY_S - 1e-9).count(), 0);
+    let released: Vec<_> = synth.ready(1.0).collect();
+    let last = released.last().unwrap();
+    assert!(last.t_s <= 1.0 - LATENCY_S && last.t_s + 1.0 / 500.0 > 1.0 - LATENCY_S);
+    assert!(synth.morphology().lead_s() <= LATENCY_S);
+}
+
+#[test]
+fn a_beat_behind_the_declared_time_or_out_of_order_is_refused_and_changes_nothing() {
+    let mut synth = EcgSynthesiser::new(EcgConfig::default(), 1, Respiration::off()).unwrap();
+    let beat = |index, t_s| EcgBeat {
+        index,
+        t_s,
+        rr_interval_s: 0.9,
+    };
+    synth.push_beat(beat(0, 0.9)).unwrap();
+    assert!(matches!(
+        synth.push_beat(beat(1, 0.8)),
+        Err(EcgStreamError::OutOfOrder { .. })
+    ));
+    let _ = synth.ready(2.0).count();
+    let err = synth.push_beat(beat(1, 1.8)).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "beat at t = 1.8 s arrived after the stream was declared complete up to 2 s"
+    );
+    let nan = EcgBeat {
+        rr_interval_s: f64::NAN,
+        ..beat(1, 2.5)
+    };
+    assert!(matches!(
+        synth.push_beat(nan),
+        Err(EcgStreamError::BadBeat { .. })
+    ));
+    synth.push_beat(beat(1, 2.5)).unwrap();
+}
+
+#[test]
+fn the_seed_changes_the_noise_and_only_the_noise() {
+    let run = |seed| {
+        let mut synth = EcgSynthesiser::new(noisy(), seed, Respiration::off()).unwrap();
+        for b in beats(5) {
+            synth.push_beat(b).unwrap();
+        }
+        synth.ready(5.0).map(|s| s.ecg_mv).collect::<Vec<_>>()
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a, run(1));
+    assert_ne!(a, b);
+    // both are the same ECG under different noise: the difference is noise-sized
+    let rms = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+    assert!(rms > 0.05 && rms < 0.2, "{rms}");
+}
+
+#[test]
+fn breathing_moves_the_baseline_and_switching_it_off_takes_effect_at_its_time() {
+    let on = Respiration {
+        on: true,
+        hz: 0.2,
+        phase_rad: 0.0,
+    };
+    let mut synth = EcgSynthesiser::new(EcgConfig::default(), 1, on).unwrap();
+    synth.set_respiration(10.0, Respiration::off()).unwrap();
+    let samples: Vec<_> = synth.ready(20.0).collect();
+    // no beats: the signal is the respiratory baseline alone, −B cos(2π f t), then 0
+    for s in &samples {
+        let expected = if s.t_s < 10.0 {
+            -0.15 * (2.0 * std::f64::consts::PI * 0.2 * s.t_s).cos()
+        } else {
+            0.0
+        };
+        assert!((s.ecg_mv - expected).abs() < 1e-12, "{} s", s.t_s);
+    }
+    assert!(synth.set_respiration(5.0, on).is_err());
+}
