@@ -11,6 +11,7 @@
 //! |---|---|
 //! | [`model`] | the pure simulation core: parameters and presets, equations, delay lines, RK4 stepping, beat events, the seeded delay-noise source. No ROS, no I/O, no async, no clocks. |
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
+//! | [`ecg`] | a synthetic ECG locked to the model's beats (ECGSYN's Gaussian waves, Fridericia QT, the model's respiration, seeded noise), streamed with a fixed latency; pure like the model |
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
 //! | [`batch`] | faster-than-real-time experiments driving the core: simulate to CSV, parameter sweeps, statistics, histograms, the paper reproduction, the benchmark |
@@ -18,6 +19,7 @@
 //! | [`interfaces`] | Rust mirrors of the ROS 2 interface package in `msg/` (`sh_cardio_msgs`), with the `.msg`/`.srv` text embedded |
 //! | [`ros`] | the ROS 2 adapter: participant on loopback, node, publishers, services, parameters, the real-time driver |
 //! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
+//! | [`wfdb`] | PhysioNet WFDB records (header, format-16 signals, multi-frequency, MIT annotations), never overwriting a record |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
 //! The core is driven the same way by every caller: build a [`model::Simulation`] from
@@ -35,3 +37,4 @@ pub mod plot;
 pub mod record;
 pub mod replay;
 pub mod ros;
+pub mod wfdb;

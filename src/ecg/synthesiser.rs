@@ -188,7 +188,7 @@ impl EcgSynthesiser {
         from_s: f64,
         respiration: Respiration,
     ) -> Result<(), EcgStreamError> {
-        if !(from_s >= self.known_s) {
+        if from_s.is_nan() || from_s < self.known_s {
             return Err(EcgStreamError::Late {
                 what: "respiration change",
                 t_s: from_s,

@@ -1,0 +1,345 @@
+//! A WFDB record on disk: `NAME.dat`, `NAME.atr` and `NAME.hea` written under temporary names in
+//! the record's directory and linked into place only when the record is complete, header last.
+//! Linking (not renaming) never replaces a file: a record that exists, or appears meanwhile, is
+//! refused by name and left as it was; a record that fails half-way leaves nothing.
+
+use std::fs::{File, OpenOptions};
+use std::io::{self, Write};
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use super::annotation::{AnnotationCode, AnnotationEncoder};
+use super::header::{header_text, is_record_name, RecordSpec};
+use super::signal::{to_adu, FrameEncoder, SignalTally};
+
+/// Why a record could not be written. Whatever the variant, no file of the record was left
+/// behind and no existing file was changed.
+#[derive(Debug, thiserror::Error)]
+pub enum WfdbError {
+    /// A file of the record already exists: refused, nothing overwritten. Recoverable: choose
+    /// another name or remove the old record.
+    #[error("{path} exists: a WFDB record is never overwritten (choose another record name)")]
+    RecordExists { path: PathBuf },
+    /// The record name is not letters, digits and underscores (`header(5)`).
+    #[error("record name `{name}` must be letters, digits and underscores only")]
+    BadName { name: String },
+    /// A signal rate that is not a whole multiple of the frame rate.
+    #[error(
+        "{signal} at {rate_hz} Hz is not a whole multiple of the frame rate {frame_rate_hz} Hz"
+    )]
+    RateNotMultiple {
+        signal: String,
+        rate_hz: f64,
+        frame_rate_hz: f64,
+    },
+    /// An annotation before the previous one.
+    #[error("annotation at tick {tick} comes before the previous one at {previous}")]
+    AnnotationOutOfOrder { tick: u64, previous: u64 },
+    /// A file could not be created or written (permissions, full disk).
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: io::Error,
+    },
+}
+
+/// Distinguishes the temporary files of one process.
+static NEXT_TEMP: AtomicU64 = AtomicU64::new(0);
+
+/// One file of the record, under a temporary name until [`PendingFile::link`].
+struct PendingFile {
+    file: io::BufWriter<File>,
+    temp: PathBuf,
+    target: PathBuf,
+}
+
+impl PendingFile {
+    fn create(target: PathBuf) -> Result<PendingFile, WfdbError> {
+        let dir = target.parent().unwrap_or(Path::new("."));
+        let name = target.file_name().unwrap_or_default().to_string_lossy();
+        loop {
+            let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
+            let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
+            let opened = OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+                .open(&temp);
+            match opened {
+                Ok(file) => {
+                    return Ok(PendingFile {
+                        file: io::BufWriter::new(file),
+                        temp,
+                        target,
+                    })
+                }
+                Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
+                Err(source) => return Err(WfdbError::Io { path: temp, source }),
+            }
+        }
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<(), WfdbError> {
+        self.file.write_all(bytes).map_err(|source| WfdbError::Io {
+            path: self.target.clone(),
+            source,
+        })
+    }
+
+    /// Makes the content durable and links it at its target, which must not exist.
+    fn link(mut self) -> Result<PathBuf, WfdbError> {
+        let io_error = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| WfdbError::Io { path, source }
+        };
+        self.file.flush().map_err(io_error(&self.target))?;
+        self.file
+            .get_ref()
+            .sync_all()
+            .map_err(io_error(&self.target))?;
+        match std::fs::hard_link(&self.temp, &self.target) {
+            Ok(()) => Ok(self.target.clone()),
+            Err(err) if err.kind() == io::ErrorKind::AlreadyExists => {
+                Err(WfdbError::RecordExists {
+                    path: self.target.clone(),
+                })
+            }
+            Err(source) => Err(WfdbError::Io {
+                path: self.target.clone(),
+                source,
+            }),
+        }
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.temp);
+    }
+}
+
+/// What was written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrittenRecord {
+    /// The header, signal and annotation files.
+    pub files: Vec<PathBuf>,
+    /// Frames in the record.
+    pub frames: u64,
+    /// Per signal: initial value, checksum, samples, clipped samples.
+    pub tallies: Vec<SignalTally>,
+    /// Annotations written (the time-resolution note not counted).
+    pub annotations: u64,
+}
+
+/// A record being written: samples per signal, annotations in time order.
+pub struct RecordWriter {
+    spec: RecordSpec,
+    dat: PendingFile,
+    atr: PendingFile,
+    hea_path: PathBuf,
+    frames: FrameEncoder,
+    annotations: AnnotationEncoder,
+    annotation_count: u64,
+    buffer: Vec<u8>,
+}
+
+impl RecordWriter {
+    /// Starts the record `spec.name` in `dir`, annotated at `annotation_ticks_per_s`. Refuses a
+    /// bad name and any existing `NAME.hea`, `NAME.dat` or `NAME.atr`.
+    pub fn create(
+        dir: &Path,
+        spec: RecordSpec,
+        annotation_ticks_per_s: f64,
+    ) -> Result<RecordWriter, WfdbError> {
+        if !is_record_name(&spec.name) {
+            return Err(WfdbError::BadName { name: spec.name });
+        }
+        let path = |ext: &str| dir.join(format!("{}.{ext}", spec.name));
+        for ext in ["hea", "dat", "atr"] {
+            let target = path(ext);
+            if std::fs::symlink_metadata(&target).is_ok() {
+                return Err(WfdbError::RecordExists { path: target });
+            }
+        }
+        let mut atr = PendingFile::create(path("atr"))?;
+        let dat = PendingFile::create(path("dat"))?;
+        let mut annotations = AnnotationEncoder::new();
+        let mut buffer = Vec::with_capacity(1 << 16);
+        annotations.time_resolution(&mut buffer, annotation_ticks_per_s);
+        atr.write(&buffer)?;
+        buffer.clear();
+        let spf: Vec<usize> = spec.signals.iter().map(|s| s.samples_per_frame).collect();
+        Ok(RecordWriter {
+            frames: FrameEncoder::new(&spf),
+            hea_path: path("hea"),
+            spec,
+            dat,
+            atr,
+            annotations,
+            annotation_count: 0,
+            buffer,
+        })
+    }
+
+    /// Adds one sample of `signal` (physical units).
+    pub fn push(&mut self, signal: usize, value: f64) -> Result<(), WfdbError> {
+        let s = &self.spec.signals[signal];
+        let (adu, clipped) = to_adu(value, s.gain, s.baseline);
+        self.frames.push(signal, adu, clipped);
+        self.frames.drain_frames(&mut self.buffer);
+        if self.buffer.len() >= 1 << 15 {
+            self.dat.write(&self.buffer)?;
+            self.buffer.clear();
+        }
+        Ok(())
+    }
+
+    /// Adds an annotation at `tick` (in annotation ticks since sample 0).
+    pub fn annotate(&mut self, tick: u64, code: AnnotationCode) -> Result<(), WfdbError> {
+        let previous = self.annotations.last_tick();
+        if tick < previous {
+            return Err(WfdbError::AnnotationOutOfOrder { tick, previous });
+        }
+        let mut bytes = Vec::with_capacity(8);
+        self.annotations.annotate(&mut bytes, tick, code);
+        self.atr.write(&bytes)?;
+        self.annotation_count += 1;
+        Ok(())
+    }
+
+    /// Writes what is left, the header, and links the three files into place (header last).
+    pub fn finish(mut self) -> Result<WrittenRecord, WfdbError> {
+        self.dat.write(&self.buffer)?;
+        let mut end = Vec::with_capacity(2);
+        self.annotations.end(&mut end);
+        self.atr.write(&end)?;
+        let tallies = self.frames.tallies();
+        let frames = self.frames.frames();
+        let mut hea = PendingFile::create(self.hea_path.clone())?;
+        hea.write(header_text(&self.spec, frames, &tallies).as_bytes())?;
+        let mut linked = Vec::with_capacity(3);
+        for file in [self.dat, self.atr, hea] {
+            match file.link() {
+                Ok(path) => linked.push(path),
+                Err(err) => {
+                    // ours, linked a moment ago: take them back so nothing half is left
+                    for path in &linked {
+                        let _ = std::fs::remove_file(path);
+                    }
+                    return Err(err);
+                }
+            }
+        }
+        Ok(WrittenRecord {
+            files: linked,
+            frames,
+            tallies,
+            annotations: self.annotation_count,
+        })
+    }
+
+    /// The record's specification.
+    pub fn spec(&self) -> &RecordSpec {
+        &self.spec
+    }
+}
+
+/// Checks that `rate_hz` is a whole multiple of `frame_rate_hz` and returns the multiple.
+pub fn samples_per_frame(
+    signal: &str,
+    rate_hz: f64,
+    frame_rate_hz: f64,
+) -> Result<usize, WfdbError> {
+    let ratio = rate_hz / frame_rate_hz;
+    let n = ratio.round();
+    if n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
+        return Err(WfdbError::RateNotMultiple {
+            signal: signal.to_string(),
+            rate_hz,
+            frame_rate_hz,
+        });
+    }
+    Ok(n as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wfdb::SignalSpec;
+
+    fn spec() -> RecordSpec {
+        RecordSpec {
+            name: "r".to_string(),
+            frame_rate_hz: 100.0,
+            signals: vec![SignalSpec::ecg_mv(2)],
+            comments: vec![],
+        }
+    }
+
+    #[test]
+    fn a_complete_record_has_three_files_and_no_temporaries() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = RecordWriter::create(dir.path(), spec(), 200.0).unwrap();
+        for k in 0..7 {
+            w.push(0, k as f64 * 0.001).unwrap();
+        }
+        w.annotate(3, AnnotationCode::Normal).unwrap();
+        let written = w.finish().unwrap();
+        assert_eq!(written.frames, 3, "the seventh sample makes no whole frame");
+        let mut names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["r.atr", "r.dat", "r.hea"]);
+        assert_eq!(std::fs::read(dir.path().join("r.dat")).unwrap().len(), 12);
+        let hea = std::fs::read_to_string(dir.path().join("r.hea")).unwrap();
+        assert_eq!(hea.lines().next(), Some("r 1 100 3"));
+    }
+
+    #[test]
+    fn an_existing_file_of_the_record_is_refused_and_left_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("r.atr"), b"precious").unwrap();
+        let err = RecordWriter::create(dir.path(), spec(), 200.0)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("r.atr exists"), "{err}");
+        assert_eq!(
+            std::fs::read(dir.path().join("r.atr")).unwrap(),
+            b"precious"
+        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_file_that_appears_while_writing_is_not_replaced_and_ours_go() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = RecordWriter::create(dir.path(), spec(), 200.0).unwrap();
+        w.push(0, 0.5).unwrap();
+        w.push(0, 0.5).unwrap();
+        std::fs::write(dir.path().join("r.hea"), b"someone else's").unwrap();
+        assert!(matches!(w.finish(), Err(WfdbError::RecordExists { .. })));
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names, ["r.hea"]);
+        assert_eq!(
+            std::fs::read(dir.path().join("r.hea")).unwrap(),
+            b"someone else's"
+        );
+    }
+
+    #[test]
+    fn rates_must_be_whole_multiples_of_the_frame_rate() {
+        assert_eq!(samples_per_frame("ECG", 500.0, 125.0).unwrap(), 4);
+        let err = samples_per_frame("ECG", 300.0, 125.0).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "ECG at 300 Hz is not a whole multiple of the frame rate 125 Hz"
+        );
+    }
+}
