@@ -4,6 +4,7 @@
 //! | module | owns |
 //! |---|---|
 //! | [`run`] | one run: transient, beats after it, samples at a chosen rate, progress callback |
+//! | [`ecg`] | the run's ECG as it goes: `ecg.csv` and a WFDB record (ECG, arterial pressure, beat annotations) |
 //! | [`csv`] | the `beats.csv` / `samples.csv` / `sweep.csv` formats |
 //! | [`sweep`] | a parameter swept over a range, one run per value, on all cores |
 //! | [`stats`] | summary statistics of RR series: moments, extrema, dominant oscillation period |
@@ -13,6 +14,7 @@
 
 pub mod bench;
 pub mod csv;
+pub mod ecg;
 pub mod histogram;
 pub mod reproduce;
 pub mod run;
@@ -46,6 +48,15 @@ pub enum BatchError {
         line: usize,
         reason: String,
     },
+    /// The ECG settings were rejected before anything ran.
+    #[error(transparent)]
+    EcgConfig(#[from] crate::ecg::EcgConfigError),
+    /// The ECG synthesiser was fed out of order (a driver bug).
+    #[error(transparent)]
+    EcgStream(#[from] crate::ecg::EcgStreamError),
+    /// A WFDB record could not be written (or exists already).
+    #[error(transparent)]
+    Wfdb(#[from] crate::wfdb::WfdbError),
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),

@@ -2,6 +2,7 @@
 //! arguments live in the module named for it; this file only lists them and dispatches.
 
 mod bench;
+mod ecg_args;
 mod export;
 mod histogram;
 mod hrv;

@@ -76,6 +76,19 @@ pub const PROGRESS_EVERY_S: f64 = 10.0;
 
 /// Runs `spec`, calling `progress(t_s)` every [`PROGRESS_EVERY_S`] of simulated time.
 pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, BatchError> {
+    run_observed(spec, progress, &mut |_, _| Ok(()))
+}
+
+/// What [`run_observed`] shows the simulation after every step, with the beat that step
+/// returned (transient included): the ECG recorder is one.
+pub type StepObserver<'a> = dyn FnMut(&Simulation, Option<&Beat>) -> Result<(), BatchError> + 'a;
+
+/// [`run`], with `observer` called after every step.
+pub fn run_observed(
+    spec: &RunSpec,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut StepObserver<'_>,
+) -> Result<RunOutput, BatchError> {
     spec.check()?;
     let mut sim = Simulation::new(spec.params.clone(), spec.seed)?;
     let total_steps = (spec.duration_s / spec.params.step_s).round() as u64;
@@ -91,7 +104,9 @@ pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, B
         steps: 0,
     };
     while sim.steps() < total_steps {
-        if let Some(beat) = sim.step()? {
+        let beat = sim.step()?;
+        observer(&sim, beat.as_ref())?;
+        if let Some(beat) = beat {
             if beat.t_s >= spec.transient_s {
                 out.beats.push(beat);
             }

@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
+use sh_cardio::batch::ecg::EcgRecorder;
 use sh_cardio::batch::{csv, run, stats::Summary};
 
+use super::ecg_args::EcgArgs;
 use super::model_args::{progress_bar, ModelArgs, ModelFlags, RunLength};
 
 /// Arguments of `sh_cardio simulate`.
@@ -27,6 +29,8 @@ pub struct SimulateArgs {
     /// Rate of --samples, Hz of simulated time.
     #[arg(long, value_name = "R", default_value_t = 100.0)]
     sample_rate_hz: f64,
+    #[command(flatten)]
+    ecg: EcgArgs,
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
@@ -42,8 +46,27 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     spec.check()?;
     let bar = progress_bar(args.length.duration_s.round() as u64, "simulated s");
     let started = std::time::Instant::now();
-    let out = run::run(&spec, &mut |t_s| bar.set_position(t_s.round() as u64))
-        .context("simulation stopped")?;
+    let comments = vec![format!(
+        "sh_cardio {} simulate: preset {}, seed {}",
+        env!("CARGO_PKG_VERSION"),
+        config.preset,
+        config.seed
+    )];
+    let mut progress = |t_s: f64| bar.set_position(t_s.round() as u64);
+    let (out, ecg_report) = match args.ecg.spec(config.seed, comments) {
+        None => (run::run(&spec, &mut progress), None),
+        Some(ecg_spec) => {
+            let mut recorder = EcgRecorder::new(&ecg_spec, &spec)?;
+            let out = run::run_observed(&spec, &mut progress, &mut |sim, beat| {
+                recorder.observe(sim, beat)
+            });
+            match out {
+                Ok(out) => (Ok(out), Some(recorder.finish()?)),
+                Err(err) => (Err(err), None),
+            }
+        }
+    };
+    let out = out.context("simulation stopped")?;
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
 
@@ -99,6 +122,25 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     println!("wrote {}", args.beats.display());
     if let Some(path) = &args.samples {
         println!("wrote {} ({} samples)", path.display(), out.samples.len());
+    }
+    if let Some(report) = &ecg_report {
+        println!(
+            "ECG: {} samples to t = {} s, {} R peaks",
+            report.samples, report.last_sample_s, report.r_peaks
+        );
+        if let Some(record) = &report.record {
+            let files: Vec<String> = record
+                .files
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect();
+            println!(
+                "wrote WFDB record {} ({} frames, {} annotations)",
+                files.join(", "),
+                record.frames,
+                record.annotations
+            );
+        }
     }
     Ok(())
 }

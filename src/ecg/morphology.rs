@@ -13,7 +13,10 @@
 //! `zᵢ(t) = (aᵢ bᵢ²/ω₀) exp(−(t − cᵢ)²/2σᵢ²)`, `cᵢ = θᵢ/ω₀`, `σᵢ = bᵢ/ω₀`,
 //!
 //! which is what this module evaluates, in closed form, at any sample time: no ODE, so nothing
-//! depends on an integration step. ECGSYN rescales z to the range −0.4 ..= 1.2 mV; here one
+//! depends on an integration step. One change to ECGSYN's timing: its Q, R and S at 60 bpm
+//! (Q and S ±41.7 ms from R, σ 15.9 ms) make a QRS that NeuroKit2's delineators measure at
+//! 150-230 ms, beyond the 120 ms upper limit of a normal QRS; the three are compressed in time
+//! by [`QRS_TIME_SCALE`] (centres and widths; heights kept), which gives ≈ 90-100 ms. ECGSYN rescales z to the range −0.4 ..= 1.2 mV; here one
 //! factor κ (mV per unit of z) is fixed so that the noise-free 60-bpm beat spans the same
 //! 1.6 mV ([`Morphology::ecgsyn`] computes it), so amplitudes are `Aᵢ = κ aᵢ bᵢ²/ω₀`.
 //!
@@ -25,7 +28,7 @@
 //! to any fixed point `c_T + kσ_T` of its descent, is `QT(RR) = QT(1 s)·(RR / 1 s)^(1/3)`:
 //! Fridericia's corrected QTc = QT/RR^(1/3) does not change with rate (Bazett's QT/RR^(1/2) does,
 //! by design of the law chosen). With T's end taken at `c_T + 2σ_T` the nominal QTc is
-//! [`Morphology::nominal_qtc_s`] (≈ 451 ms).
+//! [`Morphology::nominal_qtc_s`] (≈ 421 ms).
 
 use crate::model::elementary;
 
@@ -34,6 +37,7 @@ pub const WAVE_NAMES: [&str; 5] = ["P", "Q", "R", "S", "T"];
 const P: usize = 0;
 const Q: usize = 1;
 const R: usize = 2;
+const S: usize = 3;
 const T: usize = 4;
 
 /// ECGSYN's angles θᵢ, degrees (Table 1 of McSharry et al. 2003; `ecgsyn.c`).
@@ -44,6 +48,9 @@ pub const ECGSYN_A: [f64; 5] = [1.2, -5.0, 30.0, -7.5, 0.75];
 pub const ECGSYN_B_RAD: [f64; 5] = [0.25, 0.1, 0.1, 0.1, 0.4];
 /// ECGSYN's output range zmax − zmin = 1.2 − (−0.4), mV: the peak-to-peak of the 60-bpm beat.
 pub const ECGSYN_RANGE_MV: f64 = 1.6;
+/// Time compression of ECGSYN's Q, R and S (centres relative to R, and widths): see the
+/// module docs.
+pub const QRS_TIME_SCALE: f64 = 0.6;
 /// The reference RR interval at which the constants hold (ω₀ = 2π/1 s, 60 bpm), s.
 pub const REFERENCE_RR_S: f64 = 1.0;
 /// RR intervals are clamped to this range before they shape a beat (s): outside it the T wave
@@ -105,10 +112,17 @@ impl Morphology {
     /// ECGSYN's waves, scaled to its 1.6 mV range (see the module docs).
     pub fn ecgsyn() -> Morphology {
         let omega0 = 2.0 * std::f64::consts::PI / REFERENCE_RR_S;
-        let unscaled: [Wave; 5] = std::array::from_fn(|i| Wave {
-            centre_s: ECGSYN_ANGLE_DEG[i].to_radians() / omega0,
-            width_s: ECGSYN_B_RAD[i] / omega0,
-            amplitude_mv: ECGSYN_A[i] * ECGSYN_B_RAD[i] * ECGSYN_B_RAD[i] / omega0,
+        let unscaled: [Wave; 5] = std::array::from_fn(|i| {
+            let time_scale = if (Q..=S).contains(&i) {
+                QRS_TIME_SCALE
+            } else {
+                1.0
+            };
+            Wave {
+                centre_s: time_scale * ECGSYN_ANGLE_DEG[i].to_radians() / omega0,
+                width_s: time_scale * ECGSYN_B_RAD[i] / omega0,
+                amplitude_mv: ECGSYN_A[i] * ECGSYN_B_RAD[i] * ECGSYN_B_RAD[i] / omega0,
+            }
         });
         let (low, high) = extremes(&unscaled);
         let scale_mv = ECGSYN_RANGE_MV / (high - low);

@@ -142,6 +142,11 @@ pub struct RecordWriter {
     frames: FrameEncoder,
     annotations: AnnotationEncoder,
     annotation_count: u64,
+    /// Annotations whose frame is not complete yet: written when it is, dropped if the record
+    /// ends first (an annotation never points past the last sample).
+    pending: std::collections::VecDeque<(u64, AnnotationCode)>,
+    last_tick: u64,
+    ticks_per_frame: f64,
     buffer: Vec<u8>,
 }
 
@@ -172,6 +177,9 @@ impl RecordWriter {
         buffer.clear();
         let spf: Vec<usize> = spec.signals.iter().map(|s| s.samples_per_frame).collect();
         Ok(RecordWriter {
+            ticks_per_frame: annotation_ticks_per_s / spec.frame_rate_hz,
+            pending: std::collections::VecDeque::with_capacity(8),
+            last_tick: 0,
             frames: FrameEncoder::new(&spf),
             hea_path: path("hea"),
             spec,
@@ -193,25 +201,43 @@ impl RecordWriter {
             self.dat.write(&self.buffer)?;
             self.buffer.clear();
         }
+        if !self.pending.is_empty() {
+            self.write_complete_annotations()?;
+        }
         Ok(())
     }
 
+    /// Writes the pending annotations that fall within complete frames.
+    fn write_complete_annotations(&mut self) -> Result<(), WfdbError> {
+        let end_tick = self.frames.frames() as f64 * self.ticks_per_frame;
+        let mut bytes = Vec::new();
+        while let Some(&(tick, code)) = self.pending.front() {
+            if tick as f64 >= end_tick {
+                break;
+            }
+            self.annotations.annotate(&mut bytes, tick, code);
+            self.annotation_count += 1;
+            self.pending.pop_front();
+        }
+        self.atr.write(&bytes)
+    }
+
     /// Adds an annotation at `tick` (in annotation ticks since sample 0).
+    /// Written once the frame holding `tick` is complete; dropped if the record ends before.
     pub fn annotate(&mut self, tick: u64, code: AnnotationCode) -> Result<(), WfdbError> {
-        let previous = self.annotations.last_tick();
+        let previous = self.last_tick;
         if tick < previous {
             return Err(WfdbError::AnnotationOutOfOrder { tick, previous });
         }
-        let mut bytes = Vec::with_capacity(8);
-        self.annotations.annotate(&mut bytes, tick, code);
-        self.atr.write(&bytes)?;
-        self.annotation_count += 1;
-        Ok(())
+        self.last_tick = tick;
+        self.pending.push_back((tick, code));
+        self.write_complete_annotations()
     }
 
     /// Writes what is left, the header, and links the three files into place (header last).
     pub fn finish(mut self) -> Result<WrittenRecord, WfdbError> {
         self.dat.write(&self.buffer)?;
+        self.write_complete_annotations()?;
         let mut end = Vec::with_capacity(2);
         self.annotations.end(&mut end);
         self.atr.write(&end)?;
@@ -286,8 +312,13 @@ mod tests {
             w.push(0, k as f64 * 0.001).unwrap();
         }
         w.annotate(3, AnnotationCode::Normal).unwrap();
+        w.annotate(6, AnnotationCode::Normal).unwrap();
         let written = w.finish().unwrap();
         assert_eq!(written.frames, 3, "the seventh sample makes no whole frame");
+        assert_eq!(
+            written.annotations, 1,
+            "nor does the annotation on it count"
+        );
         let mut names: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())

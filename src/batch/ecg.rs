@@ -1,0 +1,223 @@
+//! The ECG of a batch run, written as the run goes: `ecg.csv` (`t_s,ecg_mv,r_peak_beat`) and/or
+//! a WFDB record (ECG, arterial pressure at its own rate, an `N` annotation at every model beat).
+//!
+//! [`EcgRecorder::observe`] is shown the simulation after every step (transient included, so
+//! the stream is causal from t = 0); it feeds the [`EcgSynthesiser`] and writes what it
+//! releases from the end of the transient on, so memory stays bounded however long the run.
+//! The record starts at the first frame boundary at or after the transient; arterial pressure
+//! is taken at the integration step nearest each of its sample times (within h/2).
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::ecg::{EcgConfig, EcgSample, EcgSynthesiser, Respiration};
+use crate::model::{Beat, Simulation};
+use crate::record::atomic_file::AtomicFile;
+use crate::wfdb::writer::samples_per_frame;
+use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, SignalSpec, WrittenRecord};
+
+use super::run::RunSpec;
+use super::BatchError;
+
+/// Columns of `ecg.csv`.
+pub const ECG_COLUMNS: &str = "t_s,ecg_mv,r_peak_beat";
+
+/// Which ECG outputs a run writes.
+#[derive(Debug, Clone)]
+pub struct EcgSpec {
+    /// The synthesiser's settings.
+    pub config: EcgConfig,
+    /// Seed of the ECG's noise (its own stream, see [`crate::ecg::noise`]).
+    pub seed: u64,
+    /// `ecg.csv`, if wanted.
+    pub csv: Option<PathBuf>,
+    /// The WFDB record as `DIR/NAME`, if wanted.
+    pub wfdb: Option<PathBuf>,
+    /// Arterial pressure's rate in the record, Hz: the record's frame rate (the ECG's rate must
+    /// be a whole multiple of it).
+    pub abp_rate_hz: f64,
+    /// Info lines for the record's header.
+    pub comments: Vec<String>,
+}
+
+/// What the ECG outputs hold at the end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EcgReport {
+    /// ECG samples written (after the transient).
+    pub samples: u64,
+    /// Samples that carry a model R peak.
+    pub r_peaks: u64,
+    /// Time of the last sample written, s: the run's end less [`crate::ecg::LATENCY_S`] (later samples
+    /// would need beats after the end).
+    pub last_sample_s: f64,
+    /// The WFDB record, if one was written.
+    pub record: Option<WrittenRecord>,
+}
+
+/// The WFDB side of a run.
+struct WfdbSink {
+    writer: RecordWriter,
+    /// First ECG sample index of the record.
+    first_ecg_index: u64,
+    /// Model time of the record's sample 0, s.
+    first_frame_s: f64,
+    abp_rate_hz: f64,
+    /// Number of the next pressure sample.
+    next_abp: u64,
+}
+
+/// Feeds the synthesiser from a running simulation and writes its samples.
+pub struct EcgRecorder {
+    synth: EcgSynthesiser,
+    first_index: u64,
+    csv: Option<(PathBuf, BufWriter<AtomicFile>)>,
+    wfdb: Option<WfdbSink>,
+    report: EcgReport,
+    row: String,
+}
+
+/// `DIR/NAME` split into the directory and the record name.
+fn record_path(path: &Path) -> (PathBuf, String) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    (dir, name)
+}
+
+impl EcgRecorder {
+    /// Checks the settings and opens the outputs (nothing is in place until [`Self::finish`]).
+    pub fn new(spec: &EcgSpec, run: &RunSpec) -> Result<EcgRecorder, BatchError> {
+        let synth = EcgSynthesiser::new(spec.config, spec.seed, Respiration::of(&run.params))?;
+        let ecg_rate = spec.config.sample_rate_hz;
+        let csv = match &spec.csv {
+            Some(path) => {
+                let file = AtomicFile::create(path).map_err(BatchError::io(path))?;
+                let mut out = BufWriter::new(file);
+                writeln!(out, "{ECG_COLUMNS}").map_err(BatchError::io(path))?;
+                Some((path.clone(), out))
+            }
+            None => None,
+        };
+        let mut first_index = (run.transient_s * ecg_rate).ceil() as u64;
+        let wfdb = match &spec.wfdb {
+            Some(path) => {
+                let sink = Self::open_record(spec, run, path)?;
+                first_index = sink.first_ecg_index;
+                Some(sink)
+            }
+            None => None,
+        };
+        Ok(EcgRecorder {
+            synth,
+            first_index,
+            csv,
+            wfdb,
+            report: EcgReport {
+                samples: 0,
+                r_peaks: 0,
+                last_sample_s: f64::NAN,
+                record: None,
+            },
+            row: String::with_capacity(64),
+        })
+    }
+
+    fn open_record(spec: &EcgSpec, run: &RunSpec, path: &Path) -> Result<WfdbSink, BatchError> {
+        let ecg_rate = spec.config.sample_rate_hz;
+        let frame_rate = spec.abp_rate_hz;
+        let spf = samples_per_frame("ECG", ecg_rate, frame_rate)?;
+        let (dir, name) = record_path(path);
+        let first_frame = (run.transient_s * frame_rate).ceil() as u64;
+        let first_frame_s = first_frame as f64 / frame_rate;
+        let mut comments = spec.comments.clone();
+        comments.push(format!(
+            "sample 0 is model time {first_frame_s} s; ECG {ecg_rate} Hz, ABP {frame_rate} Hz; \
+             N annotations at the model's beats, time resolution {ecg_rate} Hz"
+        ));
+        let record = RecordSpec {
+            name,
+            frame_rate_hz: frame_rate,
+            signals: vec![SignalSpec::ecg_mv(spf), SignalSpec::abp_mmhg(1)],
+            comments,
+        };
+        Ok(WfdbSink {
+            writer: RecordWriter::create(&dir, record, ecg_rate)?,
+            first_ecg_index: first_frame * spf as u64,
+            first_frame_s,
+            abp_rate_hz: frame_rate,
+            next_abp: 0,
+        })
+    }
+
+    /// Takes the step just made: `beat` is what it returned.
+    pub fn observe(&mut self, sim: &Simulation, beat: Option<&Beat>) -> Result<(), BatchError> {
+        if let Some(beat) = beat {
+            self.synth.push_beat(beat.into())?;
+        }
+        if let Some(sink) = &mut self.wfdb {
+            let h = sim.params().step_s;
+            let due =
+                |k: u64| ((sink.first_frame_s + k as f64 / sink.abp_rate_hz) / h).round() as u64;
+            // every sample due by now, from this step (the one nearest it when h ≤ 1/rate)
+            while due(sink.next_abp) <= sim.steps() {
+                sink.writer.push(1, sim.sample().pressure_mmhg)?;
+                sink.next_abp += 1;
+            }
+        }
+        let now = sim.time_s();
+        // the synthesiser is borrowed by its iterator: take samples one at a time
+        loop {
+            let Some(sample) = self.synth.ready(now).next() else {
+                break;
+            };
+            if sample.index >= self.first_index {
+                self.write(&sample)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, sample: &EcgSample) -> Result<(), BatchError> {
+        self.report.samples += 1;
+        self.report.last_sample_s = sample.t_s;
+        if let Some((path, out)) = &mut self.csv {
+            use std::fmt::Write as _;
+            self.row.clear();
+            let _ = write!(self.row, "{},{},", sample.t_s, sample.ecg_mv);
+            if let Some(beat) = sample.r_peak_beat {
+                let _ = write!(self.row, "{beat}");
+            }
+            self.row.push('\n');
+            out.write_all(self.row.as_bytes())
+                .map_err(BatchError::io(path.as_path()))?;
+        }
+        if let Some(sink) = &mut self.wfdb {
+            sink.writer.push(0, sample.ecg_mv)?;
+            if sample.r_peak_beat.is_some() {
+                let tick = sample.index - sink.first_ecg_index;
+                sink.writer.annotate(tick, AnnotationCode::Normal)?;
+            }
+        }
+        self.report.r_peaks += u64::from(sample.r_peak_beat.is_some());
+        Ok(())
+    }
+
+    /// Puts the outputs in place: the CSV, then the record.
+    pub fn finish(mut self) -> Result<EcgReport, BatchError> {
+        if let Some((path, out)) = self.csv.take() {
+            let file = out
+                .into_inner()
+                .map_err(|e| BatchError::io(path.as_path())(e.into_error()))?;
+            file.commit().map_err(BatchError::io(path.as_path()))?;
+        }
+        if let Some(sink) = self.wfdb.take() {
+            self.report.record = Some(sink.writer.finish()?);
+        }
+        Ok(self.report)
+    }
+}
