@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Creates the Python virtual environment of the Cyclone DDS and MCAP interoperability tests:
 # Eclipse Cyclone DDS's Python binding, the independent MCAP readers, ROS 2's .msg parser and
-# PyYAML, NeuroKit2 and pyHRV (the HRV references), at the versions pinned in
-# tests/requirements.txt and tests/requirements-nodeps.txt (installed without their declared
-# dependencies; that file says why).
+# PyYAML, NeuroKit2 and pyHRV (the HRV references), wfdb (the WFDB reader and XQRS), at the
+# versions pinned in tests/requirements.txt and tests/requirements-nodeps.txt (installed without
+# their declared dependencies; that file says why).
 #
 #   bash scripts/setup-venv.sh [DIR]     (DIR defaults to .venv at the repository root)
 #
@@ -26,7 +26,7 @@ echo "[$((SECONDS - started)) s] pip install --no-deps -r tests/requirements-nod
 "$dir/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps -r tests/requirements-nodeps.txt
 "$dir/bin/python" - <<'PY'
 import importlib
-for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml", "neurokit2",
+for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml", "neurokit2", "wfdb",
              "pyhrv.time_domain", "pyhrv.frequency_domain", "pyhrv.nonlinear"):
     try:
         importlib.import_module(name)
