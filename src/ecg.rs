@@ -13,6 +13,7 @@
 //! |---|---|
 //! | [`morphology`] | the five Gaussian waves of ECGSYN, their scale in mV, the Fridericia T-wave law, QT and the stream's lead |
 //! | [`respiration`] | the model's respiratory drive as a smooth signal ρ(t) |
+//! | [`oscillator`] | sinusoids stepped from sample to sample, exact every 1024 samples |
 //! | [`noise`] | seeded white noise, baseline wander and mains interference |
 //! | [`config`] | sample rate, noise and modulation settings, and their ranges |
 //! | [`synthesiser`] | the causal stream: beats in, final samples out after [`LATENCY_S`] |
@@ -22,6 +23,7 @@ pub mod config;
 pub mod error;
 pub mod morphology;
 pub mod noise;
+pub mod oscillator;
 pub mod respiration;
 pub mod synthesiser;
 

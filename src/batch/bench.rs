@@ -125,3 +125,69 @@ pub fn measure_sweep(
     let wall_s = started.elapsed().as_secs_f64();
     Ok((wall_s, points.len() as f64 * spec.duration_s))
 }
+
+/// The ECG synthesiser's cost against the model's, for the same simulated time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EcgCostFigure {
+    /// What was run.
+    pub label: String,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// CPU time of the model's steps alone, s.
+    pub model_cpu_s: f64,
+    /// CPU time of the synthesiser alone, fed the same beats step by step as a driver does, s.
+    pub ecg_cpu_s: f64,
+    /// Samples produced.
+    pub samples: u64,
+}
+
+impl EcgCostFigure {
+    /// The synthesiser's cost as a share of the model's, %.
+    pub fn percent_of_model(&self) -> f64 {
+        100.0 * self.ecg_cpu_s / self.model_cpu_s
+    }
+}
+
+/// Steps the model for `simulated_s` (timed), then runs the synthesiser over its beats with
+/// the same step-by-step calls a driver makes (timed on its own).
+pub fn measure_ecg(
+    label: &str,
+    params: &Params,
+    config: crate::ecg::EcgConfig,
+    simulated_s: f64,
+) -> Result<EcgCostFigure, BatchError> {
+    use crate::ecg::{EcgSynthesiser, Respiration};
+    let mut sim = Simulation::new(params.clone(), 1)?;
+    let steps = (simulated_s / params.step_s).round() as u64;
+    let mut beats = Vec::with_capacity((simulated_s / 0.3) as usize);
+    let cpu = thread_cpu_time_s();
+    for _ in 0..steps {
+        if let Some(beat) = sim.step()? {
+            beats.push(crate::ecg::EcgBeat::from(&beat));
+        }
+    }
+    let model_cpu_s = thread_cpu_time_s() - cpu;
+    let mut ecg = EcgSynthesiser::new(config, 1, Respiration::of(params))?;
+    let (mut samples, mut sum) = (0u64, 0.0);
+    let mut next = beats.iter().peekable();
+    let cpu = thread_cpu_time_s();
+    for k in 1..=steps {
+        let now = k as f64 * params.step_s;
+        while let Some(beat) = next.next_if(|b| b.t_s <= now) {
+            ecg.push_beat(*beat)?;
+        }
+        for sample in ecg.ready(now) {
+            samples += 1;
+            sum += sample.ecg_mv;
+        }
+    }
+    let ecg_cpu_s = thread_cpu_time_s() - cpu;
+    std::hint::black_box(sum);
+    Ok(EcgCostFigure {
+        label: label.to_owned(),
+        simulated_s,
+        model_cpu_s,
+        ecg_cpu_s,
+        samples,
+    })
+}

@@ -28,6 +28,9 @@ pub struct BenchArgs {
     /// Skip the single-instance model cases.
     #[arg(long)]
     skip_model: bool,
+    /// Skip the ECG synthesiser's cost against the model's.
+    #[arg(long)]
+    skip_ecg: bool,
     /// Also measure, for this many seconds, how late this machine wakes a thread that waits
     /// the way the node's simulation thread does: the floor under the node's jitter.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
@@ -61,6 +64,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     if !args.skip_model {
         run_model_cases(&args)?;
+    }
+    if !args.skip_ecg {
+        run_ecg_cases(&args)?;
     }
     if !args.skip_sweep {
         run_sweep(&args)?;
@@ -106,6 +112,40 @@ fn run_model_cases(args: &BenchArgs) -> anyhow::Result<()> {
             fig.cpu_s,
             fig.wall_s,
             fig.beats
+        );
+    }
+    Ok(())
+}
+
+fn run_ecg_cases(args: &BenchArgs) -> anyhow::Result<()> {
+    use sh_cardio::ecg::EcgConfig;
+    use sh_cardio::model::Params;
+    println!(
+        "ECG synthesiser at 500 Hz against the model's step, {:.0} simulated s per case:",
+        args.duration_s
+    );
+    let params = Params {
+        respiration: true,
+        ..Params::default()
+    };
+    let noisy = EcgConfig {
+        noise_mv: 0.05,
+        wander_mv: 0.05,
+        mains_mv: 0.02,
+        ..EcgConfig::default()
+    };
+    for (label, config) in [
+        ("noise off, respiration on", EcgConfig::default()),
+        ("white + wander + mains, respiration on", noisy),
+    ] {
+        let fig = bench::measure_ecg(label, &params, config, args.duration_s)?;
+        println!(
+            "  {:<40} {:>6.2} % of the model's CPU  (ECG {:.3} s, model {:.3} s CPU, {} samples)",
+            fig.label,
+            fig.percent_of_model(),
+            fig.ecg_cpu_s,
+            fig.model_cpu_s,
+            fig.samples
         );
     }
     Ok(())

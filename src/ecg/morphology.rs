@@ -30,8 +30,6 @@
 //! by design of the law chosen). With T's end taken at `c_T + 2σ_T` the nominal QTc is
 //! [`Morphology::nominal_qtc_s`] (≈ 421 ms).
 
-use crate::model::elementary;
-
 /// The five waves in order.
 pub const WAVE_NAMES: [&str; 5] = ["P", "Q", "R", "S", "T"];
 const P: usize = 0;
@@ -57,8 +55,9 @@ pub const REFERENCE_RR_S: f64 = 1.0;
 /// law is extrapolated too far to mean anything (the model's RR stays well inside).
 pub const RR_SHAPE_RANGE_S: (f64, f64) = (0.3, 2.0);
 /// Each Gaussian is evaluated within this many widths of its centre and taken as 0 beyond:
-/// `e^(−18) ≈ 1.5·10⁻⁸` of a wave's amplitude, far below any quantisation step (1 µV).
-pub const SUPPORT_WIDTHS: f64 = 6.0;
+/// `e^(−12.5) ≈ 3.7·10⁻⁶` of a wave's amplitude (under 0.005 µV for the 1.3-mV R wave), far
+/// below any quantisation step (1 µV in the WFDB record).
+pub const SUPPORT_WIDTHS: f64 = 5.0;
 /// QRS onset, in widths of the Q wave before its centre (`q_on = c_Q − 2σ_Q`): the point the
 /// T wave is stretched about, and where QT is measured from.
 pub const QRS_ONSET_WIDTHS: f64 = 2.0;
@@ -84,7 +83,7 @@ impl Wave {
         if x.abs() > SUPPORT_WIDTHS {
             0.0
         } else {
-            self.amplitude_mv * elementary::exp(-0.5 * x * x)
+            self.amplitude_mv * libm::exp(-0.5 * x * x)
         }
     }
 

@@ -5,8 +5,9 @@
 //! ([`ECG_STREAM`]) so that the ECG's noise never repeats the model's ξ draws for the same seed.
 //! Every draw is written out here, so results are bit-stable across crate versions: a uniform is
 //! `u = (next_u64 >> 11)·2⁻⁵³` in [0, 1); a normal pair comes from Marsaglia's polar method
-//! (`v₁, v₂ = 2u − 1` until `0 < s = v₁² + v₂² < 1`, then `vᵢ·√(−2 ln s / s)`, `ln` from
-//! [`crate::model::elementary`]), first value used first. Per sample, in this order: the white
+//! (`v₁, v₂ = 2u − 1` until `0 < s = v₁² + v₂² < 1`, then `vᵢ·√(−2 ln s / s)`, `ln` from the
+//! pure-Rust `libm` crate, as `exp`, `sin` and `cos` in this module's siblings: IEEE basic
+//! operations only, so the same bits on every machine), first value used first. Per sample, in this order: the white
 //! value (if `noise_mv > 0`), the wander innovation (if `wander_mv > 0`). The sequence depends
 //! only on the seed, the configuration and the sample index, never on how samples are asked for.
 
@@ -16,6 +17,7 @@ use rand_pcg::Pcg64;
 use crate::model::elementary;
 
 use super::config::EcgConfig;
+use super::oscillator::Oscillator;
 
 /// The PCG stream (increment selector) of ECG noise: "ECG" in ASCII.
 pub const ECG_STREAM: u128 = 0x45_43_47;
@@ -39,8 +41,7 @@ pub struct MeasurementNoise {
     wander_gain: f64,
     wander_state_mv: Option<f64>,
     mains_mv: f64,
-    /// Mains cycles per sample.
-    mains_per_sample: f64,
+    mains: Oscillator,
 }
 
 impl MeasurementNoise {
@@ -59,7 +60,7 @@ impl MeasurementNoise {
             wander_gain: (1.0 - pole * pole).sqrt(),
             wander_state_mv: None,
             mains_mv: config.mains_mv,
-            mains_per_sample: config.mains_hz / config.sample_rate_hz,
+            mains: Oscillator::new(config.mains_hz / config.sample_rate_hz, 0.0),
         }
     }
 
@@ -79,7 +80,7 @@ impl MeasurementNoise {
             let v2 = 2.0 * self.unit() - 1.0;
             let s = v1 * v1 + v2 * v2;
             if s > 0.0 && s < 1.0 {
-                let m = (-2.0 * elementary::ln(s) / s).sqrt();
+                let m = (-2.0 * libm::log(s) / s).sqrt();
                 self.spare = Some(v2 * m);
                 return v1 * m;
             }
@@ -104,10 +105,7 @@ impl MeasurementNoise {
             noise += w;
         }
         if self.mains_mv > 0.0 {
-            // the phase from the index, reduced exactly to one cycle before sin
-            let cycles = index as f64 * self.mains_per_sample;
-            let phase = 2.0 * std::f64::consts::PI * (cycles - cycles.floor());
-            noise += self.mains_mv * libm::sin(phase);
+            noise += self.mains_mv * self.mains.at(index).1;
         }
         noise
     }

@@ -3,9 +3,11 @@
 //!
 //! The model drives its neurons with `R(t) = |sin(π f_r t + Δφ_p)|`
 //! ([`crate::model::equations::respiration`]), whose period is 1/f_r. Squared, it is smooth
-//! with the same period: `ρ(t) = 2R(t)² − 1 = −cos(2π f_r t + 2Δφ_p)`, evaluated here through
-//! the model's own function so that the ECG breathes exactly when the model does (the vagal
-//! phase Δφ_p, which gates the respiratory sinus arrhythmia). With respiration off the model
+//! with the same period: `ρ(t) = 2R(t)² − 1 = −cos(2π f_r t + 2Δφ_p)`, so the ECG breathes
+//! exactly when the model does (the vagal phase Δφ_p, which gates the respiratory sinus
+//! arrhythmia). [`Respiration::rho`] evaluates it through the model's own function; the
+//! synthesiser steps the cosine from sample to sample (`super::oscillator`), equal to it within
+//! 10⁻¹³. With respiration off the model
 //! uses R's mean and the ECG does not breathe: ρ = 0.
 
 use crate::model::{equations, Params};

@@ -21,10 +21,11 @@ use super::config::EcgConfig;
 use super::error::{EcgConfigError, EcgStreamError};
 use super::morphology::{Morphology, Wave};
 use super::noise::MeasurementNoise;
+use super::oscillator::Oscillator;
 use super::respiration::Respiration;
 
-/// How far the stream runs behind the model, s: the earliest wave of a beat (the P wave, 6σ
-/// before its centre) starts [`Morphology::lead_s`] ≈ 0.405 s before the R peak; rounded up to
+/// How far the stream runs behind the model, s: the earliest wave of a beat (the P wave, 5σ
+/// before its centre) starts [`Morphology::lead_s`] ≈ 0.366 s before the R peak; rounded up to
 /// a round figure a live subscriber can be told.
 pub const LATENCY_S: f64 = 0.5;
 
@@ -66,16 +67,72 @@ pub struct EcgSample {
     pub r_peak_beat: Option<u64>,
 }
 
+/// A wave placed in absolute time, with what evaluating it costs precomputed.
+#[derive(Debug, Clone, Copy)]
+struct PlacedWave {
+    centre_s: f64,
+    inv_width_per_s: f64,
+    amplitude_mv: f64,
+    start_s: f64,
+    end_s: f64,
+}
+
+impl PlacedWave {
+    fn of(wave: &Wave, t_r_s: f64) -> PlacedWave {
+        PlacedWave {
+            centre_s: t_r_s + wave.centre_s,
+            inv_width_per_s: 1.0 / wave.width_s,
+            amplitude_mv: wave.amplitude_mv,
+            start_s: t_r_s + wave.start_s(),
+            end_s: t_r_s + wave.end_s(),
+        }
+    }
+
+    /// The wave at absolute time `t_s`, mV (0 outside its support).
+    #[inline(always)]
+    fn at(&self, t_s: f64) -> f64 {
+        if t_s < self.start_s || t_s > self.end_s {
+            return 0.0;
+        }
+        let x = (t_s - self.centre_s) * self.inv_width_per_s;
+        self.amplitude_mv * libm::exp(-0.5 * x * x)
+    }
+}
+
 /// A beat's waves with what the stream needs to place them.
 #[derive(Debug, Clone, Copy)]
 struct LiveBeat {
     index: u64,
-    t_s: f64,
     r_sample: u64,
-    waves: [Wave; 5],
+    waves: [PlacedWave; 5],
     /// Support of the waves, absolute times, s.
     start_s: f64,
     end_s: f64,
+}
+
+/// ρ at consecutive sample indices: `−cos(2π f_r t + 2Δφ_p)`, the model's `2R(t)² − 1`
+/// ([`Respiration::rho`]), from an [`Oscillator`] (a sin per sample costs as much as the rest
+/// of the sample).
+#[derive(Debug, Clone, Copy)]
+struct Breathing(Option<Oscillator>);
+
+impl Breathing {
+    fn of(respiration: &Respiration, config: &EcgConfig) -> Breathing {
+        Breathing(respiration.on.then(|| {
+            Oscillator::new(
+                respiration.hz / config.sample_rate_hz,
+                2.0 * respiration.phase_rad,
+            )
+        }))
+    }
+
+    #[inline]
+    fn rho(&mut self, index: u64) -> f64 {
+        match &mut self.0 {
+            Some(osc) => -osc.at(index).0,
+            None => 0.0,
+        }
+    }
 }
 
 /// The synthesiser of one lead. See the [module docs](self).
@@ -84,6 +141,7 @@ pub struct EcgSynthesiser {
     config: EcgConfig,
     morphology: Morphology,
     respiration: Respiration,
+    breathing: Breathing,
     /// Respiration changes not yet in force: (from time s, settings).
     pending_respiration: VecDeque<(f64, Respiration)>,
     beats: VecDeque<LiveBeat>,
@@ -107,6 +165,7 @@ impl EcgSynthesiser {
             noise: MeasurementNoise::new(&config, seed),
             config,
             morphology: Morphology::ecgsyn(),
+            breathing: Breathing::of(&respiration, &config),
             respiration,
             pending_respiration: VecDeque::with_capacity(4),
             beats: VecDeque::with_capacity(BEAT_CAPACITY),
@@ -161,22 +220,22 @@ impl EcgSynthesiser {
                 known_s: self.known_s,
             });
         }
-        let waves = self.morphology.beat(beat.rr_interval_s);
-        let start = waves
-            .iter()
-            .map(Wave::start_s)
-            .fold(f64::INFINITY, f64::min);
-        let end = waves
-            .iter()
-            .map(Wave::end_s)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let waves = self
+            .morphology
+            .beat(beat.rr_interval_s)
+            .map(|w| PlacedWave::of(&w, beat.t_s));
         self.beats.push_back(LiveBeat {
             index: beat.index,
-            t_s: beat.t_s,
             r_sample: (beat.t_s * self.config.sample_rate_hz).round() as u64,
+            start_s: waves
+                .iter()
+                .map(|w| w.start_s)
+                .fold(f64::INFINITY, f64::min),
+            end_s: waves
+                .iter()
+                .map(|w| w.end_s)
+                .fold(f64::NEG_INFINITY, f64::max),
             waves,
-            start_s: beat.t_s + start,
-            end_s: beat.t_s + end,
         });
         self.last_beat_s = beat.t_s;
         Ok(())
@@ -206,9 +265,23 @@ impl EcgSynthesiser {
             self.known_s = now_s;
         }
         let until_s = self.known_s - LATENCY_S;
+        // the last index whose time n / f_s is at or before until_s, found once per call
+        let fs = self.config.sample_rate_hz;
+        let end = if until_s < 0.0 {
+            0
+        } else {
+            let mut n = (until_s * fs).floor() as u64;
+            while n > 0 && n as f64 / fs > until_s {
+                n -= 1;
+            }
+            while (n + 1) as f64 / fs <= until_s {
+                n += 1;
+            }
+            n + 1
+        };
         Ready {
             synth: self,
-            until_s,
+            end_index: end,
         }
     }
 
@@ -221,6 +294,7 @@ impl EcgSynthesiser {
                 break;
             }
             self.respiration = respiration;
+            self.breathing = Breathing::of(&respiration, &self.config);
             self.pending_respiration.pop_front();
         }
         while self.beats.front().is_some_and(|b| b.end_s < t_s) {
@@ -233,16 +307,15 @@ impl EcgSynthesiser {
                 break; // this beat and every later one start later
             }
             if t_s <= beat.end_s {
-                let dt = t_s - beat.t_s;
                 for wave in &beat.waves {
-                    clean_mv += wave.at(dt);
+                    clean_mv += wave.at(t_s);
                 }
             }
             if beat.r_sample == index {
                 r_peak_beat = Some(beat.index);
             }
         }
-        let rho = self.respiration.rho(t_s);
+        let rho = self.breathing.rho(index);
         let ecg_mv = (1.0 + self.config.respiratory_modulation * rho) * clean_mv
             + self.config.respiratory_baseline_mv * rho
             + self.noise.next(index);
@@ -259,7 +332,8 @@ impl EcgSynthesiser {
 /// The samples [`EcgSynthesiser::ready`] releases, in index order.
 pub struct Ready<'a> {
     synth: &'a mut EcgSynthesiser,
-    until_s: f64,
+    /// One past the last index to release.
+    end_index: u64,
 }
 
 impl Iterator for Ready<'_> {
@@ -267,7 +341,7 @@ impl Iterator for Ready<'_> {
 
     #[inline]
     fn next(&mut self) -> Option<EcgSample> {
-        if self.synth.sample_time_s(self.synth.next_index) <= self.until_s {
+        if self.synth.next_index < self.end_index {
             Some(self.synth.emit())
         } else {
             None
