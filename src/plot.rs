@@ -14,6 +14,7 @@
 //! | [`histograms_png`] | a grid of histogram panels (e.g. 2×2) with a log-scale probability axis |
 //! | [`overlaid_histograms_png`] | several histograms in one panel as coloured step lines with a legend |
 //! | [`time_series_png`] | vertically stacked traces sharing the time axis (the paper's Fig. 3) |
+//! | [`ecg_strip_png`] | an ECG strip with the model's beats, the marked R peaks and wave labels |
 //! | [`hrv_report_png`] | the HRV report: tachogram, PSD with bands, Poincaré plot, DFA fit (2×2) |
 //!
 //! Common rules: non-finite values (NaN, ±inf) are skipped; if nothing finite remains the call
@@ -39,6 +40,7 @@
 //! # }
 //! ```
 
+mod ecg_strip;
 mod error;
 mod histogram;
 mod hrv_report;
@@ -46,6 +48,7 @@ pub mod range;
 mod scatter;
 mod time_series;
 
+pub use ecg_strip::{ecg_strip_png, EcgStrip, ECG_STRIP_SIZE_PX};
 pub use error::PlotError;
 pub use histogram::{
     histograms_png, histograms_size_px, overlaid_histograms_png, HistogramPanel, HistogramSeries,

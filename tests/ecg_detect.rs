@@ -18,12 +18,15 @@ use std::sync::OnceLock;
 use ecg_support::{make_case, median, python, regimes, Case};
 use serde_json::{json, Value};
 
-/// Detectors held to the criteria: every beat found, none extra, and (noise off)
-/// timing error median ≤ 1 and max ≤ 2 samples.
-const EXACT_DETECTORS: [&str; 3] = ["neurokit", "martinez2004", "xqrs"];
-/// Reported, not held: `rodrigues2021` places peaks on the cleaned signal's maximum but adds
-/// beats at the record's edges; `pantompkins1985` reports the peak of its integrated signal, a
-/// systematic 40-90 ms after the R peak (its moving-window integrator's delay).
+/// Detectors held to the criteria in every case: every beat found, none extra, and
+/// timing error median ≤ 1 sample, max ≤ 2 samples noise off (≤ [`NOISY_MAX_ERROR_SAMPLES`]
+/// with noise).
+const EXACT_DETECTORS: [&str; 2] = ["neurokit", "xqrs"];
+/// Held to the same criteria with the noise off only: with 13 dB of white noise at 250 Hz it
+/// misses beats of the oscillating and stochastic regimes (docs/ECG.md has the counts).
+const EXACT_NOISE_OFF_DETECTORS: [&str; 1] = ["martinez2004"];
+/// Reported, not held: `rodrigues2021` times every beat exactly but adds 2-4 beats per record;
+/// `pantompkins1985` misses and adds beats and its timing scatters by up to 35 samples.
 const REPORTED_DETECTORS: [&str; 2] = ["rodrigues2021", "pantompkins1985"];
 /// White measurement noise of the noisy cases, mV (the SNR is printed with the table).
 const NOISE_MV: f64 = 0.05;
@@ -31,6 +34,9 @@ const NOISE_MV: f64 = 0.05;
 const NOISY_MAX_ERROR_SAMPLES: f64 = 4.0;
 /// A detection further than this from every beat is extra, s (a third of the shortest RR).
 const MATCH_WINDOW_S: f64 = 0.15;
+/// The record ends 0.5 s before the run (the stream's latency), often inside the next beat's
+/// P wave or QRS: what a detector finds there has no R peak in the record to match.
+const CUT_END_S: f64 = 0.25;
 /// SDNN and RMSSD of the detected peaks against the model's RR intervals, relative.
 const HRV_REL: f64 = 0.01;
 /// Delineation of the first stretch of each 500-Hz noise-free record, s.
@@ -51,14 +57,24 @@ struct Detection {
     beats: usize,
     missed: usize,
     extra: usize,
+    at_cut_end: usize,
     /// Detected − true sample, of every matched beat.
     errors: Vec<f64>,
 }
 
-/// Matches detections to the model's beats (nearest within [`MATCH_WINDOW_S`], one each).
+/// Matches detections to the model's beats (nearest within [`MATCH_WINDOW_S`], one each). An
+/// unmatched detection in the last [`CUT_END_S`] of the record, before a model beat whose R
+/// peak the record no longer holds (its P wave or QRS cut by the record's end), is counted as
+/// `at_cut_end`, not as extra.
 fn detection(case: &Case, peaks: &[i64]) -> Detection {
     let window = (MATCH_WINDOW_S * case.rate_hz) as i64;
     let truth: Vec<i64> = case.beats.iter().map(|b| case.r_sample(b)).collect();
+    let cut_from = case
+        .beats
+        .last()
+        .map_or(0, |b| case.r_sample(b) + window)
+        .max((case.record_samples() as f64 - CUT_END_S * case.rate_hz) as i64);
+    let cut_next = !case.beats_after_end.is_empty();
     let mut used = vec![false; peaks.len()];
     let mut errors = Vec::new();
     let mut missed = 0;
@@ -76,10 +92,21 @@ fn detection(case: &Case, peaks: &[i64]) -> Detection {
             None => missed += 1,
         }
     }
+    let unmatched: Vec<i64> = peaks
+        .iter()
+        .zip(&used)
+        .filter(|(_, used)| !**used)
+        .map(|(p, _)| *p)
+        .collect();
+    let at_cut_end = unmatched
+        .iter()
+        .filter(|&&p| cut_next && p >= cut_from)
+        .count();
     Detection {
         beats: truth.len(),
         missed,
-        extra: used.iter().filter(|u| !**u).count(),
+        extra: unmatched.len() - at_cut_end,
+        at_cut_end,
         errors,
     }
 }
@@ -109,6 +136,7 @@ fn run() -> &'static Run {
                 json!({
                     "record": c.record.display().to_string(),
                     "delineate_s": if delineate { Some(DELINEATE_S) } else { None },
+                    "edge_s": MATCH_WINDOW_S,
                 })
             })
             .collect();
@@ -147,9 +175,13 @@ fn snr_db(clean: &Case, noise_mv: f64) -> f64 {
 }
 
 fn print_table(run: &Run) {
-    println!("| detector | regime | rate | noise (SNR) | beats | found | missed | extra | |error| median / max (samples) | median offset (samples) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
-    for detector in EXACT_DETECTORS.iter().chain(&REPORTED_DETECTORS) {
+    println!("| detector | regime | rate | noise (SNR) | beats | found | missed | extra | at the cut end | |error| median / max (samples) | median offset (samples) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let all = EXACT_DETECTORS
+        .iter()
+        .chain(&EXACT_NOISE_OFF_DETECTORS)
+        .chain(&REPORTED_DETECTORS);
+    for detector in all {
         for (i, (case, result)) in run.cases.iter().zip(&run.results).enumerate() {
             let d = detection(case, &peaks(result, detector));
             let (med, max) = abs_median_max(&d.errors);
@@ -163,13 +195,14 @@ fn print_table(run: &Run) {
                 )
             };
             println!(
-                "| {detector} | {} | {} Hz | {noise} | {} | {} | {} | {} | {med} / {max} | {} |",
+                "| {detector} | {} | {} Hz | {noise} | {} | {} | {} | {} | {} | {med} / {max} | {} |",
                 case.regime,
                 case.rate_hz,
                 d.beats,
                 d.beats - d.missed,
                 d.missed,
                 d.extra,
+                d.at_cut_end,
                 median(&d.errors)
             );
         }
@@ -179,8 +212,11 @@ fn print_table(run: &Run) {
 #[test]
 fn every_model_beat_is_found_once_within_a_sample_or_two() {
     let run = run();
-    for detector in EXACT_DETECTORS {
+    for detector in EXACT_DETECTORS.iter().chain(&EXACT_NOISE_OFF_DETECTORS) {
         for (case, result) in run.cases.iter().zip(&run.results) {
+            if EXACT_NOISE_OFF_DETECTORS.contains(detector) && case.noise_mv > 0.0 {
+                continue;
+            }
             let what = format!(
                 "{detector}, {} at {} Hz, noise {} mV",
                 case.regime, case.rate_hz, case.noise_mv
@@ -232,8 +268,13 @@ fn hrv_of_the_detected_peaks_is_the_hrv_of_the_models_beats() {
             case.regime
         );
         if case.regime == "regular" {
-            // RR constant to a microsecond: what NeuroKit2 sees is the detector's 2-ms grid
-            assert!(nk_sdnn < 1.0 && nk_rmssd < 1.5, "{nk_sdnn} {nk_rmssd}");
+            // RR constant to a fraction of a millisecond: NeuroKit2 sees the detector's 2-ms
+            // grid (±1 sample on each peak)
+            let sample_ms = 1000.0 / case.rate_hz;
+            assert!(
+                nk_sdnn < sample_ms && nk_rmssd < 2.0 * sample_ms,
+                "{nk_sdnn} {nk_rmssd}"
+            );
             continue;
         }
         for (name, ours, theirs) in [("SDNN", sdnn, nk_sdnn), ("RMSSD", rmssd, nk_rmssd)] {

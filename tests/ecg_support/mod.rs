@@ -54,13 +54,23 @@ pub struct Case {
     pub csv: PathBuf,
     /// Beats with an annotation in the record (after the transient, before the ECG's end).
     pub beats: Vec<Beat>,
+    /// Beats after the record's end (its last 0.5 s of model time): a QRS cut by the end of
+    /// the record may still be seen by a detector.
+    pub beats_after_end: Vec<Beat>,
     /// Model time of the record's sample 0, s.
     pub start_s: f64,
     /// The run's samples at the ABP rate (after the transient).
     pub run: RunOutput,
+    /// ECG samples in the record.
+    pub ecg_samples: u64,
 }
 
 impl Case {
+    /// ECG samples in the record.
+    pub fn record_samples(&self) -> u64 {
+        self.ecg_samples
+    }
+
     /// The beat's R peak as a sample number of the record.
     pub fn r_sample(&self, beat: &Beat) -> i64 {
         (beat.t_s * self.rate_hz).round() as i64 - (self.start_s * self.rate_hz).round() as i64
@@ -76,7 +86,7 @@ pub fn make_case(
     noise_mv: f64,
 ) -> Case {
     let name = format!("{regime}_{}hz_{}uv", rate_hz, (noise_mv * 1000.0).round());
-    let record = dir.join(&name);
+    let record_path = dir.join(&name);
     let csv = dir.join(format!("{name}.csv"));
     let run = RunSpec {
         params: params.clone(),
@@ -93,7 +103,7 @@ pub fn make_case(
         },
         seed: 1,
         csv: Some(csv.clone()),
-        wfdb: Some(record.clone()),
+        wfdb: Some(record_path.clone()),
         abp_rate_hz: ABP_RATE_HZ,
         comments: vec![format!("test case {name}")],
     };
@@ -104,22 +114,27 @@ pub fn make_case(
     .unwrap();
     let report = recorder.finish().unwrap();
     let end_s = report.last_sample_s;
+    let record = report.record.as_ref().unwrap();
+    let ecg_samples = record.frames * (rate_hz / ABP_RATE_HZ).round() as u64;
     let beats: Vec<Beat> = out
         .beats
         .iter()
         .filter(|b| b.t_s <= end_s + 0.5 / rate_hz)
         .copied()
         .collect();
-    assert_eq!(report.record.unwrap().annotations, beats.len() as u64);
+    assert_eq!(record.annotations, beats.len() as u64);
+    let beats_after_end = out.beats[beats.len()..].to_vec();
     Case {
         regime,
         rate_hz,
         noise_mv,
-        record,
+        record: record_path,
         csv,
         beats,
+        beats_after_end,
         start_s: TRANSIENT_S,
         run: out,
+        ecg_samples,
     }
 }
 

@@ -2,9 +2,11 @@
 (tests/ecg_detect.rs): NeuroKit2 0.3.0 (`ecg_clean` + `ecg_peaks` with several of its
 detectors, `hrv_time`, `ecg_delineate`) and wfdb's XQRS.
 
-stdin: {"cases": [{"record": "DIR/NAME", "delineate_s": S or null}, ...]}.
+stdin: {"cases": [{"record": "DIR/NAME", "delineate_s": S or null, "edge_s": S}, ...]}.
 stdout: one JSON object per case: {"fs", "peaks": {detector: [sample, ...]},
-"hrv": {"sdnn_ms", "rmssd_ms"} (NeuroKit2's, from its default detector's peaks),
+"hrv": {"sdnn_ms", "rmssd_ms"} (NeuroKit2's, from its default detector's peaks, without those in
+the last edge_s of the record, where a QRS cut by the record's end can show a peak that is not
+its R),
 "waves": {ECG_P_Onsets: [...], ...} (dwt delineation of the first S seconds, null for NaN)}.
 """
 import json
@@ -33,7 +35,9 @@ def case(spec):
         _, info = nk.ecg_peaks(clean, sampling_rate=fs, method=method)
         peaks[method] = [int(p) for p in info["ECG_R_Peaks"]]
     peaks["xqrs"] = [int(p) for p in wfdb.processing.xqrs_detect(ecg, fs=fs, verbose=False)]
-    hrv = nk.hrv_time(np.asarray(peaks["neurokit"]), sampling_rate=fs)
+    last = len(ecg) - spec["edge_s"] * fs
+    hrv_peaks = np.asarray([p for p in peaks["neurokit"] if p < last])
+    hrv = nk.hrv_time(hrv_peaks, sampling_rate=fs)
     out = {
         "fs": fs,
         "peaks": peaks,
