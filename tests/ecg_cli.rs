@@ -198,6 +198,7 @@ fn the_ecg_is_a_function_of_the_beats_whatever_step_drives_the_synthesiser() {
         }
         mine.extend(synth.ready(now).filter(|s| s.t_s >= 100.0));
     }
+    mine.extend(synth.ready(130.0).filter(|s| s.t_s >= 100.0));
     // beats before the transient are not in beats.csv: compare from 2 s on, where none of
     // their waves reach
     let from = rows.iter().position(|r| r.0 >= 102.0).unwrap();
@@ -208,5 +209,5 @@ fn the_ecg_is_a_function_of_the_beats_whatever_step_drives_the_synthesiser() {
             (sample.t_s, sample.ecg_mv, sample.r_peak_beat)
         );
     }
-    assert!(mine.len() >= rows.len());
+    assert_eq!(mine.len(), rows.len());
 }
