@@ -265,23 +265,9 @@ impl EcgSynthesiser {
             self.known_s = now_s;
         }
         let until_s = self.known_s - LATENCY_S;
-        // the last index whose time n / f_s is at or before until_s, found once per call
-        let fs = self.config.sample_rate_hz;
-        let end = if until_s < 0.0 {
-            0
-        } else {
-            let mut n = (until_s * fs).floor() as u64;
-            while n > 0 && n as f64 / fs > until_s {
-                n -= 1;
-            }
-            while (n + 1) as f64 / fs <= until_s {
-                n += 1;
-            }
-            n + 1
-        };
         Ready {
             synth: self,
-            end_index: end,
+            until_s,
         }
     }
 
@@ -332,8 +318,8 @@ impl EcgSynthesiser {
 /// The samples [`EcgSynthesiser::ready`] releases, in index order.
 pub struct Ready<'a> {
     synth: &'a mut EcgSynthesiser,
-    /// One past the last index to release.
-    end_index: u64,
+    /// Release samples at or before this time, s.
+    until_s: f64,
 }
 
 impl Iterator for Ready<'_> {
@@ -341,7 +327,7 @@ impl Iterator for Ready<'_> {
 
     #[inline]
     fn next(&mut self) -> Option<EcgSample> {
-        if self.synth.next_index < self.end_index {
+        if self.synth.sample_time_s(self.synth.next_index) <= self.until_s {
             Some(self.synth.emit())
         } else {
             None
