@@ -66,14 +66,19 @@ struct WfdbSink {
     next_abp: u64,
 }
 
-/// Feeds the synthesiser from a running simulation and writes its samples.
-pub struct EcgRecorder {
-    synth: EcgSynthesiser,
-    first_index: u64,
+/// Where the samples go.
+struct Sinks {
     csv: Option<(PathBuf, BufWriter<AtomicFile>)>,
     wfdb: Option<WfdbSink>,
     report: EcgReport,
     row: String,
+}
+
+/// Feeds the synthesiser from a running simulation and writes its samples.
+pub struct EcgRecorder {
+    synth: EcgSynthesiser,
+    first_index: u64,
+    sinks: Sinks,
 }
 
 /// `DIR/NAME` split into the directory and the record name.
@@ -115,15 +120,17 @@ impl EcgRecorder {
         Ok(EcgRecorder {
             synth,
             first_index,
-            csv,
-            wfdb,
-            report: EcgReport {
-                samples: 0,
-                r_peaks: 0,
-                last_sample_s: f64::NAN,
-                record: None,
+            sinks: Sinks {
+                csv,
+                wfdb,
+                report: EcgReport {
+                    samples: 0,
+                    r_peaks: 0,
+                    last_sample_s: f64::NAN,
+                    record: None,
+                },
+                row: String::with_capacity(64),
             },
-            row: String::with_capacity(64),
         })
     }
 
@@ -159,7 +166,7 @@ impl EcgRecorder {
         if let Some(beat) = beat {
             self.synth.push_beat(beat.into())?;
         }
-        if let Some(sink) = &mut self.wfdb {
+        if let Some(sink) = &mut self.sinks.wfdb {
             let h = sim.params().step_s;
             let due =
                 |k: u64| ((sink.first_frame_s + k as f64 / sink.abp_rate_hz) / h).round() as u64;
@@ -170,18 +177,21 @@ impl EcgRecorder {
             }
         }
         let now = sim.time_s();
-        // the synthesiser is borrowed by its iterator: take samples one at a time
-        loop {
-            let Some(sample) = self.synth.ready(now).next() else {
-                break;
-            };
+        for sample in self.synth.ready(now) {
             if sample.index >= self.first_index {
-                self.write(&sample)?;
+                self.sinks.write(&sample)?;
             }
         }
         Ok(())
     }
 
+    /// Puts the outputs in place: the CSV, then the record.
+    pub fn finish(self) -> Result<EcgReport, BatchError> {
+        self.sinks.finish()
+    }
+}
+
+impl Sinks {
     fn write(&mut self, sample: &EcgSample) -> Result<(), BatchError> {
         self.report.samples += 1;
         self.report.last_sample_s = sample.t_s;
@@ -207,8 +217,7 @@ impl EcgRecorder {
         Ok(())
     }
 
-    /// Puts the outputs in place: the CSV, then the record.
-    pub fn finish(mut self) -> Result<EcgReport, BatchError> {
+    fn finish(mut self) -> Result<EcgReport, BatchError> {
         if let Some((path, out)) = self.csv.take() {
             let file = out
                 .into_inner()

@@ -43,7 +43,7 @@ impl Oscillator {
     #[inline]
     pub fn at(&mut self, index: u64) -> (f64, f64) {
         let state = match self.index {
-            Some(previous) if previous + 1 == index && index % ANCHOR_EVERY != 0 => {
+            Some(previous) if previous + 1 == index && !index.is_multiple_of(ANCHOR_EVERY) => {
                 let (c, s) = self.state;
                 let (dc, ds) = self.step;
                 (c * dc - s * ds, s * dc + c * ds)
