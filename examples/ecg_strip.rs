@@ -72,7 +72,13 @@ fn main() -> anyhow::Result<()> {
         .zip(WAVE_NAMES)
         .map(|(w, name)| {
             let time = beat.t_s + w.centre_s;
-            (time - 0.012, at(time), name)
+            // Q and S are 25 ms either side of R: their labels go left and right of it, below
+            let (dx, dy) = match name {
+                "Q" => (-0.045, -0.12),
+                "S" => (0.012, -0.12),
+                _ => (-0.012, 0.0),
+            };
+            (time + dx, at(time) + dy, name)
         })
         .collect();
     ecg_strip_png(
