@@ -28,6 +28,7 @@
 
 pub mod atomic_file;
 pub mod export;
+pub mod export_wfdb;
 pub mod info;
 pub mod output;
 pub mod profile;

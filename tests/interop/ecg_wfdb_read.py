@@ -27,7 +27,8 @@ def read(path):
             int(((int(np.sum(d.astype(np.int64))) + 32768) % 65536) - 32768)
             for d in digital.e_d_signal
         ],
-        "signals": [[float(v) for v in s] for s in rec.e_p_signal],
+        # WFDB's invalid sample reads as NaN: null in JSON
+        "signals": [[None if np.isnan(v) else float(v) for v in s] for s in rec.e_p_signal],
         "ann_fs": float(ann.fs),
         "ann_sample": [int(s) for s in ann.sample],
         "ann_symbol": list(ann.symbol),
