@@ -3,6 +3,7 @@
 
 mod bench;
 mod cohort;
+mod ecg_args;
 mod export;
 mod histogram;
 mod hrv;

@@ -12,6 +12,7 @@
 //! | [`model`] | the pure simulation core: parameters and presets, equations, delay lines, RK4 stepping, beat events, the seeded delay-noise source. No ROS, no I/O, no async, no clocks. |
 //! | [`error_text`] | errors as one line (message, then each cause once) where the library needs text |
 //! | [`config`] | the YAML configuration file (`config/default.yaml`) and `--set key=value` overrides, with errors that name file, key and reason |
+//! | [`ecg`] | a synthetic ECG locked to the model's beats (ECGSYN's Gaussian waves, Fridericia QT, the model's respiration, seeded noise), streamed with a fixed latency; pure like the model |
 //! | [`hrv`] | heart-rate-variability analysis of RR series (time, frequency, nonlinear metrics; artefact correction), pure like the model |
 //! | [`hrv_files`] | beats from files for the offline `sh_cardio hrv --input`: `beats.csv`, PhysioNet RR text, MCAP `heartbeat`; the windowed run, its CSV table and summary |
 //! | [`cohort`] | planning a ward: the cohort file, per-patient distributions and seeds (pure; [`ros::ward`] runs it) |
@@ -21,6 +22,7 @@
 //! | [`ports`] | the types the simulation driver, the recorder, replay and the ROS adapter share: topics, published messages, the recorder hook, the output port, the logger |
 //! | [`ros`] | the ROS 2 adapter: the host (one participant per process), the simulation node's patients and pool, publishers, services, parameters, the HRV node |
 //! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
+//! | [`wfdb`] | PhysioNet WFDB records (header, format-16 signals, multi-frequency, MIT annotations), never overwriting a record |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
 //! The core is driven the same way by every caller: build a [`model::Simulation`] from
@@ -30,6 +32,7 @@
 pub mod batch;
 pub mod cohort;
 pub mod config;
+pub mod ecg;
 pub mod error_text;
 pub mod hrv;
 pub mod hrv_files;
@@ -40,3 +43,4 @@ pub mod ports;
 pub mod record;
 pub mod replay;
 pub mod ros;
+pub mod wfdb;

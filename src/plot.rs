@@ -14,6 +14,7 @@
 //! | [`histograms_png`] | a grid of histogram panels (e.g. 2×2) with a log-scale probability axis |
 //! | [`overlaid_histograms_png`] | several histograms in one panel as coloured step lines with a legend |
 //! | [`time_series_png`] | vertically stacked traces sharing the time axis (the paper's Fig. 3) |
+//! | [`ecg_strip_png`] | an ECG strip with the model's beats, the marked R peaks and wave labels |
 //! | [`heatmap_png`] | one cell per grid point coloured by category or value, with marked lines (regime maps) |
 //! | [`hrv_report_png`] | the HRV report: tachogram, PSD with bands, Poincaré plot, DFA fit (2×2) |
 //!
@@ -40,6 +41,7 @@
 //! # }
 //! ```
 
+mod ecg_strip;
 mod error;
 mod heatmap;
 mod histogram;
@@ -48,6 +50,7 @@ pub mod range;
 mod scatter;
 mod time_series;
 
+pub use ecg_strip::{ecg_strip_png, EcgStrip, ECG_STRIP_SIZE_PX};
 pub use error::PlotError;
 pub use heatmap::{
     heatmap_png, viridis, Colouring, HeatCell, Heatmap, MarkedLine, HEATMAP_SIZE_PX,

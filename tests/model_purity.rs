@@ -1,5 +1,5 @@
-//! The simulation core and the HRV analysis are pure: nothing under `src/model` or `src/hrv`
-//! imports ROS, async runtimes, files, clocks, threads, networking or printing. This reads the
+//! The simulation core, the HRV analysis and the ECG synthesiser are pure: nothing under
+//! `src/model`, `src/hrv` or `src/ecg` imports ROS, async runtimes, files, clocks, threads, networking or printing. This reads the
 //! sources and fails on any such use.
 
 use std::path::Path;
@@ -232,4 +232,17 @@ fn the_yaml_input_reader_imports_nothing_of_the_crate() {
         .filter(|code| code.contains("crate::") || code.contains("super::"))
         .collect();
     assert!(imports.is_empty(), "yaml_input imports {imports:?}");
+}
+
+/// The ECG synthesiser is pure the same way: the batch run and a live publisher feed it beats.
+#[test]
+fn the_ecg_module_has_no_io_runtime_or_clock_imports() {
+    let files = module_files("ecg");
+    assert!(files.len() >= 7, "found only {files:?}");
+    let offences = offences(&files);
+    assert!(
+        offences.is_empty(),
+        "the ECG synthesiser must stay pure:\n{}",
+        offences.join("\n")
+    );
 }

@@ -110,6 +110,13 @@ pub trait RunSink {
         let _ = t_s;
         Ok(ControlFlow::Continue(()))
     }
+    /// Called after every integration step (transient included) with the simulation and the
+    /// beat that step returned: what a recorder of the model's state between samples (the ECG)
+    /// needs. Does nothing by default.
+    fn step(&mut self, sim: &Simulation, beat: Option<&Beat>) -> Result<(), BatchError> {
+        let _ = (sim, beat);
+        Ok(())
+    }
 }
 
 impl RunSink for RunOutput {
@@ -145,7 +152,9 @@ pub fn run_into(spec: &RunSpec, sink: &mut dyn RunSink) -> Result<RunEnd, BatchE
     let progress_stride = ((PROGRESS_EVERY_S / spec.params.step_s).round() as u64).max(1);
     let mut stopped_early = false;
     while sim.steps() < total_steps {
-        if let Some(beat) = sim.step()? {
+        let beat = sim.step()?;
+        sink.step(&sim, beat.as_ref())?;
+        if let Some(beat) = beat {
             if beat.t_s >= spec.transient_s {
                 sink.beat(&beat)?;
             }
@@ -168,15 +177,32 @@ pub fn run_into(spec: &RunSpec, sink: &mut dyn RunSink) -> Result<RunEnd, BatchE
     })
 }
 
+/// What [`run_observed`] shows the simulation after every step, with the beat that step
+/// returned (transient included): the ECG recorder is one.
+pub type StepObserver<'a> = dyn FnMut(&Simulation, Option<&Beat>) -> Result<(), BatchError> + 'a;
+
 /// Runs `spec` and keeps everything it makes, calling `progress(t_s)` every
 /// [`PROGRESS_EVERY_S`] of simulated time. For runs whose length the caller bounds (the
 /// reproduction's); `simulate` streams with [`run_into`].
 pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, BatchError> {
-    struct Keep<'a> {
+    run_observed(spec, progress, &mut |_, _| Ok(()))
+}
+
+/// [`run`], with `observer` called after every step.
+pub fn run_observed(
+    spec: &RunSpec,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut StepObserver<'_>,
+) -> Result<RunOutput, BatchError> {
+    struct Keep<'a, 'b> {
         out: RunOutput,
         progress: &'a mut dyn FnMut(f64),
+        observer: &'a mut StepObserver<'b>,
     }
-    impl RunSink for Keep<'_> {
+    impl RunSink for Keep<'_, '_> {
+        fn step(&mut self, sim: &Simulation, beat: Option<&Beat>) -> Result<(), BatchError> {
+            (self.observer)(sim, beat)
+        }
         fn beat(&mut self, beat: &Beat) -> Result<(), BatchError> {
             self.out.beat(beat)
         }
@@ -196,6 +222,7 @@ pub fn run(spec: &RunSpec, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, B
             ..RunOutput::default()
         },
         progress,
+        observer,
     };
     let end = run_into(spec, &mut keep)?;
     keep.out.steps = end.steps;

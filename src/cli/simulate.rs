@@ -7,12 +7,14 @@ use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
 use sh_cardio::batch::csv::{self, CsvStream};
+use sh_cardio::batch::ecg::{EcgRecorder, EcgReport};
 use sh_cardio::batch::run::{self, RunSink};
 use sh_cardio::batch::stats::RunningSummary;
 use sh_cardio::batch::BatchError;
 use sh_cardio::config::Config;
-use sh_cardio::model::{Beat, Sample};
+use sh_cardio::model::{Beat, Sample, Simulation};
 
+use super::ecg_args::EcgArgs;
 use super::interrupt;
 use super::limits;
 use super::model_args::{progress_bar, ModelArgs, ModelFlags, RunLength};
@@ -38,6 +40,8 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "R", default_value_t = 100.0, value_parser = limits::SAMPLE_RATE_HZ,
         help = limits::SAMPLE_RATE_HZ.help("Rate of --samples, Hz of simulated time (at most one sample per integration step)."))]
     sample_rate_hz: f64,
+    #[command(flatten)]
+    ecg: EcgArgs,
 }
 
 /// Simulated time between two flushes of the CSV files, s: a kill loses at most this much of
@@ -58,6 +62,15 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     spec.params.validate()?;
     interrupt::install()?;
     let mut sink = StreamingSink::create(&args.beats, args.samples.as_deref(), &spec)?;
+    let comments = vec![format!(
+        "sh_cardio {} simulate: preset {}, seed {}",
+        env!("CARGO_PKG_VERSION"),
+        config.preset,
+        config.seed
+    )];
+    if let Some(ecg_spec) = args.ecg.spec(config.seed, comments) {
+        sink.ecg = Some(EcgRecorder::new(&ecg_spec, &spec)?);
+    }
     let started = std::time::Instant::now();
     let end = run::run_into(&spec, &mut sink);
     sink.bar.finish_and_clear();
@@ -66,7 +79,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let flushed = sink.flush();
     let end = end.map_err(|e| anyhow::Error::new(e).context("simulation stopped"))?;
     flushed?;
+    let ecg_report = sink.ecg.take().map(EcgRecorder::finish).transpose()?;
     print_summary(&args, &config, &sink, end.t_s, wall_s);
+    if let Some(report) = &ecg_report {
+        print_ecg(report);
+    }
     if end.stopped_early {
         anyhow::bail!(
             "interrupted by {} at t = {:.0} s of {} s: {} holds the {} beats up to then",
@@ -91,6 +108,8 @@ struct StreamingSink {
     bar: ProgressBar,
     /// Simulated time of the last flush, s.
     flushed_at_s: f64,
+    /// The ECG (CSV, WFDB record) when asked for: it sees the model after every step.
+    ecg: Option<EcgRecorder>,
 }
 
 impl StreamingSink {
@@ -109,6 +128,7 @@ impl StreamingSink {
             diastolic_mmhg: RunningSummary::default(),
             bar: progress_bar(spec.duration_s.round() as u64, "simulated s"),
             flushed_at_s: 0.0,
+            ecg: None,
         })
     }
 
@@ -119,6 +139,13 @@ impl StreamingSink {
 }
 
 impl RunSink for StreamingSink {
+    fn step(&mut self, sim: &Simulation, beat: Option<&Beat>) -> Result<(), BatchError> {
+        match &mut self.ecg {
+            Some(ecg) => ecg.observe(sim, beat),
+            None => Ok(()),
+        }
+    }
+
     fn beat(&mut self, beat: &Beat) -> Result<(), BatchError> {
         self.beats.row(|w| csv::beat_row(w, beat))?;
         self.rr_s.push(beat.rr_interval_s);
@@ -196,5 +223,25 @@ fn print_summary(
     println!("wrote {}", args.beats.display());
     if let (Some(path), Some(samples)) = (&args.samples, &sink.samples) {
         println!("wrote {} ({} samples)", path.display(), samples.rows());
+    }
+}
+
+fn print_ecg(report: &EcgReport) {
+    println!(
+        "ECG: {} samples to t = {} s, {} R peaks",
+        report.samples, report.last_sample_s, report.r_peaks
+    );
+    if let Some(record) = &report.record {
+        let files: Vec<String> = record
+            .files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        println!(
+            "wrote WFDB record {} ({} frames, {} annotations)",
+            files.join(", "),
+            record.frames,
+            record.annotations
+        );
     }
 }
