@@ -295,12 +295,12 @@ const REFUSALS: [(&str, &[&str], &str); 15] = [
     (
         "theta_cna_s=1,2",
         &["--seeds", "0"],
-        "seeds = 0: allowed 1 ..= 1000",
+        "'--seeds <K>': 0 is outside the allowed range [1, 1000]",
     ),
     (
         "theta_cna_s=1,2",
         &["--duration-s", "1e300"],
-        "duration_s = 1e300: allowed",
+        "'--duration-s <S>': 1e300 s is outside the allowed range",
     ),
     (
         "theta_cna_s=1,2",
@@ -320,12 +320,12 @@ const REFUSALS: [(&str, &[&str], &str); 15] = [
     (
         "theta_cna_s=1,2",
         &["--threads", "0"],
-        "threads = 0: allowed 1 ..= 1024",
+        "'--threads <N>': 0 is outside the allowed range [1, 1024]",
     ),
     (
         "theta_cna_s=1,2",
         &["--threads", "100000000"],
-        "threads = 100000000: allowed 1 ..= 1024",
+        "'--threads <N>': 100000000 is outside the allowed range [1, 1024]",
     ),
 ];
 

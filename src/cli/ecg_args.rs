@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use sh_cardio::batch::ecg::EcgSpec;
 use sh_cardio::ecg::EcgConfig;
 
+use super::limits;
+
 /// ECG outputs of a run.
 #[derive(Debug, clap::Args)]
 pub struct EcgArgs {
@@ -19,26 +21,26 @@ pub struct EcgArgs {
     /// An existing record is never overwritten.
     #[arg(long, value_name = "DIR/NAME")]
     wfdb: Option<PathBuf>,
-    /// ECG sample rate, Hz (125 ..= 1000).
-    #[arg(long, value_name = "R", default_value_t = EcgConfig::default().sample_rate_hz)]
+    #[arg(long, value_name = "R", default_value_t = EcgConfig::default().sample_rate_hz,
+        value_parser = limits::ECG_RATE_HZ, help = limits::ECG_RATE_HZ.help("ECG sample rate, Hz."))]
     ecg_rate_hz: f64,
-    /// White measurement noise, standard deviation, mV (0 ..= 5).
-    #[arg(long, value_name = "MV", default_value_t = 0.0)]
+    #[arg(long, value_name = "MV", default_value_t = 0.0, value_parser = limits::ECG_MV,
+        help = limits::ECG_MV.help("White measurement noise, standard deviation, mV."))]
     ecg_noise_mv: f64,
-    /// Random baseline wander, RMS, mV (0 ..= 5).
-    #[arg(long, value_name = "MV", default_value_t = 0.0)]
+    #[arg(long, value_name = "MV", default_value_t = 0.0, value_parser = limits::ECG_MV,
+        help = limits::ECG_MV.help("Random baseline wander, RMS, mV."))]
     ecg_wander_mv: f64,
-    /// Mains interference amplitude, mV (0 ..= 5).
-    #[arg(long, value_name = "MV", default_value_t = 0.0)]
+    #[arg(long, value_name = "MV", default_value_t = 0.0, value_parser = limits::ECG_MV,
+        help = limits::ECG_MV.help("Mains interference amplitude, mV."))]
     ecg_mains_mv: f64,
-    /// Mains frequency, Hz (50 or 60).
-    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    #[arg(long, value_name = "HZ", default_value_t = 50.0, value_parser = limits::MAINS_HZ,
+        help = limits::MAINS_HZ.help("Mains frequency, Hz: 50 or 60."))]
     ecg_mains_hz: f64,
-    /// Seed of the ECG noise (default: the run's seed; the ECG has its own stream either way).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::SEED,
+        help = limits::SEED.help("Seed of the ECG noise (default: the run's seed; the ECG has its own stream either way)."))]
     ecg_seed: Option<u64>,
-    /// Arterial pressure's rate in the WFDB record, Hz (the ECG rate must be a whole multiple).
-    #[arg(long, value_name = "R", default_value_t = 125.0)]
+    #[arg(long, value_name = "R", default_value_t = 125.0, value_parser = limits::WFDB_ABP_RATE_HZ,
+        help = limits::WFDB_ABP_RATE_HZ.help("Arterial pressure's rate in the WFDB record, Hz (the ECG rate must be a whole multiple)."))]
     wfdb_abp_rate_hz: f64,
 }
 

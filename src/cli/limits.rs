@@ -26,6 +26,23 @@ pub const TRANSIENT_S: FloatRange = FloatRange::closed(0.0, run::MAX_DURATION_S,
 /// Rate of `simulate --samples`, Hz (also at most one sample per step: checked with the model).
 pub const SAMPLE_RATE_HZ: FloatRange =
     FloatRange::closed(run::MIN_SAMPLE_RATE_HZ, run::MAX_SAMPLE_RATE_HZ, "Hz");
+/// The ECG's sample rate, Hz (the synthesiser's own range).
+pub const ECG_RATE_HZ: FloatRange = FloatRange::closed(
+    sh_cardio::ecg::config::SAMPLE_RATE_RANGE_HZ.0,
+    sh_cardio::ecg::config::SAMPLE_RATE_RANGE_HZ.1,
+    "Hz",
+);
+/// An ECG noise amplitude (white, wander, mains), mV.
+pub const ECG_MV: FloatRange = FloatRange::closed(
+    sh_cardio::ecg::config::AMPLITUDE_RANGE_MV.0,
+    sh_cardio::ecg::config::AMPLITUDE_RANGE_MV.1,
+    "mV",
+);
+/// The mains frequency, Hz (50 or 60: checked by the synthesiser).
+pub const MAINS_HZ: FloatRange = FloatRange::closed(50.0, 60.0, "Hz");
+/// The arterial pressure's rate in a WFDB record, Hz (also a whole divisor of the ECG rate:
+/// checked when the record is opened).
+pub const WFDB_ABP_RATE_HZ: FloatRange = FloatRange::closed(1.0, 1000.0, "Hz");
 /// A mean delay θ or a noise half-width ξ̂, s (ξ̂ also at most its θ: checked by the model).
 pub const DELAY_S: FloatRange = FloatRange::closed(0.0, MAX_DELAY_S, "s");
 /// Either end of a swept range, in the swept parameter's unit.

@@ -7,10 +7,19 @@ use sh_cardio::batch::map::{
     figures, merge, run, table, Axis, Grid, MapError, MapSpec, Shard, ShardSource,
 };
 
+use sh_cardio::batch::map::spec::{MAX_DURATION_S, MAX_SEEDS_PER_POINT, MIN_DURATION_S};
+
+use super::limits::{self, FloatRange, IntRange};
 use super::model_args::{progress_bar, ModelArgs, ModelFlags};
 
 /// Most worker threads `--threads` accepts.
 const MAX_THREADS: usize = 1024;
+/// Runs per point.
+const MAP_SEEDS: IntRange<u32> = IntRange::new(1, MAX_SEEDS_PER_POINT as u64, "");
+/// Simulated time of each run, s.
+const MAP_DURATION_S: FloatRange = FloatRange::closed(MIN_DURATION_S, MAX_DURATION_S, "s");
+/// Discarded start of each run, s.
+const MAP_TRANSIENT_S: FloatRange = FloatRange::closed(0.0, MAX_DURATION_S, "s");
 
 /// Arguments of `sh_cardio map`.
 #[derive(Debug, clap::Args)]
@@ -30,37 +39,26 @@ pub struct MapArgs {
     /// Optional third axis, as --x (one set of figures per value), e.g. xi_cna_s+xi_vna_s=0,1.
     #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
     z: Option<String>,
-    /// Runs per point, each with its own seed derived from --seed and the run's number
-    /// (1 ..= 1000); the row pools their beats and gives the spread across seeds.
-    #[arg(long, value_name = "K", default_value_t = 1)]
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = MAP_SEEDS,
+        help = MAP_SEEDS.help("Runs per point, each with its own seed derived from --seed and the run's number; the row pools their beats and gives the spread across seeds."))]
     seeds: u32,
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
     flags: ModelFlags,
-    /// Simulated time of each run, s, transient included (as `sweep`; 0.001 ..= 100000).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 1000.0,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "S", default_value_t = 1000.0, value_parser = MAP_DURATION_S,
+        help = MAP_DURATION_S.help("Simulated time of each run, s, transient included (as `sweep`)."))]
     duration_s: f64,
-    /// Discarded start of each run, s (as `sweep`; ≥ 0 and below --duration-s).
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 500.0,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "S", default_value_t = 500.0, value_parser = MAP_TRANSIENT_S,
+        help = MAP_TRANSIENT_S.help("Discarded start of each run, s (as `sweep`; also below --duration-s)."))]
     transient_s: f64,
     /// Compute only shard K of N: the points whose number is ≡ K (mod N), 0 ≤ K < N ≤ 1000000.
     /// Default: from SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX with
     /// SH_CARDIO_SHARD_COUNT (Kubernetes), else the whole map (0/1).
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
-    /// Worker threads (1 ..= 1024; default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = limits::THREADS,
+        help = limits::THREADS.help("Worker threads (default: all cores)."))]
     threads: Option<usize>,
     /// Directory of the shard files (shard-K-of-N.parquet); the whole map (0/1) is also merged
     /// there into map.parquet with its figures.

@@ -61,16 +61,20 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     spec.check()?;
     spec.params.validate()?;
     interrupt::install()?;
-    let mut sink = StreamingSink::create(&args.beats, args.samples.as_deref(), &spec)?;
     let comments = vec![format!(
         "sh_cardio {} simulate: preset {}, seed {}",
         env!("CARGO_PKG_VERSION"),
         config.preset,
         config.seed
     )];
-    if let Some(ecg_spec) = args.ecg.spec(config.seed, comments) {
-        sink.ecg = Some(EcgRecorder::new(&ecg_spec, &spec)?);
-    }
+    // The ECG's files first: a WFDB record that exists is refused before beats.csv is made.
+    let ecg = args
+        .ecg
+        .spec(config.seed, comments)
+        .map(|ecg_spec| EcgRecorder::new(&ecg_spec, &spec))
+        .transpose()?;
+    let mut sink = StreamingSink::create(&args.beats, args.samples.as_deref(), &spec)?;
+    sink.ecg = ecg;
     let started = std::time::Instant::now();
     let end = run::run_into(&spec, &mut sink);
     sink.bar.finish_and_clear();
