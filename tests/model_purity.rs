@@ -50,6 +50,11 @@ fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 
 /// Every use of a [`FORBIDDEN`] identifier in the shipped (non-test) code of `files`.
 fn offences(files: &[std::path::PathBuf]) -> Vec<String> {
+    offences_of(files, FORBIDDEN)
+}
+
+/// Every use of one of `forbidden` in the shipped (non-test) code of `files`.
+fn offences_of(files: &[std::path::PathBuf], forbidden: &[&str]) -> Vec<String> {
     let mut offences = Vec::new();
     for file in files {
         let text = std::fs::read_to_string(file).unwrap();
@@ -57,7 +62,7 @@ fn offences(files: &[std::path::PathBuf]) -> Vec<String> {
         let shipped = text.split("#[cfg(test)]").next().unwrap_or("");
         for (n, line) in shipped.lines().enumerate() {
             let code = line.split("//").next().unwrap_or("");
-            for word in FORBIDDEN {
+            for word in forbidden {
                 if code.contains(word) {
                     offences.push(format!(
                         "{}:{}: `{word}` in `{}`",
@@ -195,22 +200,7 @@ fn every_layer_imports_only_from_the_layers_below_it() {
     for (module, forbidden) in LAYERS {
         let files = module_files(module);
         assert!(files.len() >= 2, "{module}: found only {files:?}");
-        for file in &files {
-            let text = std::fs::read_to_string(file).unwrap();
-            let shipped = text.split("#[cfg(test)]").next().unwrap_or("");
-            for (n, line) in shipped.lines().enumerate() {
-                let code = line.split("//").next().unwrap_or("");
-                for word in *forbidden {
-                    if code.contains(word) {
-                        offences.push(format!(
-                            "{}:{}: `{word}` in {module}",
-                            file.display(),
-                            n + 1
-                        ));
-                    }
-                }
-            }
-        }
+        offences.extend(offences_of(&files, forbidden));
     }
     assert!(
         offences.is_empty(),
