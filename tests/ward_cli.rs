@@ -54,7 +54,7 @@ fn bad_cohorts_are_refused_with_the_cause_and_nothing_starts() {
         ),
         (
             vec!["--threads".into(), "0".into()],
-            "--threads 0: allowed 1 ..= 64",
+            "'--threads <K>': 0 is outside the allowed range [1, 64]",
         ),
         (
             vec!["--prefix".into(), "9bad".into()],
