@@ -218,7 +218,8 @@ pub fn namespace(prefix: &str, index: u32) -> String {
     format!("/{prefix}{index:03}")
 }
 
-fn check_prefix(prefix: &str) -> Result<(), CohortError> {
+/// Checks a namespace prefix (what `--prefix` and a cohort file's `namespace_prefix` give).
+pub fn check_prefix(prefix: &str) -> Result<(), CohortError> {
     let ok = !prefix.is_empty()
         && prefix.starts_with(|c: char| c.is_ascii_alphabetic())
         && prefix

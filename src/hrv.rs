@@ -16,6 +16,7 @@
 //! | [`frequency`] | resampling, detrending, the PSD and the band powers |
 //! | [`nonlinear`] | Poincaré SD1/SD2, DFA α1/α2, sample entropy |
 //! | [`artefacts`] | Lipponen & Tarvainen detection and correction |
+//! | [`regime`] | what an RR series does, read as a bifurcation diagram reads it: regular, periodic-k, irregular (the regime maps and the ward monitor share it) |
 //! | [`schedule`] | when a stream is analysed: the update grid in the source's time, shared by the live node and the offline command |
 //! | [`window`] | the sliding window a live stream fills: gaps, restarts, refused beats, counts |
 //!
@@ -27,6 +28,7 @@ pub mod frequency;
 pub mod method;
 pub mod metrics;
 pub mod nonlinear;
+pub mod regime;
 pub mod schedule;
 pub mod series;
 pub mod time_domain;

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`definition`] | a small `.msg`/`.srv` parser (fields in order, the `---` split) |
 //! | [`builtin`] | upstream types used here: `builtin_interfaces/Time`, `std_msgs/Header`, `rosgraph_msgs/Clock` |
-//! | [`messages`] | the topic types: the simulator's four, the HRV node's `HrvMetrics`, a ward's `Cohort` |
+//! | [`messages`] | the topic types: the simulator's four, the HRV node's `HrvMetrics` and a ward monitor's `HrvSummary`, a ward's `Cohort` |
 //! | [`services`] | the service request/response types and the [`services::RosService`] trait |
 
 pub mod builtin;
@@ -20,7 +20,7 @@ pub mod services;
 
 pub use builtin::{Clock, Header, Time};
 pub use messages::{
-    BloodPressure, Cohort, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus,
+    BloodPressure, Cohort, Heartbeat, HrvMetrics, HrvSummary, NeuralActivity, SimulationStatus,
 };
 pub use services::{
     CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest,
@@ -337,6 +337,22 @@ mod tests {
             ..Cohort::default()
         };
         assert_value_mirrors("Cohort", Cohort::DEFINITION, &cohort);
+        let summary = HrvSummary {
+            patient_namespace: vec!["/patient_007".into()],
+            patient_regime: vec!["regular".into()],
+            patient_rr_distinct: vec![1],
+            patient_window_end_s: vec![300.0],
+            patient_beats_used: vec![290],
+            patient_mean_hr_bpm: vec![60.0],
+            patient_sdnn_ms: vec![1.0],
+            patient_rmssd_ms: vec![1.0],
+            patient_beats_received: vec![300],
+            patient_beats_refused: vec![0],
+            patient_beats_missing: vec![0],
+            patient_source_restarts: vec![0],
+            ..HrvSummary::default()
+        };
+        assert_value_mirrors("HrvSummary", HrvSummary::DEFINITION, &summary);
     }
 
     #[test]
@@ -380,6 +396,7 @@ mod tests {
             "msg/HrvMetrics.msg",
             "srv/ComputeHrv.srv",
             "msg/Cohort.msg",
+            "msg/HrvSummary.msg",
         ] {
             assert!(cmake.contains(&format!("\"{file}\"")), "{file} missing");
         }

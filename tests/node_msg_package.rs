@@ -54,7 +54,11 @@ fn rosidl_reads_every_interface_file_with_the_fields_we_mirror() {
         expected.insert(format!("{name}_Request"), our_fields(request));
         expected.insert(format!("{name}_Response"), our_fields(response));
     }
-    assert_eq!(rosidl.len(), 6 + 2 * 6, "6 messages and 6 services");
+    // Every interface file, as the directories list them (a new one needs no edit here).
+    assert!(
+        expected.len() >= 7 + 2 * 6,
+        "the package's files: {expected:?}"
+    );
     assert_eq!(rosidl, expected);
 }
 

@@ -8,7 +8,7 @@
 //! |---|---|
 //! | [`grid`] | axes, their values and limits, point numbering, a point's parameters (pure) |
 //! | [`seeds`] | every run's seed from the map's seed and the run's number (SplitMix64, pure) |
-//! | [`regime`] | the regime rule: distinct RR values at a stated tolerance (pure) |
+//! | [`regime`] | the regime rule: distinct RR values at a stated tolerance (pure; lives in [`crate::hrv::regime`], which the ward monitor shares) |
 //! | [`shard`] | which points a shard takes (every N-th), from `--shard` or the job-array environment (pure) |
 //! | [`spec`] | a map's identity: grid, run settings, program version |
 //! | [`point`] | one point's runs and its row |
@@ -26,7 +26,7 @@ pub mod figures;
 pub mod grid;
 pub mod merge;
 pub mod point;
-pub mod regime;
+pub use crate::hrv::regime;
 pub mod run;
 pub mod seeds;
 pub mod shard;

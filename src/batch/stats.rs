@@ -1,10 +1,7 @@
 //! Summary statistics of RR-interval series, and the classification the paper uses: a
 //! "regular" heart rate (period essentially constant) or an oscillating one (Mayer-like waves).
 
-/// RR series whose spread (max - min) stays below this are "regular", s. The printed model's
-/// regular solution varies by < 1 ms ("not settled to one point", as the paper says); the
-/// oscillating ones by hundreds of ms.
-pub const REGULAR_SPREAD_S: f64 = 0.005;
+pub use crate::hrv::regime::REGULAR_SPREAD_S;
 
 /// Moments and extremes of a series.
 #[derive(Debug, Clone, Copy, PartialEq)]

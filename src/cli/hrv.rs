@@ -1,7 +1,8 @@
 //! `sh_cardio hrv`: heart-rate variability, two modes with the same analysis (docs/HRV.md).
 //!
 //! - Live (no `--input`): a ROS 2 node that subscribes `heartbeat` and publishes `hrv` until
-//!   SIGINT/SIGTERM (or `--duration-s`): [`run_live`].
+//!   SIGINT/SIGTERM (or `--duration-s`): [`run_live`]. With `--patients` or `--cohort` it is
+//!   the ward monitor: one such node per patient of a cohort, and `/hrv_summary`.
 //! - Offline (`--input FILE`): read the beats of a `beats.csv`, an RR text file or an MCAP
 //!   recording, analyse a sliding window every `--step-s`, write `hrv_windows.csv`, print a
 //!   summary and optionally draw the PNG report: [`run_offline`].
@@ -9,6 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
+use sh_cardio::cohort::{self, CohortFile, PatientRange};
 use sh_cardio::config::ros_args::RosArgs;
 use sh_cardio::hrv::window::WindowConfig;
 use sh_cardio::hrv::{self, Method};
@@ -16,7 +18,7 @@ use sh_cardio::hrv_files::{self, report, run, summary, table, InputFormat};
 use sh_cardio::ros::hrv_node::config::HrvNodeConfig;
 use sh_cardio::ros::hrv_node::live_window::LiveWindow;
 use sh_cardio::ros::hrv_node::panel::Panel;
-use sh_cardio::ros::hrv_node::{run_hrv_node, HrvNodeSetup};
+use sh_cardio::ros::hrv_node::{run_hrv_node, run_hrv_ward, HrvNodeSetup, HrvWard};
 use sh_cardio::ros::ServiceMappingName;
 
 use super::limits;
@@ -182,6 +184,22 @@ pub struct LiveArgs {
     /// ROS node name (default hrv).
     #[arg(long, value_name = "NAME", conflicts_with = "input")]
     name: Option<String>,
+    /// Ward monitor: follow these patients of a cohort (`sh_cardio cohort`), a count N
+    /// (patients 0..N) or an index range A..B, one HRV node in each patient's namespace
+    /// (/<prefix>007/hrv), all in this one process, plus `/hrv_summary`. Allowed: [1, 500]
+    /// patients per process, indices below 1000000.
+    #[arg(long, value_name = "N|A..B", conflicts_with_all = ["input", "namespace"])]
+    patients: Option<String>,
+    /// Ward monitor: follow the patients of this cohort file (its `patients` and
+    /// `namespace_prefix`; --patients and --prefix override them).
+    #[arg(long = "cohort", value_name = "FILE", conflicts_with_all = ["input", "namespace"])]
+    cohort_file: Option<PathBuf>,
+    /// Ward monitor: the cohort's namespace prefix (default `patient_`, or the cohort file's).
+    #[arg(long, value_name = "PREFIX", conflicts_with_all = ["input", "namespace"])]
+    prefix: Option<String>,
+    #[arg(long, value_name = "S", conflicts_with = "input", value_parser = limits::SUMMARY_PERIOD_S,
+        help = limits::SUMMARY_PERIOD_S.help("Ward monitor: wall time between two /hrv_summary messages (default 1 s)."))]
+    summary_period_s: Option<f64>,
     /// Service request/reply format: fastdds (ROS 2 default RMW) or cyclonedds.
     #[arg(long, value_name = "MAPPING", conflicts_with = "input")]
     service_mapping: Option<ServiceMappingName>,
@@ -231,19 +249,81 @@ fn run_live(args: LiveArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
         config,
         honour_environment: true,
     };
+    let ward = ward_of(&args)?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .context("cannot start the tokio runtime")?;
     let shutdown = super::node::shutdown_signal(args.duration_s);
-    let report = runtime.block_on(run_hrv_node(setup, LiveWindow::new(), Panel, shutdown))?;
-    eprintln!("sh_cardio hrv: {}", report.summary());
+    let json = match ward {
+        None => {
+            let report =
+                runtime.block_on(run_hrv_node(setup, LiveWindow::new(), Panel, shutdown))?;
+            eprintln!("sh_cardio hrv: {}", report.summary());
+            serde_json::to_string_pretty(&report)?
+        }
+        Some(ward) => {
+            let report = runtime.block_on(run_hrv_ward(
+                setup,
+                ward,
+                LiveWindow::new(),
+                Panel,
+                shutdown,
+            ))?;
+            for (namespace, patient) in &report.patients {
+                eprintln!("sh_cardio hrv: {namespace}: {}", patient.summary());
+            }
+            eprintln!(
+                "sh_cardio hrv: {} patients followed, {} summaries published",
+                report.patients.len(),
+                report.summaries_published
+            );
+            serde_json::to_string_pretty(&report)?
+        }
+    };
     if let Some(path) = args.report {
-        let json = serde_json::to_string_pretty(&report)?;
         std::fs::write(&path, json + "\n")
             .with_context(|| format!("cannot write the report to {}", path.display()))?;
     }
     runtime.shutdown_timeout(std::time::Duration::from_secs(2));
     Ok(())
+}
+
+/// The ward the monitor follows, if any: `--patients`, `--prefix` and `--cohort` (whose
+/// `patients` and `namespace_prefix` the flags override); `None` for the lone node.
+fn ward_of(args: &LiveArgs) -> anyhow::Result<Option<HrvWard>> {
+    if args.patients.is_none() && args.cohort_file.is_none() {
+        if args.prefix.is_some() || args.summary_period_s.is_some() {
+            anyhow::bail!("--prefix and --summary-period-s are for the ward monitor: add --patients or --cohort");
+        }
+        return Ok(None);
+    }
+    let file = args
+        .cohort_file
+        .as_deref()
+        .map(CohortFile::read)
+        .transpose()?;
+    let patients = match (&args.patients, file.as_ref().and_then(|f| f.patients)) {
+        (Some(text), _) => PatientRange::parse(text)?,
+        (None, Some(n)) => PatientRange::new(0, n)?,
+        (None, None) => anyhow::bail!(
+            "--cohort {}: the file gives no `patients`; say which with --patients",
+            args.cohort_file
+                .as_deref()
+                .unwrap_or(Path::new(""))
+                .display()
+        ),
+    };
+    let prefix = match (&args.prefix, &file) {
+        (Some(prefix), _) => prefix.clone(),
+        (None, Some(file)) => file.namespace_prefix.clone(),
+        (None, None) => cohort::DEFAULT_PREFIX.to_string(),
+    };
+    cohort::check_prefix(&prefix)?;
+    Ok(Some(HrvWard {
+        prefix,
+        patients,
+        summary_period_s: args.summary_period_s.unwrap_or(1.0),
+    }))
 }

@@ -88,6 +88,9 @@ pub const PLOT_WINDOW: IntRange<usize> = IntRange::new(0, u32::MAX as u64, "");
 /// millisecond to about 31 years, so every real run fits and a typo such as 1e300 or 1e-300
 /// does not.
 pub const WALL_DURATION_S: FloatRange = FloatRange::closed(1e-3, 1e9, "s");
+/// Wall time between two `/hrv_summary` messages of the ward monitor, s: from ten a second
+/// to one an hour.
+pub const SUMMARY_PERIOD_S: FloatRange = FloatRange::closed(0.1, 3600.0, "s");
 /// Simulated seconds per wall second of the node (checked again with the configuration).
 pub const TIME_SCALE: FloatRange = FloatRange::closed(TIME_SCALE_RANGE.0, TIME_SCALE_RANGE.1, "");
 /// The node's publish rate, wall-clock Hz (checked again with the configuration).

@@ -246,6 +246,50 @@ pub struct Cohort {
     pub patient_values: Vec<String>,
 }
 
+/// `sh_cardio_msgs/msg/HrvSummary` (topic `/hrv_summary` of a ward monitor): every followed
+/// patient's regime and latest figures at a glance (parallel arrays).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HrvSummary {
+    /// Stamp: when the summary was made (wall clock).
+    pub header: Header,
+    /// Patients followed.
+    pub patients: u32,
+    /// Patients in the regular regime.
+    pub regular: u32,
+    /// Patients in a periodic-k regime.
+    pub periodic: u32,
+    /// Patients in the irregular regime.
+    pub irregular: u32,
+    /// Patients with no window analysed yet.
+    pub awaiting: u32,
+    /// Patients whose window has refused at least one beat.
+    pub refusing: u32,
+    /// Each patient's namespace.
+    pub patient_namespace: Vec<String>,
+    /// Each patient's regime label, empty while none.
+    pub patient_regime: Vec<String>,
+    /// Distinct RR values of each latest window.
+    pub patient_rr_distinct: Vec<u32>,
+    /// Source time of each latest window's last beat [s].
+    pub patient_window_end_s: Vec<f64>,
+    /// Beats in each latest window.
+    pub patient_beats_used: Vec<u32>,
+    /// Mean heart rate of each latest window [bpm].
+    pub patient_mean_hr_bpm: Vec<f64>,
+    /// SDNN of each latest window [ms].
+    pub patient_sdnn_ms: Vec<f64>,
+    /// RMSSD of each latest window [ms].
+    pub patient_rmssd_ms: Vec<f64>,
+    /// Heartbeats received from each patient.
+    pub patient_beats_received: Vec<u64>,
+    /// Beats refused, per patient.
+    pub patient_beats_refused: Vec<u64>,
+    /// Beats missing, per patient.
+    pub patient_beats_missing: Vec<u64>,
+    /// Source restarts, per patient.
+    pub patient_source_restarts: Vec<u32>,
+}
+
 macro_rules! message_interface {
     ($rust:ty, $name:literal) => {
         impl ros2_client::Message for $rust {}
@@ -263,6 +307,7 @@ message_interface!(Heartbeat, "Heartbeat");
 message_interface!(SimulationStatus, "SimulationStatus");
 message_interface!(HrvMetrics, "HrvMetrics");
 message_interface!(Cohort, "Cohort");
+message_interface!(HrvSummary, "HrvSummary");
 
 /// Builds a header stamped at `nanos` nanoseconds of ROS time.
 pub fn header_at(nanos: i64) -> Header {

@@ -15,7 +15,8 @@
 //! | [`driver`] | the pure part: beats in, a message out when due (source time) |
 //! | [`live_window`] | the window the node uses: [`crate::hrv::window::BeatWindow`] cut to `window_s` |
 //! | [`message`] | an analysis result as the wire message's metric fields and `not_computed` |
-//! | [`runner`] | ROS entities, the heartbeat reader, the driver thread: [`run_hrv_node`] |
+//! | [`summary`] | the ward monitor's picture of every patient: regimes, refusals, `/hrv_summary` |
+//! | [`runner`] | ROS entities, the heartbeat reader, the driver thread: [`run_hrv_node`], and the ward monitor [`run_hrv_ward`] |
 
 pub mod config;
 pub mod driver;
@@ -24,5 +25,8 @@ pub mod message;
 pub mod panel;
 pub mod runner;
 pub mod settings;
+pub mod summary;
 
-pub use runner::{run_hrv_node, HrvNodeError, HrvNodeSetup, HrvRunReport};
+pub use runner::{
+    run_hrv_node, run_hrv_ward, HrvNodeError, HrvNodeSetup, HrvRunReport, HrvWard, HrvWardReport,
+};

@@ -9,6 +9,7 @@
 //! [`crate::hrv::analyse`] in the node) computes the numbers. Both are traits so the timing
 //! and message logic is tested here with simple stand-ins.
 
+use crate::hrv::regime::distinct_values;
 use crate::hrv::schedule::UpdateSchedule;
 use crate::hrv::{HrvMetrics, RrSeries};
 use crate::interfaces::{Heartbeat, HrvMetrics as HrvMetricsMessage, Time};
@@ -83,6 +84,16 @@ pub struct DriverCounts {
     pub updates: u64,
 }
 
+/// What the latest computed window looked like, beyond its message: what a ward's summary
+/// needs to say which regime the patient is in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindowFacts {
+    /// Source time of the window's last beat [s].
+    pub end_s: f64,
+    /// Distinct RR values in the window ([`crate::hrv::regime`]'s rule, the regime maps' own).
+    pub rr_distinct: u64,
+}
+
 /// The driver. `S` holds the beats, `A` computes.
 #[derive(Debug)]
 pub struct HrvDriver<S, A> {
@@ -94,6 +105,8 @@ pub struct HrvDriver<S, A> {
     /// ROS time of source time 0 in the current run [ns]: a beat's stamp minus its onset.
     stamp_origin_ns: i64,
     counts: DriverCounts,
+    /// The latest computed window, `None` before the first.
+    latest: Option<WindowFacts>,
 }
 
 /// Why no message could be made on request.
@@ -115,6 +128,7 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
             analyser,
             stamp_origin_ns: 0,
             counts: DriverCounts::default(),
+            latest: None,
         }
     }
 
@@ -126,6 +140,11 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
     /// What the driver has seen.
     pub fn counts(&self) -> DriverCounts {
         self.counts
+    }
+
+    /// The latest computed window (periodic or on request), `None` before the first.
+    pub fn latest_window(&self) -> Option<WindowFacts> {
+        self.latest
     }
 
     /// The window's counters.
@@ -157,6 +176,11 @@ impl<S: BeatStore, A: Analyser> HrvDriver<S, A> {
         };
         let analysis = self.analyser.analyse(&series, &self.settings);
         self.counts.updates += 1;
+        let rr_s: Vec<f64> = series.rr_ms.iter().map(|ms| ms / 1000.0).collect();
+        self.latest = Some(WindowFacts {
+            end_s: last_s,
+            rr_distinct: distinct_values(&rr_s),
+        });
         Ok(self.message(&analysis, first_s, last_s))
     }
 
@@ -375,6 +399,30 @@ mod tests {
         assert!(d.on_heartbeat(&beat(23, 23.0, 1.0)).is_some());
         assert!(d.on_heartbeat(&beat(24, 24.0, 1.0)).is_none());
         assert!(d.on_heartbeat(&beat(25, 25.0, 1.0)).is_some());
+    }
+
+    #[test]
+    fn each_computed_window_says_how_many_distinct_rr_values_it_holds() {
+        let mut d = driver(300.0, 5.0);
+        assert_eq!(d.latest_window(), None);
+        feed(&mut d, 0, 6); // RR 1 s throughout: one value
+        assert_eq!(
+            d.latest_window(),
+            Some(WindowFacts {
+                end_s: 5.0,
+                rr_distinct: 1
+            })
+        );
+        // Alternating 0.8 / 1.2 s: two values, a period-2 rhythm.
+        let mut t = 5.0;
+        for i in 6..20 {
+            let rr = if i % 2 == 0 { 0.8 } else { 1.2 };
+            t += rr;
+            d.on_heartbeat(&beat(i, t, rr));
+        }
+        let facts = d.compute().map(|_| d.latest_window().unwrap()).unwrap();
+        assert_eq!(facts.rr_distinct, 3, "1.0, 0.8 and 1.2 s");
+        assert_eq!(facts.end_s, t);
     }
 
     #[test]

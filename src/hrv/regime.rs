@@ -6,7 +6,7 @@
 //! than [`DISTINCT_TOLERANCE_S`] above the first value of the current group. The number of
 //! groups is the number of distinct RR values (`rr_distinct`), and
 //! - 1 group: **regular** (the spread max − min is at most the tolerance: the paper's
-//!   "regular heart rate", the same 5 ms as [`crate::batch::stats::REGULAR_SPREAD_S`]);
+//!   "regular heart rate", [`REGULAR_SPREAD_S`], which `batch::stats` uses too);
 //! - 2 ..= [`MAX_PERIOD`] groups: **periodic-k**, a cycle through k RR values (period
 //!   doubling shows as 2, then 4, ...);
 //! - more: **irregular**: the values fill a band, as a quasi-periodic, chaotic or noise-driven
@@ -17,8 +17,13 @@
 //! two tolerances of another may be split in two; at 5 ms this is below what the paper's
 //! diagrams resolve.
 
+/// RR series whose spread (max - min) stays below this are "regular", s. The printed model's
+/// regular solution varies by < 1 ms ("not settled to one point", as the paper says); the
+/// oscillating ones by hundreds of ms.
+pub const REGULAR_SPREAD_S: f64 = 0.005;
+
 /// RR values closer than this are one value of the attractor, s.
-pub const DISTINCT_TOLERANCE_S: f64 = crate::batch::stats::REGULAR_SPREAD_S;
+pub const DISTINCT_TOLERANCE_S: f64 = REGULAR_SPREAD_S;
 
 /// Most distinct values a periodic solution may have; more is irregular.
 pub const MAX_PERIOD: u64 = 24;
