@@ -29,7 +29,8 @@
 //! | [`rosout`] | `/rosout` as the log port's second writer |
 //! | [`sim_node`] | a patient's ROS side on the host, and [`run_node`] (`sh_cardio node`) |
 //! | [`ward`] | a planned cohort run as patients on one host (`sh_cardio cohort`) |
-//! | [`hrv_node`] | the live HRV node (`sh_cardio hrv`): `heartbeat` in, `hrv` out |
+//! | [`graph`] | the nodes other participants announce (`ros_discovery_info`): a ward's start-up check |
+//! | [`hrv_node`] | the live HRV node (`sh_cardio hrv`): `heartbeat` in, `hrv` out; the ward monitor |
 //!
 //! The port types the driver, the recorder and replay share are in [`crate::ports`]; the
 //! `node:` section is [`crate::config::node`].
@@ -39,6 +40,7 @@ pub mod convert;
 pub mod dds_threads;
 pub mod driver;
 pub mod entities;
+pub mod graph;
 pub mod host;
 pub mod hrv_node;
 pub mod network;

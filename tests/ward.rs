@@ -2,7 +2,7 @@
 //! ROS node in its own namespace; an Eclipse Cyclone DDS peer (tests/interop/ward_peer.py)
 //! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`. Every wait is
 //! for a condition with a generous deadline; what is asserted is counts, order and exact values.
-//! Everything in the test process's private network namespace, domains 222-225.
+//! Everything in the test process's private network namespace, domains 222-224 and 47.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -166,4 +166,115 @@ fn a_patient_is_the_same_run_whatever_the_size_of_its_cohort() {
         }
     }
     assert!(compared >= 25, "only {compared} beats in common");
+}
+
+/// A ward process whose stderr lines arrive on a channel as they are written.
+struct Running {
+    child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Running {
+    fn start(domain: u16, args: &[&str]) -> Running {
+        sandbox::confine();
+        let mut child = on_domain(
+            Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+                .arg("cohort")
+                .args(args)
+                .args(["--duration-s", "300"]),
+            domain,
+        )
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start sh_cardio cohort");
+        let stderr = child.stderr.take().unwrap();
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Running {
+            child,
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits (up to 120 s) for a stderr line containing `text`; false when the process ended
+    /// or the deadline passed first.
+    fn wait_for(&mut self, text: &str) -> bool {
+        let deadline = std::time::Instant::now() + Duration::from_secs(120);
+        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    let found = line.contains(text);
+                    self.seen.push(line);
+                    if found {
+                        return true;
+                    }
+                }
+                Err(_) => return false,
+            }
+        }
+        false
+    }
+
+    /// Stops it with SIGINT (unless it ended) and returns its exit status and whole stderr.
+    fn finish(mut self) -> (std::process::ExitStatus, String) {
+        if self.child.try_wait().unwrap().is_none() {
+            signal(&self.child, "INT");
+        }
+        let status = wait_with_timeout(&mut self.child, Duration::from_secs(60), "the ward");
+        self.seen.extend(self.lines.iter());
+        (status, self.seen.join("\n"))
+    }
+}
+
+#[test]
+fn a_second_process_with_an_overlapping_range_sees_the_first_and_refuses() {
+    let domain = 47;
+    let mut first = Running::start(domain, &["--patients", "0..3", "--time-scale", "5"]);
+    assert!(
+        first.wait_for("[/patient_002] "),
+        "the first ward's last patient never started: {:?}",
+        first.seen
+    );
+    // Listens long enough for discovery on a starved machine; the first ward is up already.
+    let mut second = Running::start(domain, &["--patients", "2..5", "--graph-wait-s", "20"]);
+    let (status, err) = {
+        let ended = wait_with_timeout(&mut second.child, Duration::from_secs(120), "the second");
+        second.seen.extend(second.lines.iter());
+        (ended, second.seen.join("\n"))
+    };
+    assert_eq!(status.code(), Some(1), "the overlapping ward: {err}");
+    assert!(
+        err.contains(
+            "1 of these patients already run elsewhere on domain 47: /patient_002/sh_cardio"
+        ),
+        "the refusal names the patient: {err}"
+    );
+    assert!(
+        !err.contains("/patient_003]"),
+        "nothing of the second ward started: {err}"
+    );
+    // A disjoint range joins the same graph and starts.
+    let mut third = Running::start(domain, &["--patients", "3..5", "--graph-wait-s", "5"]);
+    assert!(
+        third.wait_for("none of this ward's"),
+        "the disjoint ward: {:?}",
+        third.seen
+    );
+    let (status, err) = third.finish();
+    assert!(status.success(), "the disjoint ward: {err}");
+    let (status, err) = first.finish();
+    assert!(status.success(), "the first ward: {err}");
 }

@@ -12,6 +12,9 @@ use sh_cardio::ros::ward::{run_ward, WardSetup};
 
 use super::limits::{self, IntRange};
 
+/// How long a ward listens to the graph before it starts, s.
+const GRAPH_WAIT_S: limits::FloatRange = limits::FloatRange::closed(0.0, 600.0, "s");
+
 /// Simulation threads a ward may ask for: more than the cores only adds switching.
 const THREADS: IntRange<usize> = IntRange::new(1, 64, "");
 
@@ -60,6 +63,9 @@ pub struct CohortArgs {
     /// Write the run's figures as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
+    #[arg(long, value_name = "S", value_parser = GRAPH_WAIT_S,
+        help = GRAPH_WAIT_S.help("Listen to the ROS graph this long before starting: a process already serving one of these patients (an overlapping --patients range) makes the ward refuse. 0: no check. Default 2 s."))]
+    graph_wait_s: Option<f64>,
     /// Print the planned patients (namespace, seed, drawn values) and exit without starting.
     #[arg(long)]
     dry_run: bool,
@@ -163,10 +169,11 @@ pub fn run(args: CohortArgs) -> anyhow::Result<()> {
             .map(|p| p.display().to_string())
             .unwrap_or_default(),
         honour_environment: true,
+        graph_wait_s: args.graph_wait_s.unwrap_or(2.0),
     };
     let report = runtime.block_on(run_ward(
         setup,
-        super::node::shutdown_signal(args.duration_s),
+        super::node::shutdown_signal(&runtime, args.duration_s),
     ))?;
     eprintln!("sh_cardio cohort: {}", report.summary());
     if let Some(path) = args.report {

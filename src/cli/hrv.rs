@@ -255,7 +255,7 @@ fn run_live(args: LiveArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("cannot start the tokio runtime")?;
-    let shutdown = super::node::shutdown_signal(args.duration_s);
+    let shutdown = super::node::shutdown_signal(&runtime, args.duration_s);
     let json = match ward {
         None => {
             let report =

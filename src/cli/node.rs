@@ -127,36 +127,54 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
 /// Resolves when SIGINT, SIGTERM or SIGHUP arrives, or after `duration_s`. SIGHUP (the
 /// terminal closing, `nohup`-less ssh logout) stops the node as SIGTERM does, so a recording
 /// is finished rather than cut.
-pub(super) async fn shutdown_signal(duration_s: Option<f64>) {
-    let deadline = async {
-        match duration_s {
-            // In range: the flag's parser bounds it (`limits::WALL_DURATION_S`).
-            Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s)).await,
-            None => std::future::pending().await,
+///
+/// The handlers are installed here, at once, not when the future is first polled: a signal
+/// that arrives while a node (or a ward of hundreds) is still being set up is then kept and
+/// stops it cleanly as soon as it runs, instead of killing the process with the default
+/// action halfway through creating its entities or its recording.
+pub(super) fn shutdown_signal(
+    runtime: &tokio::runtime::Runtime,
+    duration_s: Option<f64>,
+) -> impl std::future::Future<Output = ()> {
+    use tokio::signal::unix::SignalKind;
+    let _inside = runtime.enter();
+    let interrupt = listen(SignalKind::interrupt(), "SIGINT");
+    let terminate = listen(SignalKind::terminate(), "SIGTERM");
+    let hangup = listen(SignalKind::hangup(), "SIGHUP");
+    async move {
+        let deadline = async {
+            match duration_s {
+                // In range: the flag's parser bounds it (`limits::WALL_DURATION_S`).
+                Some(s) => tokio::time::sleep(std::time::Duration::from_secs_f64(s)).await,
+                None => std::future::pending().await,
+            }
+        };
+        tokio::select! {
+            _ = received(interrupt) => log::info!("SIGINT received"),
+            _ = received(terminate) => log::info!("SIGTERM received"),
+            _ = received(hangup) => log::info!("SIGHUP received"),
+            _ = deadline => log::info!("--duration-s elapsed"),
         }
-    };
-    tokio::select! {
-        _ = tokio::signal::ctrl_c() => log::info!("SIGINT received"),
-        _ = unix_signal(tokio::signal::unix::SignalKind::terminate(), "SIGTERM") => {
-            log::info!("SIGTERM received")
-        }
-        _ = unix_signal(tokio::signal::unix::SignalKind::hangup(), "SIGHUP") => {
-            log::info!("SIGHUP received")
-        }
-        _ = deadline => log::info!("--duration-s elapsed"),
     }
 }
 
-/// Resolves when `kind` arrives; never if it cannot be listened for (with a warning).
-async fn unix_signal(kind: tokio::signal::unix::SignalKind, name: &str) {
-    match tokio::signal::unix::signal(kind) {
-        Ok(mut signal) => {
+/// The handler for `kind`, or `None` (with a warning) when it cannot be installed.
+fn listen(
+    kind: tokio::signal::unix::SignalKind,
+    name: &str,
+) -> Option<tokio::signal::unix::Signal> {
+    tokio::signal::unix::signal(kind)
+        .map_err(|e| log::warn!("cannot listen for {name}: {e}"))
+        .ok()
+}
+
+/// Resolves when `signal` arrives; never without a handler.
+async fn received(signal: Option<tokio::signal::unix::Signal>) {
+    match signal {
+        Some(mut signal) => {
             signal.recv().await;
         }
-        Err(e) => {
-            log::warn!("cannot listen for {name}: {e}");
-            std::future::pending::<()>().await;
-        }
+        None => std::future::pending::<()>().await,
     }
 }
 
@@ -209,7 +227,11 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("cannot start the tokio runtime")?;
-    let report = runtime.block_on(run_node(setup, sink, shutdown_signal(args.duration_s)))?;
+    let report = runtime.block_on(run_node(
+        setup,
+        sink,
+        shutdown_signal(&runtime, args.duration_s),
+    ))?;
     eprintln!("sh_cardio node: {}", report.summary());
     if let Some(path) = args.report {
         let json = serde_json::to_string_pretty(&report)?;

@@ -72,7 +72,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         choice,
         recording,
         options,
-        super::node::shutdown_signal(None),
+        super::node::shutdown_signal(&runtime, None),
     ))?;
     for (topic, n) in &report.published {
         eprintln!("{topic}: {n} messages");

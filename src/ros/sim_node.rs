@@ -72,6 +72,21 @@ pub enum NodeError {
     /// simulation thread could not be started.
     #[error(transparent)]
     Create(#[from] CreateError),
+    /// Another process already serves some of the ward's patients: the ROS graph holds nodes
+    /// with their names. Nothing was started.
+    #[error(
+        "{} of these patients already run elsewhere on domain {domain}: {} (another process \
+         hosts an overlapping index range; split a cohort into disjoint ranges, e.g. \
+         --patients 0..50 and --patients 50..100, or use another --prefix)",
+        nodes.len(),
+        nodes.join(", ")
+    )]
+    AlreadyInGraph {
+        /// The DDS domain.
+        domain: u16,
+        /// The nodes seen, fully qualified.
+        nodes: Vec<String>,
+    },
 }
 
 /// The monotonic clock and the wall clock (ns since the Unix epoch) read at the same instant.

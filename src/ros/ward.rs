@@ -16,6 +16,7 @@ use crate::model::Simulation;
 use crate::ports::{FanIn, MessageSink, TopicQos};
 
 use super::entities::wall_now_ns;
+use super::graph::{self, GraphNode};
 use super::host::{create_err, CreateError, Ending, Host};
 use super::realtime::WaitPolicy;
 use super::sim_node::{
@@ -36,6 +37,9 @@ pub struct WardSetup {
     pub cohort_file: String,
     /// Read the `ROS_*` variables (the command line does; tests do not).
     pub honour_environment: bool,
+    /// How long to listen to the ROS graph before starting, s: a process already serving one
+    /// of these patients' nodes makes the ward refuse to start. 0: no check.
+    pub graph_wait_s: f64,
 }
 
 /// What a ward run did.
@@ -136,6 +140,37 @@ fn publish_plan(host: &Host, message: Cohort) -> Result<(Node, Publisher<Cohort>
     Ok((node, publisher))
 }
 
+/// Listens to the graph for `listen` and refuses when another participant announces a node
+/// with one of `plan`'s patients' names.
+async fn refuse_patients_in_graph(
+    host: &Host,
+    plan: &CohortPlan,
+    listen: Duration,
+) -> Result<(), NodeError> {
+    let ours: Vec<GraphNode> = plan
+        .patients
+        .iter()
+        .map(|p| GraphNode {
+            namespace: p.namespace.clone(),
+            name: p.config.node.name.clone(),
+        })
+        .collect();
+    let seen = graph::nodes_of_others(host, listen).await?;
+    let taken = graph::taken(&seen, &ours);
+    if taken.is_empty() {
+        log::info!(
+            "the ROS graph holds {} other nodes after {:.1} s, none of this ward's",
+            seen.len(),
+            listen.as_secs_f64()
+        );
+        return Ok(());
+    }
+    Err(NodeError::AlreadyInGraph {
+        domain: host.network().domain_id,
+        nodes: taken.iter().map(|n| n.fully_qualified()).collect(),
+    })
+}
+
 /// Runs the ward until `shutdown` resolves. Nothing is started unless every patient's ROS
 /// side could be created. Must be called inside a multi-threaded tokio runtime.
 pub async fn run_ward(
@@ -148,11 +183,15 @@ pub async fn run_ward(
         sink,
         cohort_file,
         honour_environment,
+        graph_wait_s,
     } = setup;
     let first = plan.patients.first().ok_or(NodeError::SimulationThread)?;
     let network = network_of(&first.config.node, honour_environment)?;
     let spin = Duration::from_micros(u64::from(first.config.node.spin_wait_us));
     let host = Host::start(network)?;
+    if graph_wait_s > 0.0 {
+        refuse_patients_in_graph(&host, &plan, Duration::from_secs_f64(graph_wait_s)).await?;
+    }
     let _ward_node = publish_plan(&host, cohort_message(&plan, &cohort_file))?;
     let count = plan.patients.len();
     let fan_in = sink.map(|sink| FanIn::new(sink, count));
