@@ -2,10 +2,12 @@
 //! ROS node in its own namespace; an Eclipse Cyclone DDS peer (tests/interop/ward_peer.py)
 //! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`. Every wait is
 //! for a condition with a generous deadline; what is asserted is counts, order and exact values.
-//! Everything in the test process's private network namespace, domains 222-224 and 47.
+//! Everything in the test process's private network namespace, domains 222-224, 47 and 49.
 
 #[path = "node_support/process.rs"]
 mod process;
+#[path = "ward_support/rclpy.rs"]
+mod rclpy;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
@@ -277,4 +279,22 @@ fn a_second_process_with_an_overlapping_range_sees_the_first_and_refuses() {
     assert!(status.success(), "the disjoint ward: {err}");
     let (status, err) = first.finish();
     assert!(status.success(), "the first ward: {err}");
+}
+
+#[test]
+fn rclpy_sees_every_patient_its_topics_services_and_parameters() {
+    let domain = 49;
+    let ros = sandbox::ros2_env();
+    let mut ward = Running::start(domain, &["--patients", "3", "--time-scale", "5"]);
+    let namespaces = ["/patient_000", "/patient_001", "/patient_002"];
+    let mut args = vec!["20".to_string(), "2.5".to_string()];
+    args.extend(namespaces.iter().map(|s| s.to_string()));
+    let json = rclpy::run_rclpy_ward_peer(ros.python(), domain, &args);
+    assert!(
+        ward.child.try_wait().unwrap().is_none(),
+        "the ward still runs"
+    );
+    let (status, err) = ward.finish();
+    assert!(status.success(), "the ward: {err}");
+    rclpy::check_rclpy_view(&json, &namespaces, 2.5, 5.0);
 }

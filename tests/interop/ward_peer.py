@@ -9,11 +9,13 @@ the new delay, then prints one JSON object:
    "complete": true|false}
 
 Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA]
-CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
+CYCLONEDDS_URI must keep Cyclone on loopback, or on the two-host test's own veth link (the Rust
+tests set it).
 """
 
 import json
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass
@@ -56,8 +58,12 @@ DEADLINE_S = 120.0
 
 def main():
     uri = os.environ.get("CYCLONEDDS_URI", "")
-    if '<NetworkInterface address="127.0.0.1"' not in uri or "<AllowMulticast>false</AllowMulticast>" not in uri:
-        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast")
+    loopback = '<NetworkInterface address="127.0.0.1"' in uri and "<AllowMulticast>false</AllowMulticast>" in uri
+    # The two-host test's veth, in namespaces the test made: 198.18.0.0/15 exists nowhere else.
+    test_link = re.search(r'<NetworkInterface address="198\.1[89]\.\d+\.\d+"', uri) is not None
+    if not (loopback or test_link):
+        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast, "
+                 "or to the two-host test's 198.18.0.0/15 link")
     args = sys.argv[1:]
     set_delays = None
     if "--set-delays" in args:

@@ -682,10 +682,12 @@ where
             let (node, publisher) = summary_publisher(&host, w)?;
             let logger = node_logger(&node, true);
             logger.info(&format!(
-                "ward monitor on domain {} ({}): {} patients {}..{} (/{}NNN/heartbeat → hrv), \
-                 /hrv_summary every {} s; window {} s, update every {} s of source time, method {}",
+                "ward monitor on domain {} ({}; discovery range {:?}): {} patients {}..{} \
+                 (/{}NNN/heartbeat → hrv), /hrv_summary every {} s; window {} s, update every {} \
+                 s of source time, method {}",
                 host.network().domain_id,
                 host.network().reason,
+                host.network().range,
                 namespaces.len(),
                 namespaces.first().map_or("", String::as_str),
                 namespaces.last().map_or("", String::as_str),
