@@ -214,7 +214,12 @@ impl Running {
     /// Waits (up to 120 s) for a stderr line containing `text`; false when the process ended
     /// or the deadline passed first.
     fn wait_for(&mut self, text: &str) -> bool {
-        let deadline = std::time::Instant::now() + Duration::from_secs(120);
+        self.wait_for_within(text, Duration::from_secs(120))
+    }
+
+    /// [`Running::wait_for`] with another deadline.
+    fn wait_for_within(&mut self, text: &str, within: Duration) -> bool {
+        let deadline = std::time::Instant::now() + within;
         while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
             match self.lines.recv_timeout(left) {
                 Ok(line) => {
@@ -297,4 +302,85 @@ fn rclpy_sees_every_patient_its_topics_services_and_parameters() {
     let (status, err) = ward.finish();
     assert!(status.success(), "the ward: {err}");
     rclpy::check_rclpy_view(&json, &namespaces, 2.5, 5.0);
+}
+
+#[test]
+fn a_stalled_subscriber_of_one_patient_holds_up_no_other_patient() {
+    let domain = 50;
+    let report = std::env::temp_dir().join(format!("ward_stall_{}.json", std::process::id()));
+    // RustDDS's reliable send window holds 8192 unacknowledged samples; at time_scale 200 a
+    // patient beats about 240 times a second, so a stalled reader fills it within a minute.
+    let mut ward = Running::start(
+        domain,
+        &[
+            "--patients",
+            "3",
+            "--time-scale",
+            "200",
+            "--report",
+            report.to_str().unwrap(),
+        ],
+    );
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/ward_peer.py");
+    let mut stalled = peer_on_domain(Command::new(python()).arg(script), domain)
+        .args([&domain.to_string(), "5", "/patient_000", "--stall"])
+        .spawn()
+        .expect("start the stalling peer");
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(stalled.stdout.as_mut().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line.trim(), "stalled", "{}", stderr_of(&mut stalled));
+    // Once the window is full, /patient_000's beats are deferred, never waited for.
+    assert!(
+        ward.wait_for_within(
+            "/patient_000/sh_cardio: heartbeat",
+            Duration::from_secs(400)
+        ),
+        "patient 0's beats were never deferred: {:?}",
+        ward.seen
+    );
+    // Meanwhile a healthy subscriber gets every beat of the other two patients.
+    let mut healthy = peer_on_domain(Command::new(python()).arg(script), domain)
+        .args([&domain.to_string(), "150", "/patient_001", "/patient_002"])
+        .spawn()
+        .expect("start the healthy peer");
+    let status = wait_with_timeout(&mut healthy, Duration::from_secs(240), "the healthy peer");
+    let mut out = String::new();
+    std::io::Read::read_to_string(&mut healthy.stdout.take().unwrap(), &mut out).unwrap();
+    let err = stderr_of(&mut healthy);
+    let _ = stalled.kill();
+    let _ = stalled.wait();
+    let (ward_status, ward_err) = ward.finish();
+    assert!(status.success(), "healthy peer: {err}");
+    assert!(ward_status.success(), "the ward: {ward_err}");
+    let json: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(json["complete"], true, "{json}");
+    for ns in ["/patient_001", "/patient_002"] {
+        let got = beats(&json, ns);
+        assert!(got.len() >= 150, "{ns}: {}", got.len());
+        assert!(
+            got.windows(2).all(|w| w[1].0 == w[0].0 + 1),
+            "{ns}: every beat in order"
+        );
+    }
+    assert!(
+        ward_err.contains("/patient_000/sh_cardio: heartbeat")
+            && ward_err.contains("deferred: the reliable send window is full"),
+        "{ward_err}"
+    );
+    assert!(
+        !ward_err.contains("/patient_001/sh_cardio: heartbeat")
+            && !ward_err.contains("/patient_002/sh_cardio: heartbeat"),
+        "only the stalled patient's beats were held: {ward_err}"
+    );
+    // Only patient 0 can have lost beats (its deferred queue holds heartbeat_depth, 1000).
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let patients = report["patients"].as_array().unwrap();
+    for entry in &patients[1..] {
+        assert_eq!(entry[1]["dropped_publications"], 0, "{entry}");
+    }
 }

@@ -6,6 +6,7 @@
 //! topic and service is created by its resolved absolute name (`<node namespace>/<name>` after
 //! `node.remap`): the same resolution ROS 2 gives a relative name, spelled out.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -53,6 +54,15 @@ pub struct RosOutputs {
     node: Arc<Node>,
     parameters: SetAction,
     skip_unsubscribed: bool,
+    /// Heartbeats the writer's reliable send window had no room for, oldest first: a
+    /// subscriber stopped acknowledging (stalled, stopped, or slower than the beats). They go
+    /// out, in order, as soon as the window has room, tried again on every publish (every
+    /// tick); the simulation thread never waits for them (it steps a whole ward).
+    deferred: VecDeque<Heartbeat>,
+    /// At most this many are kept (the topic's depth); past it the oldest is dropped.
+    deferred_max: usize,
+    /// Beats dropped since the window last had room (logged once, then counted).
+    dropped_while_deferred: u64,
 }
 
 /// The node's service servers, before they are served.
@@ -206,6 +216,7 @@ pub struct Publishing {
     publishers: Publishers,
     sink: Option<Box<dyn MessageSink>>,
     skip_unsubscribed: bool,
+    deferred_max: usize,
 }
 
 impl Publishing {
@@ -223,6 +234,7 @@ impl Publishing {
             publishers,
             sink,
             skip_unsubscribed: config.skip_unsubscribed,
+            deferred_max: config.heartbeat_depth.max(1),
         })
     }
 
@@ -235,6 +247,9 @@ impl Publishing {
             node,
             parameters,
             skip_unsubscribed: self.skip_unsubscribed,
+            deferred: VecDeque::new(),
+            deferred_max: self.deferred_max,
+            dropped_while_deferred: 0,
         }
     }
 }
@@ -249,6 +264,80 @@ impl RosOutputs {
         !self.skip_unsubscribed || publisher.get_subscription_count(&self.node) > 0
     }
 
+    /// Sends the deferred heartbeats the window has room for now, oldest first.
+    fn send_deferred(&mut self) {
+        while let Some(beat) = self.deferred.pop_front() {
+            let index = beat.beat_index;
+            match self.publishers.heartbeat.publish(beat) {
+                Ok(()) => {
+                    if self.deferred.is_empty() {
+                        log::info!(
+                            "{}: heartbeat {index} sent: every deferred beat is out ({} dropped \
+                             meanwhile)",
+                            self.node.fully_qualified_name(),
+                            self.dropped_while_deferred
+                        );
+                        self.dropped_while_deferred = 0;
+                    }
+                }
+                Err(ros2_client::WriteError::WouldBlock { data }) => {
+                    self.deferred.push_front(data);
+                    return;
+                }
+                Err(e) => log::warn!(
+                    "{}: deferred heartbeat {index} not published: {e}",
+                    self.node.fully_qualified_name()
+                ),
+            }
+        }
+    }
+
+    /// Publishes `beat` without waiting: after any deferred ones, or deferred itself when the
+    /// send window is full. False when a beat had to be dropped (the deferred queue was full,
+    /// or DDS refused it for another reason).
+    fn publish_heartbeat(&mut self, beat: Heartbeat) -> bool {
+        let index = beat.beat_index;
+        if self.deferred.is_empty() {
+            match self.publishers.heartbeat.publish(beat) {
+                Ok(()) => return true,
+                Err(ros2_client::WriteError::WouldBlock { data }) => {
+                    log::warn!(
+                        "{}: heartbeat {index} deferred: the reliable send window is full (a \
+                         subscriber is not acknowledging); beats are held, in order, and sent \
+                         as it frees",
+                        self.node.fully_qualified_name()
+                    );
+                    self.deferred.push_back(data);
+                    return true;
+                }
+                Err(e) => {
+                    log::warn!(
+                        "{}: heartbeat {index} not published: {e}",
+                        self.node.fully_qualified_name()
+                    );
+                    return false;
+                }
+            }
+        }
+        self.deferred.push_back(beat);
+        if self.deferred.len() > self.deferred_max {
+            if let Some(lost) = self.deferred.pop_front() {
+                if self.dropped_while_deferred == 0 {
+                    log::warn!(
+                        "{}: heartbeat {} dropped: {} beats are held (heartbeat_depth); the \
+                         oldest are dropped until the window frees",
+                        self.node.fully_qualified_name(),
+                        lost.beat_index,
+                        self.deferred_max
+                    );
+                }
+                self.dropped_while_deferred += 1;
+            }
+            return false;
+        }
+        true
+    }
+
     /// Finishes the recording, if any (at shutdown).
     pub fn finish(&mut self) {
         if let Some(sink) = self.sink.as_mut() {
@@ -260,6 +349,9 @@ impl RosOutputs {
 impl Outputs for RosOutputs {
     fn publish(&mut self, topic: TopicId, stamp_ns: i64, message: Outgoing) -> bool {
         let copy = self.sink.is_some().then(|| message.clone());
+        if !self.deferred.is_empty() {
+            self.send_deferred();
+        }
         let p = &self.publishers;
         let written = match message {
             Outgoing::BloodPressure(m) => {
@@ -269,15 +361,7 @@ impl Outputs for RosOutputs {
                 !self.wanted(&p.neural_activity) || p.neural_activity.publish(m).is_ok()
             }
             Outgoing::Heartbeat(m) => {
-                let index = m.beat_index;
-                !self.wanted(&p.heartbeat)
-                    || match p.heartbeat.publish(m) {
-                        Ok(()) => true,
-                        Err(e) => {
-                            log::warn!("heartbeat {index} not published: {e:?}");
-                            false
-                        }
-                    }
+                !self.wanted(&self.publishers.heartbeat) || self.publish_heartbeat(m)
             }
             Outgoing::Status(m) => p.status.publish(m).is_ok(),
             // A `/clock` sample that is not written is superseded by the next one.

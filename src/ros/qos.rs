@@ -8,8 +8,6 @@
 //! | `/clock` | best-effort, volatile, keep-last 1 | rclcpp's `ClockQoS`; only the newest time matters |
 //! | services | reliable, volatile, keep-last 10 | ROS 2 `rmw_qos_profile_services_default` |
 
-use std::time::Duration;
-
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::QosProfile;
 
@@ -18,8 +16,11 @@ use crate::ports::TopicQos;
 
 /// A reliable publisher never waits longer than this for send-window space on a sensor topic.
 pub const SENSOR_WHEN_FULL: WhenFull = WhenFull::Fail;
-/// Heartbeats may wait this long (rare: about one beat per second).
-pub const HEARTBEAT_WHEN_FULL: WhenFull = WhenFull::Wait(Duration::from_millis(20));
+/// Heartbeats never wait either: a simulation thread steps a whole ward, so a wait for one
+/// patient's stalled subscriber would delay every other patient's ticks. A beat the window has
+/// no room for is held by the outputs and sent, in order, when it frees
+/// (`entities::RosOutputs`).
+pub const HEARTBEAT_WHEN_FULL: WhenFull = WhenFull::Fail;
 
 impl TopicQos {
     /// The ros2-client profile.

@@ -8,7 +8,11 @@ the new delay, then prints one JSON object:
    "cohort": [the /cohort messages received], "set_delays": {...} or null,
    "complete": true|false}
 
-Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA]
+With --stall, once it has BEATS beats of every patient, it opens a reader that is never read
+(reliable, keep-all, room for one sample), prints "stalled" and sleeps until killed: a
+subscriber that stays matched and stops acknowledging.
+
+Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA] [--stall]
 CYCLONEDDS_URI must keep Cyclone on loopback, or on the two-host test's own veth link (the Rust
 tests set it).
 """
@@ -70,6 +74,9 @@ def main():
         at = args.index("--set-delays")
         set_delays = (args[at + 1], float(args[at + 2]), float(args[at + 3]))
         args = args[:at] + args[at + 4:]
+    stall = "--stall" in args
+    if stall:
+        args.remove("--stall")
     domain_id, beats, namespaces = int(args[0]), int(args[1]), args[2:]
     participant = DomainParticipant(domain_id)
     received = {ns: [] for ns in namespaces}
@@ -83,6 +90,26 @@ def main():
     deadline = time.monotonic() + DEADLINE_S
     while time.monotonic() < deadline and (not cohort or any(len(v) < beats for v in received.values())):
         time.sleep(0.02)
+    if stall:
+        # A subscriber that stops reading: a second reader of the same topics, reliable and
+        # keep-all with room for one sample, that is never taken from. Its participant stays
+        # alive (discovery goes on), so the writer keeps it matched, and Cyclone acknowledges
+        # nothing past what fits: the writer's reliable send window fills.
+        stuck = Qos(
+            Policy.Reliability.Reliable(max_blocking_time=100_000_000),
+            Policy.Durability.Volatile,
+            Policy.History.KeepAll,
+            Policy.ResourceLimits(max_samples=1, max_instances=1, max_samples_per_instance=1),
+            Policy.DataRepresentation(use_cdrv0_representation=True),
+        )
+        stalled_readers = [
+            DataReader(participant, Topic(participant, f"rt{ns}/heartbeat", Heartbeat_), stuck) for ns in namespaces
+        ]
+        for listener in listeners.values():
+            listener.closed = True
+        print("stalled", flush=True)
+        while True:
+            time.sleep(3600)
     result = {"set_delays": None}
     result["cohort"] = [
         {
