@@ -290,7 +290,25 @@ fn a_second_process_with_an_overlapping_range_sees_the_first_and_refuses() {
 fn rclpy_sees_every_patient_its_topics_services_and_parameters() {
     let domain = 49;
     let ros = sandbox::ros2_env();
-    let mut ward = Running::start(domain, &["--patients", "3", "--time-scale", "5"]);
+    // A cohort file that varies one parameter and leaves the delays alone.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cohort.yaml");
+    std::fs::write(
+        &file,
+        "seed: 5\nparameters:\n  k_vna: {uniform: [2.0, 2.4]}\n",
+    )
+    .unwrap();
+    let mut ward = Running::start(
+        domain,
+        &[
+            "--patients",
+            "3",
+            "--time-scale",
+            "5",
+            "--cohort",
+            file.to_str().unwrap(),
+        ],
+    );
     let namespaces = ["/patient_000", "/patient_001", "/patient_002"];
     let mut args = vec!["20".to_string(), "2.5".to_string()];
     args.extend(namespaces.iter().map(|s| s.to_string()));
@@ -302,6 +320,10 @@ fn rclpy_sees_every_patient_its_topics_services_and_parameters() {
     let (status, err) = ward.finish();
     assert!(status.success(), "the ward: {err}");
     rclpy::check_rclpy_view(&json, &namespaces, 2.5, 5.0);
+    let values = json["status_cohort_values"]["/patient_001"]
+        .as_str()
+        .unwrap();
+    assert!(values.starts_with("{k_vna: 2."), "{values}");
 }
 
 #[test]

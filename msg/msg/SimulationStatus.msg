@@ -48,5 +48,9 @@ string recording_error
 # How far the stamps published at the last tick lag the node's time mapping (start wall time
 # + wall time elapsed x time_scale) [s]. At time_scale 1: header stamp behind the wall clock,
 # below one integration step plus the tick's publication time.
-# Last in the message so that readers of the older layout still decode the rest.
 float64 stamp_lag_s
+# What the cohort file gave this patient (`sh_cardio cohort`), as a YAML flow mapping, e.g.
+# {k_vna: 2.13, theta_cna_s: 1.71, t0_s: 1.09}; {} when the file gave it nothing; empty for
+# a node that is not part of a ward. The same text as its entry on /cohort.
+# The fields above keep their order, so readers of an older layout still decode them.
+string cohort_values

@@ -137,6 +137,8 @@ pub struct SimulationStatus {
     /// Stamp lag behind the node's time mapping after the last tick (at time_scale 1: behind
     /// the wall clock) [s].
     pub stamp_lag_s: f64,
+    /// What a cohort file gave this patient, a YAML flow mapping; empty for a lone node.
+    pub cohort_values: String,
 }
 
 /// `sh_cardio_msgs/msg/HrvMetrics` (topic `hrv` of the `sh_cardio hrv` node): the HRV panel of

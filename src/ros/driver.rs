@@ -65,6 +65,8 @@ pub struct Driver {
     sim: Simulation,
     node_config: NodeConfig,
     preset: String,
+    /// What a cohort file gave this patient (a YAML flow mapping), for `status`; empty alone.
+    cohort_values: String,
     pacer: Pacer,
     schedule: Schedule,
     /// Where the current run's t = 0 lies on ROS time, in steps since the node started: the
@@ -100,6 +102,11 @@ pub struct DriverFigures {
 }
 
 impl Driver {
+    /// Shows `values` (what a cohort file gave this patient) on every `status`.
+    pub fn set_cohort_values(&mut self, values: String) {
+        self.cohort_values = values;
+    }
+
     /// A driver of `sim` whose first run starts at `started` (ROS time `origin_ns`), with its
     /// first tick one period later.
     pub fn new(
@@ -133,6 +140,7 @@ impl Driver {
             logger,
             failure_logged: false,
             status_prev: (started, 0.0),
+            cohort_values: String::new(),
             late_ticks: 0,
             dropped_publications: 0,
             clock: Box::new(Instant::now),
@@ -333,6 +341,7 @@ impl Driver {
             recording_dropped_messages: recording.dropped_messages,
             recording_error: recording.error,
             stamp_lag_s: self.stats.last_lag_s(),
+            cohort_values: self.cohort_values.clone(),
         };
         self.publish(out, TopicId::Status, stamp, Outgoing::Status(status));
     }

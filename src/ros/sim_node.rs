@@ -197,6 +197,9 @@ pub struct PatientSpec {
     pub sink: Option<Box<dyn MessageSink>>,
     /// Where its stderr lines are labelled (a ward's patients); `None` for the lone node.
     pub log_prefix: Option<String>,
+    /// What the cohort file gave it, a YAML flow mapping (`{k_vna: 2.13}`), shown on its
+    /// `status`; empty for the lone node.
+    pub cohort_values: String,
 }
 
 /// Where every patient's time starts: the monotonic instant of simulated t = 0 and its ROS
@@ -227,12 +230,13 @@ pub struct ReadyPatient {
     preset: String,
     logger: Logger,
     outputs: super::entities::RosOutputs,
+    cohort_values: String,
 }
 
 impl ReadyPatient {
     /// The patient, its first run starting at `origin`.
     pub fn begin(self, origin: TimeOrigin) -> Patient {
-        let driver = Driver::new(
+        let mut driver = Driver::new(
             self.sim,
             self.config,
             self.preset,
@@ -240,6 +244,7 @@ impl ReadyPatient {
             origin.origin_ns,
             self.logger,
         );
+        driver.set_cohort_values(self.cohort_values);
         Patient {
             driver,
             outputs: Box::new(self.outputs),
@@ -265,6 +270,7 @@ pub fn start_patient(
         preset,
         sink,
         log_prefix,
+        cohort_values,
     } = spec;
     config.validate()?;
     let running = RunningValues {
@@ -312,6 +318,7 @@ pub fn start_patient(
         preset,
         logger,
         outputs: publishing.outputs(node, set_action),
+        cohort_values,
     })
 }
 
@@ -369,6 +376,7 @@ pub async fn run_node(
         preset: setup.preset,
         sink,
         log_prefix: None,
+        cohort_values: String::new(),
     };
     let ready = start_patient(&host, spec, pool.sender(0))?;
     let logger = ready.logger().clone();

@@ -87,19 +87,23 @@ pub const COHORT_QOS: TopicQos = TopicQos {
     depth: 1,
 };
 
+/// What the cohort file gave patient `p`, as a YAML flow mapping (`{k_vna: 2.13, ...}`, `{}`
+/// for nothing): its entry on `/cohort` and its `status`.
+pub fn values_text(p: &crate::cohort::PatientPlan) -> String {
+    let entries: Vec<String> = p
+        .values
+        .iter()
+        .map(|v| {
+            let text = serde_yaml::to_string(&v.value).unwrap_or_default();
+            format!("{}: {}", v.name, text.trim())
+        })
+        .collect();
+    format!("{{{}}}", entries.join(", "))
+}
+
 /// The `/cohort` message of `plan`.
 pub fn cohort_message(plan: &CohortPlan, cohort_file: &str) -> Cohort {
-    let values = |p: &crate::cohort::PatientPlan| {
-        let entries: Vec<String> = p
-            .values
-            .iter()
-            .map(|v| {
-                let text = serde_yaml::to_string(&v.value).unwrap_or_default();
-                format!("{}: {}", v.name, text.trim())
-            })
-            .collect();
-        format!("{{{}}}", entries.join(", "))
-    };
+    let values = values_text;
     Cohort {
         header: header_at(wall_now_ns()),
         cohort_seed: plan.seed,
@@ -212,6 +216,7 @@ pub async fn run_ward(
                 .as_ref()
                 .map(|f| Box::new(f.handle(slot)) as Box<dyn MessageSink>),
             log_prefix: Some(patient.namespace.clone()),
+            cohort_values: values_text(&patient),
         };
         ready.push(start_patient(&host, spec, pool.sender(slot))?);
         indices.push(patient.index);

@@ -3,7 +3,8 @@ with sh_cardio_msgs built by colcon, as a ROS user would look at a cohort:
 
   * the graph: every patient's node (`/patient_007/sh_cardio`), its topics and services, and
     /cohort (sh_cardio_msgs/msg/Cohort, transient-local: a late joiner gets it);
-  * every patient's `heartbeat` until BEATS beats each;
+  * every patient's `heartbeat` until BEATS beats each, and its `status` (the values the cohort
+    file gave it);
   * the first patient's parameters (`<ns>/sh_cardio/get_parameters`), and its `set_delays`
     service; then the beats that follow: the first patient's carry the new delay, the others'
     their own.
@@ -24,7 +25,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.srv import GetParameters
-from sh_cardio_msgs.msg import Cohort, Heartbeat
+from sh_cardio_msgs.msg import Cohort, Heartbeat, SimulationStatus
 from sh_cardio_msgs.srv import SetDelays
 
 DEADLINE_S = 180.0
@@ -58,16 +59,26 @@ def main():
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
     node.create_subscription(
-        Cohort, "/cohort", lambda m: plans.append({"namespace": list(m.patient_namespace), "seed": list(m.patient_seed)}),
+        Cohort, "/cohort",
+        lambda m: plans.append(
+            {"namespace": list(m.patient_namespace), "seed": list(m.patient_seed), "values": list(m.patient_values)}
+        ),
         latched,
     )
+    statuses = {ns: [] for ns in namespaces}
+    for ns in namespaces:
+        node.create_subscription(
+            SimulationStatus, f"{ns}/status", lambda m, ns=ns: statuses[ns].append(m.cohort_values), latched
+        )
 
     def graph():
         return sorted(node.get_node_names_and_namespaces(), key=lambda p: (p[1], p[0]))
 
     wanted_nodes = {("sh_cardio", ns) for ns in namespaces}
     spin_until(lambda: wanted_nodes <= set(graph()))
-    spin_until(lambda: plans and all(len(v) >= beats_wanted for v in received.values()))
+    spin_until(
+        lambda: plans and all(len(v) >= beats_wanted for v in received.values()) and all(statuses.values())
+    )
     topics = {name: types for name, types in node.get_topic_names_and_types()}
     services = {name: types for name, types in node.get_service_names_and_types()}
 
@@ -107,6 +118,7 @@ def main():
         "topics": {name: types for name, types in topics.items() if any(name.startswith(ns) for ns in namespaces) or name == "/cohort"},
         "services": {name: types for name, types in services.items() if any(name.startswith(ns) for ns in namespaces)},
         "cohort": plans[-1] if plans else None,
+        "status_cohort_values": {ns: v[-1] if v else None for ns, v in statuses.items()},
         "parameters": parameters,
         "set_delays": set_delays,
         "beats": {ns: [[i, t if math.isfinite(t) else None] for i, t in v] for ns, v in received.items()},

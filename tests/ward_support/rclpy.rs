@@ -87,6 +87,13 @@ pub fn check_rclpy_view(
         serde_json::json!(namespaces),
         "{json}"
     );
+    // Each patient's status shows what the cohort file gave it: its entry on /cohort.
+    for (k, ns) in namespaces.iter().enumerate() {
+        assert_eq!(
+            json["status_cohort_values"][*ns], json["cohort"]["values"][k],
+            "{ns}: {json}"
+        );
+    }
     assert_eq!(json["parameters"]["time_scale"], time_scale, "{json}");
     assert_eq!(json["parameters"]["theta_cna_s"], 1.65, "{json}");
     assert_eq!(json["set_delays"]["success"], true, "{json}");
