@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# The ward's scaling table (docs/WARD.md, "Scale"): `sh_cardio cohort` with N patients at real
+# time and default rates, one Cyclone DDS subscriber (tests/interop/ward_bench_peer.py) on every
+# sample topic of every patient. Not a test: it prints figures and asserts nothing.
+#
+#   bash scripts/bench-ward.sh [SECONDS] [N...]      (default 30 s; N = 1 10 50 100 200 500)
+#   COHORT_ARGS="--set node.ecg_enabled=false" bash scripts/bench-ward.sh 30 100
+#
+# Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
+# getrusage of the whole process) as % of one core, per patient and per published sample;
+# late ticks and dropped publications (the ward's report); beats lost at the subscriber (gaps
+# in beat_index); the ward's peak RSS (VmHWM) per patient; what the subscriber took.
+# The CPU figure covers the measured window only: the ward runs SECONDS after the subscriber
+# matched, and the report's CPU and wall are the whole run, so start-up is included; with
+# SECONDS >= 30 it is a small part.
+#
+# Every DDS process runs in a private network namespace with loopback only: as root the script
+# re-runs itself under `unshare -n`; otherwise it refuses (no DDS traffic may reach the network).
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+SECONDS_RUN="${1:-30}"
+shift || true
+NS=("$@")
+[ ${#NS[@]} -gt 0 ] || NS=(1 10 50 100 200 500)
+if [ -z "${SH_CARDIO_PYTHON:-}" ]; then # the Cyclone DDS venv, made before the namespace
+  PY_ENV="$ROOT/target/tmp/py-bench"
+  if [ ! -e "$PY_ENV/.ready" ]; then
+    echo "making the Cyclone DDS venv in $PY_ENV (scripts/setup-venv.sh)"
+    mkdir -p "$ROOT/target/tmp"
+    bash "$ROOT/scripts/setup-venv.sh" "$PY_ENV" > "$ROOT/target/tmp/py-bench.log" 2>&1 \
+      || { tail -n 40 "$ROOT/target/tmp/py-bench.log"; exit 1; }
+    touch "$PY_ENV/.ready"
+  fi
+  export SH_CARDIO_PYTHON="$PY_ENV/bin/python"
+fi
+if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
+  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
+    export BENCH_IN_NAMESPACE=1
+    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$SECONDS_RUN" "${NS[@]}"
+  fi
+  echo "refusing: the benchmark needs a private network namespace (run as root, with unshare and ip)" >&2
+  exit 1
+fi
+BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
+PY="$SH_CARDIO_PYTHON"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-57}" ROS_LOCALHOST_ONLY=1 RUST_LOG=sh_cardio=warn
+export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+ECG_FLAG=""
+if grep -q "class Ecg_" "$ROOT/tests/interop/cyclone_peer.py" && ! echo "${COHORT_ARGS:-}" | grep -q "ecg_enabled=false"; then
+  ECG_FLAG="--ecg"
+fi
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
+printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %s\n' N discovery_s cpu_% cpu_%/pat us/sample late_ticks dropped beats_lost RSS_MB/pat taken
+for N in "${NS[@]}"; do
+  REPORT="$TMP/report-$N.json"
+  # shellcheck disable=SC2086
+  "$BIN" cohort --patients "$N" --graph-wait-s 0 --report "$REPORT" ${COHORT_ARGS:-} 2> "$TMP/ward-$N.err" &
+  WARD=$!
+  "$PY" "$ROOT/tests/interop/ward_bench_peer.py" "$ROS_DOMAIN_ID" "$N" "$SECONDS_RUN" $ECG_FLAG > "$TMP/peer-$N.out" 2> "$TMP/peer-$N.err" || true
+  HWM_KB=$(awk '/VmHWM/ {print $2}' "/proc/$WARD/status" 2> /dev/null || echo 0)
+  kill -INT "$WARD" 2> /dev/null || true
+  wait "$WARD" || true
+  if [ ! -s "$REPORT" ] || ! tail -n1 "$TMP/peer-$N.out" | grep -q '^{'; then
+    echo "N=$N: no figures"; tail -n 5 "$TMP/ward-$N.err" "$TMP/peer-$N.err"; continue
+  fi
+  tail -n1 "$TMP/peer-$N.out" > "$TMP/peer-$N.json"
+  python3 - "$N" "$REPORT" "$TMP/peer-$N.json" "$HWM_KB" << 'EOF'
+import json, sys
+n, report, peer, hwm_kb = int(sys.argv[1]), json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), int(sys.argv[4])
+wall, cpu = report["wall_s"], report["process_cpu_s"] or 0.0
+# Samples published per second at default rates: blood_pressure and neural_activity at 100 Hz,
+# ecg (when on) at 100 blocks/s, heartbeat about 1.2 Hz, status 1 Hz, per patient.
+rate = 100 + 100 + 1.2 + 1 + (100 if "ecg" in peer["samples"] else 0)
+per_sample_us = cpu / (rate * n * wall) * 1e6 if wall else float("nan")
+taken = " ".join(f"{k}={v}" for k, v in peer["samples"].items())
+print(f"{n:<5} {peer['discovery_s']:<12.1f} {100*cpu/wall:<10.1f} {100*cpu/wall/n:<12.3f} {per_sample_us:<14.1f} "
+      f"{report['late_ticks']:<10} {report['dropped_publications']:<9} {peer['beats_lost']:<11} {hwm_kb/1024/n:<12.2f} {taken}")
+EOF
+done
