@@ -5,9 +5,91 @@
 
 use std::time::{Duration, Instant};
 
-/// Keep at most this many samples (10 minutes at 1 kHz ≈ 600,000; beyond that the run's
-/// first part is representative).
-const MAX_SAMPLES: usize = 1_000_000;
+/// A distribution of µs values in fixed memory: exact below 64 µs, then 32 buckets per
+/// octave (each at most 1/32 ≈ 3 % wide), so a quantile is off by less than 3.2 % and the
+/// maximum is exact, however long the run. A patient keeps two of these (7 KB each) where it
+/// once kept every tick's value (8 MB after a long run, per patient: a ward multiplies it).
+#[derive(Debug, Clone)]
+pub struct Histogram {
+    counts: Vec<u64>,
+    total: u64,
+    max_us: u32,
+}
+
+/// Values below this are counted exactly.
+const EXACT_BELOW_US: u32 = 64;
+/// Buckets per octave above [`EXACT_BELOW_US`].
+const PER_OCTAVE: u32 = 32;
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Histogram {
+            counts: vec![0; Histogram::bucket(u32::MAX) + 1],
+            total: 0,
+            max_us: 0,
+        }
+    }
+}
+
+impl Histogram {
+    fn bucket(value_us: u32) -> usize {
+        if value_us < EXACT_BELOW_US {
+            return value_us as usize;
+        }
+        let octave = 31 - value_us.leading_zeros(); // 6..=31
+        let sub = (value_us >> (octave - 5)) & (PER_OCTAVE - 1);
+        (EXACT_BELOW_US + (octave - 6) * PER_OCTAVE + sub) as usize
+    }
+
+    /// The smallest value of bucket `index`.
+    fn lower_bound(index: usize) -> u32 {
+        let index = index as u32;
+        if index < EXACT_BELOW_US {
+            return index;
+        }
+        let octave = (index - EXACT_BELOW_US) / PER_OCTAVE + 6;
+        let sub = (index - EXACT_BELOW_US) % PER_OCTAVE;
+        (1 << octave) | (sub << (octave - 5))
+    }
+
+    /// Counts one value.
+    pub fn record(&mut self, value_us: u32) {
+        self.counts[Histogram::bucket(value_us)] += 1;
+        self.total += 1;
+        self.max_us = self.max_us.max(value_us);
+    }
+
+    /// Values counted.
+    pub fn count(&self) -> u64 {
+        self.total
+    }
+
+    /// The `q` quantile (0..=1) by nearest rank, as its bucket's smallest value (never above
+    /// the maximum), µs; 0 when empty.
+    pub fn quantile_us(&self, q: f64) -> u32 {
+        if self.total == 0 {
+            return 0;
+        }
+        let rank = ((q * self.total as f64).ceil() as u64).clamp(1, self.total);
+        let mut seen = 0;
+        for (index, &n) in self.counts.iter().enumerate() {
+            seen += n;
+            if seen >= rank {
+                return Histogram::lower_bound(index).min(self.max_us);
+            }
+        }
+        self.max_us
+    }
+
+    /// Median, 99th percentile and maximum.
+    pub fn quantiles(&self) -> Quantiles {
+        Quantiles {
+            p50_us: self.quantile_us(0.5),
+            p99_us: self.quantile_us(0.99),
+            max_us: self.max_us,
+        }
+    }
+}
 
 /// Per-tick measurements.
 #[derive(Debug, Clone)]
@@ -15,9 +97,9 @@ pub struct TickStats {
     period_s: f64,
     last_publish: Option<Instant>,
     /// Publication instant − scheduled tick instant, µs.
-    lateness_us: Vec<u32>,
+    lateness_us: Histogram,
     /// |interval between publications − period|, µs.
-    jitter_us: Vec<u32>,
+    jitter_us: Histogram,
     /// Largest lag after a tick of the stamps behind the pacer's mapping (start wall time +
     /// wall time elapsed × time_scale; at `time_scale` 1, the wall clock), s.
     max_lag_s: f64,
@@ -38,8 +120,8 @@ impl TickStats {
         TickStats {
             period_s,
             last_publish: None,
-            lateness_us: Vec::new(),
-            jitter_us: Vec::new(),
+            lateness_us: Histogram::default(),
+            jitter_us: Histogram::default(),
             max_lag_s: 0.0,
             last_lag_s: 0.0,
         }
@@ -53,15 +135,13 @@ impl TickStats {
 
     /// Records one tick's publication.
     pub fn record(&mut self, published: Instant, lateness: Duration, lag_s: f64) {
-        if self.lateness_us.len() < MAX_SAMPLES {
-            self.lateness_us
-                .push(lateness.as_micros().min(u32::MAX as u128) as u32);
-            if let Some(last) = self.last_publish {
-                let interval = published.saturating_duration_since(last).as_secs_f64();
-                let deviation_us = ((interval - self.period_s).abs() * 1e6).round();
-                self.jitter_us
-                    .push(deviation_us.min(u32::MAX as f64) as u32);
-            }
+        self.lateness_us
+            .record(lateness.as_micros().min(u32::MAX as u128) as u32);
+        if let Some(last) = self.last_publish {
+            let interval = published.saturating_duration_since(last).as_secs_f64();
+            let deviation_us = ((interval - self.period_s).abs() * 1e6).round();
+            self.jitter_us
+                .record(deviation_us.min(u32::MAX as f64) as u32);
         }
         self.last_publish = Some(published);
         self.max_lag_s = self.max_lag_s.max(lag_s);
@@ -167,9 +247,9 @@ impl RunReport {
             dropped_publications,
             drift_at_last_tick_s: stats.last_lag_s,
             max_lag_s: stats.max_lag_s,
-            publish_lateness: Quantiles::of(&stats.lateness_us),
-            interval_jitter: Quantiles::of(&stats.jitter_us),
-            ticks: stats.lateness_us.len(),
+            publish_lateness: stats.lateness_us.quantiles(),
+            interval_jitter: stats.jitter_us.quantiles(),
+            ticks: usize::try_from(stats.lateness_us.count()).unwrap_or(usize::MAX),
             cpu_s,
             cpu_percent_of_one_core: cpu_s.filter(|_| wall_s > 0.0).map(|c| 100.0 * c / wall_s),
         }
@@ -225,9 +305,46 @@ mod tests {
             0.0,
         );
         stats.record(t0 + Duration::from_micros(20_000), Duration::ZERO, 0.0005);
-        assert_eq!(stats.jitter_us, vec![300, 300]);
-        assert_eq!(stats.lateness_us, vec![0, 300, 0]);
+        assert_eq!(stats.jitter_us.count(), 2);
+        assert_eq!(stats.jitter_us.quantiles().max_us, 300);
+        assert_eq!(stats.lateness_us.count(), 3);
+        assert_eq!(stats.lateness_us.quantile_us(0.5), 0);
+        assert_eq!(stats.lateness_us.quantiles().max_us, 300);
         assert_eq!(stats.max_lag_s, 0.0005);
+    }
+
+    #[test]
+    fn the_histogram_is_exact_below_64_us_and_within_a_thirty_second_above() {
+        let mut h = Histogram::default();
+        let values: Vec<u32> = (0..200_000u32).map(|i| (i * 7919) % 1_000_003).collect();
+        for &v in &values {
+            h.record(v);
+        }
+        assert_eq!(h.count(), values.len() as u64);
+        for q in [0.01, 0.1, 0.5, 0.9, 0.99, 0.999] {
+            let exact = quantile_us(&values, q);
+            let ours = h.quantile_us(q);
+            assert!(ours <= exact, "q {q}: {ours} > {exact}");
+            assert!(
+                f64::from(exact - ours) <= f64::from(exact) / 32.0 + 1.0,
+                "q {q}: {ours} vs {exact}"
+            );
+        }
+        assert_eq!(h.quantiles().max_us, *values.iter().max().unwrap());
+        let mut small = Histogram::default();
+        for v in [3, 5, 5, 63] {
+            small.record(v);
+        }
+        assert_eq!(small.quantile_us(0.5), 5);
+        assert_eq!(small.quantile_us(1.0), 63);
+        for v in [0, 1, 63, 64, 65, 100, 1000, 1 << 20, u32::MAX] {
+            let b = Histogram::bucket(v);
+            assert!(Histogram::lower_bound(b) <= v, "{v}");
+            assert!(
+                b + 1 >= Histogram::default().counts.len() || Histogram::lower_bound(b + 1) > v,
+                "{v}"
+            );
+        }
     }
 
     #[test]
