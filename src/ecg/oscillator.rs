@@ -1,9 +1,9 @@
 //! A sinusoid sampled at consecutive sample indices for the cost of a complex multiplication:
 //! `(cos θₙ, sin θₙ)` with `θₙ = 2π·frac(n·cycles_per_sample) + phase`, rotated from one index
-//! to the next and recomputed exactly (`libm` sin and cos) every [`ANCHOR_EVERY`] indices and
-//! whenever an index is skipped. Each value depends only on its index and the settings, so the
-//! samples stay bit-identical however a stream is cut into blocks; between anchors the rotation
-//! drifts by less than 10⁻¹³.
+//! to the next and recomputed exactly (`libm` sin and cos) every [`ANCHOR_EVERY`] indices; an
+//! index reached by a jump is rotated to from the anchor before it. Each value depends only on
+//! its index and the settings, so the samples stay bit-identical however a stream is cut into
+//! blocks or skips; between anchors the rotation drifts by less than 10⁻¹³.
 
 /// Indices between exact recomputations.
 pub const ANCHOR_EVERY: u64 = 1024;
@@ -39,17 +39,27 @@ impl Oscillator {
         (libm::cos(theta), libm::sin(theta))
     }
 
-    /// `(cos θ, sin θ)` at `index`.
+    /// `(cos θ, sin θ)` at `index`: the exact value at the last anchor at or before it, rotated
+    /// forward to it, so the value depends on the index alone, not on the indices asked for
+    /// before (a stream that skips samples gets the values an unbroken one gets).
     #[inline]
     pub fn at(&mut self, index: u64) -> (f64, f64) {
-        let state = match self.index {
-            Some(previous) if previous + 1 == index && !index.is_multiple_of(ANCHOR_EVERY) => {
-                let (c, s) = self.state;
-                let (dc, ds) = self.step;
-                (c * dc - s * ds, s * dc + c * ds)
+        let (mut state, from) = match self.index {
+            Some(previous)
+                if previous < index && previous / ANCHOR_EVERY == index / ANCHOR_EVERY =>
+            {
+                (self.state, previous)
             }
-            _ => self.exact(index),
+            _ => {
+                let anchor = index - index % ANCHOR_EVERY;
+                (self.exact(anchor), anchor)
+            }
         };
+        let (dc, ds) = self.step;
+        for _ in from..index {
+            let (c, s) = state;
+            state = (c * dc - s * ds, s * dc + c * ds);
+        }
         self.state = state;
         self.index = Some(index);
         state
@@ -74,7 +84,15 @@ mod tests {
         let mut b = Oscillator::new(0.1, 0.0);
         let from_zero: Vec<_> = (0..3000).map(|n| a.at(n)).collect();
         let from_late: Vec<_> = (2000..3000).map(|n| b.at(n)).collect();
-        // exact at the anchor 2048, so a stream that starts late agrees from there on
-        assert_eq!(from_zero[2048..], from_late[48..]);
+        // a stream that starts late, or jumps, gets the values of one that did not
+        assert_eq!(from_zero[2000..], from_late[..]);
+        let mut c = Oscillator::new(0.1, 0.0);
+        let jumping: Vec<_> = [5, 6, 900, 1500, 1023, 1024, 2999]
+            .iter()
+            .map(|&n| (n, c.at(n)))
+            .collect();
+        for (n, value) in jumping {
+            assert_eq!(value, from_zero[n as usize], "index {n}");
+        }
     }
 }

@@ -12,6 +12,13 @@
 //! A sample's value depends only on its index, the beats and the noise sequence (drawn in index
 //! order), never on when or in what blocks it was asked for: a live stream cut into publish
 //! periods and a batch run give the same samples, bit for bit, for the same seed.
+//!
+//! A live stream can also be paused and its settings changed while it runs:
+//! [`EcgSynthesiser::skip_to`] passes over samples without computing them (a node whose `ecg`
+//! topic is off), and [`EcgSynthesiser::reconfigure`] takes new settings from the next sample
+//! on (a new rate or noise level). Either keeps the beats, so the clean ECG after it is still
+//! exactly the batch run's; only the noise sequence then differs from a run that never paused
+//! or changed (it is not drawn for skipped samples, and restarts from the seed on a change).
 
 use std::collections::VecDeque;
 
@@ -32,6 +39,9 @@ pub const LATENCY_S: f64 = 0.5;
 /// Room for the beats whose waves can overlap one sample (latency + longest T wave over the
 /// shortest RR) without allocating.
 const BEAT_CAPACITY: usize = 16;
+
+/// An `r_sample` no sample has.
+const NO_SAMPLE: u64 = u64::MAX;
 
 /// A model beat as the ECG needs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,6 +113,10 @@ impl PlacedWave {
 #[derive(Debug, Clone, Copy)]
 struct LiveBeat {
     index: u64,
+    /// R peak time, s.
+    t_s: f64,
+    /// The sample marked as its R peak: the nearest one, `round(t_R·f_s)`; [`NO_SAMPLE`] once
+    /// that sample is out (a [`EcgSynthesiser::reconfigure`] must not mark it twice).
     r_sample: u64,
     waves: [PlacedWave; 5],
     /// Support of the waves, absolute times, s.
@@ -150,6 +164,8 @@ pub struct EcgSynthesiser {
     known_s: f64,
     next_index: u64,
     noise: MeasurementNoise,
+    /// Seed of `noise`, kept to restart it on [`Self::reconfigure`].
+    seed: u64,
 }
 
 impl EcgSynthesiser {
@@ -172,6 +188,7 @@ impl EcgSynthesiser {
             last_beat_s: f64::NEG_INFINITY,
             known_s: 0.0,
             next_index: 0,
+            seed,
         })
     }
 
@@ -226,6 +243,7 @@ impl EcgSynthesiser {
             .map(|w| PlacedWave::of(&w, beat.t_s));
         self.beats.push_back(LiveBeat {
             index: beat.index,
+            t_s: beat.t_s,
             r_sample: (beat.t_s * self.config.sample_rate_hz).round() as u64,
             start_s: waves
                 .iter()
@@ -271,10 +289,78 @@ impl EcgSynthesiser {
         }
     }
 
-    /// Computes sample `next_index` and moves on.
-    fn emit(&mut self) -> EcgSample {
-        let index = self.next_index;
-        let t_s = self.sample_time_s(index);
+    /// Declares every beat up to `now_s` pushed, like [`Self::ready`], and passes over the
+    /// samples that are now final without computing them: they are never yielded, and the
+    /// noise is not drawn for them. Returns how many were skipped. For a stream whose output
+    /// is off for a while: it keeps the beats and its place, at no cost per sample.
+    pub fn skip_to(&mut self, now_s: f64) -> u64 {
+        if now_s > self.known_s {
+            self.known_s = now_s;
+        }
+        let until_s = self.known_s - LATENCY_S;
+        let next = self.first_index_after(until_s);
+        if next <= self.next_index {
+            return 0;
+        }
+        let skipped = next - self.next_index;
+        self.next_index = next;
+        self.forget_before(self.sample_time_s(next));
+        skipped
+    }
+
+    /// Takes `config` from the next sample not yet yielded on: the stream goes on at the new
+    /// rate from the first sample at or after that sample's time (no gap, no sample twice),
+    /// the beats it holds are kept (a beat whose R-peak sample is already out is not marked
+    /// again; one whose nearest sample at the new rate would come before the switch is marked
+    /// on the first sample after it), and the noise restarts from the seed. A refused
+    /// `config` changes nothing.
+    pub fn reconfigure(&mut self, config: EcgConfig) -> Result<(), EcgConfigError> {
+        config.validate()?;
+        let from_s = self.sample_time_s(self.next_index);
+        let released = self.next_index;
+        for beat in &mut self.beats {
+            if beat.r_sample < released {
+                beat.r_sample = NO_SAMPLE;
+            }
+        }
+        self.config = config;
+        self.next_index = self.first_index_at_or_after(from_s);
+        for beat in self.beats.iter_mut().filter(|b| b.r_sample != NO_SAMPLE) {
+            let nearest = (beat.t_s * config.sample_rate_hz).round() as u64;
+            beat.r_sample = nearest.max(self.next_index);
+        }
+        self.breathing = Breathing::of(&self.respiration, &config);
+        self.noise = MeasurementNoise::new(&config, self.seed);
+        Ok(())
+    }
+
+    /// The first sample index whose time is after `t_s` (what [`Ready`] compares with).
+    fn first_index_after(&self, t_s: f64) -> u64 {
+        let mut n = (t_s * self.config.sample_rate_hz).floor().max(0.0) as u64;
+        while n > 0 && self.sample_time_s(n - 1) > t_s {
+            n -= 1;
+        }
+        while self.sample_time_s(n) <= t_s {
+            n += 1;
+        }
+        n
+    }
+
+    /// The first sample index whose time is at or after `t_s`.
+    fn first_index_at_or_after(&self, t_s: f64) -> u64 {
+        let mut n = (t_s * self.config.sample_rate_hz).ceil().max(0.0) as u64;
+        while n > 0 && self.sample_time_s(n - 1) >= t_s {
+            n -= 1;
+        }
+        while self.sample_time_s(n) < t_s {
+            n += 1;
+        }
+        n
+    }
+
+    /// Puts the respiration changes due by `t_s` in force and drops the beats that end
+    /// before it: the state for a sample at `t_s`.
+    fn forget_before(&mut self, t_s: f64) {
         while let Some(&(from_s, respiration)) = self.pending_respiration.front() {
             if from_s > t_s {
                 break;
@@ -286,6 +372,13 @@ impl EcgSynthesiser {
         while self.beats.front().is_some_and(|b| b.end_s < t_s) {
             self.beats.pop_front();
         }
+    }
+
+    /// Computes sample `next_index` and moves on.
+    fn emit(&mut self) -> EcgSample {
+        let index = self.next_index;
+        let t_s = self.sample_time_s(index);
+        self.forget_before(t_s);
         let mut clean_mv = 0.0;
         let mut r_peak_beat = None;
         for beat in &self.beats {

@@ -171,3 +171,140 @@ fn breathing_moves_the_baseline_and_switching_it_off_takes_effect_at_its_time() 
     }
     assert!(synth.set_respiration(5.0, on).is_err());
 }
+
+/// Steps a synthesiser over `beats` at 10 ms, running `switch` on it at `switch_s` and
+/// skipping instead of releasing while `skipping(now)`; returns what it released.
+fn stream_with(
+    mut synth: EcgSynthesiser,
+    beats: &[EcgBeat],
+    end_s: f64,
+    switch_s: f64,
+    switch: impl Fn(&mut EcgSynthesiser),
+    skipping: impl Fn(f64) -> bool,
+) -> Vec<EcgSample> {
+    let mut out = Vec::new();
+    let mut next = beats.iter().peekable();
+    let mut switched = false;
+    for k in 1..=(end_s / 0.01).round() as u64 {
+        let now = k as f64 * 0.01;
+        while let Some(b) = next.next_if(|b| b.t_s <= now) {
+            synth.push_beat(*b).unwrap();
+        }
+        if !switched && now >= switch_s {
+            switch(&mut synth);
+            switched = true;
+        }
+        if skipping(now) {
+            synth.skip_to(now);
+        } else {
+            out.extend(synth.ready(now));
+        }
+    }
+    out
+}
+
+fn breathing() -> Respiration {
+    Respiration {
+        on: true,
+        hz: 0.2,
+        phase_rad: 0.3,
+    }
+}
+
+#[test]
+fn a_skipped_stretch_leaves_the_clean_ecg_after_it_exactly_as_an_unbroken_stream() {
+    let beats = beats(30);
+    let fresh = || EcgSynthesiser::new(EcgConfig::default(), 3, breathing()).unwrap();
+    let whole = stream_with(fresh(), &beats, 20.0, 0.0, |_| {}, |_| false);
+    let broken = stream_with(
+        fresh(),
+        &beats,
+        20.0,
+        0.0,
+        |_| {},
+        |now| (5.0..9.0).contains(&now),
+    );
+    let resumed = broken.iter().position(|s| s.t_s > 4.6).unwrap();
+    let first = broken[resumed].index;
+    assert!(
+        first > (8.4 * 500.0) as u64,
+        "nothing of the skipped stretch: {first}"
+    );
+    // before the skip: identical; after it: identical from the first sample released
+    assert_eq!(broken[..resumed], whole[..resumed]);
+    assert_eq!(broken[resumed..], whole[first as usize..]);
+    let marked = |s: &[EcgSample]| s.iter().filter(|x| x.r_peak_beat.is_some()).count();
+    assert_eq!(
+        marked(&broken),
+        marked(&whole[..resumed]) + marked(&whole[first as usize..])
+    );
+}
+
+#[test]
+fn a_new_rate_continues_the_stream_without_a_gap_and_with_the_beats_it_holds() {
+    let beats = beats(30);
+    let quiet = EcgConfig::default();
+    let fast = EcgConfig {
+        sample_rate_hz: 1000.0,
+        ..quiet
+    };
+    let switched = stream_with(
+        EcgSynthesiser::new(quiet, 3, breathing()).unwrap(),
+        &beats,
+        20.0,
+        7.005,
+        |synth| synth.reconfigure(fast).unwrap(),
+        |_| false,
+    );
+    let at_fast = stream_with(
+        EcgSynthesiser::new(fast, 3, breathing()).unwrap(),
+        &beats,
+        20.0,
+        0.0,
+        |_| {},
+        |_| false,
+    );
+    let at_slow = stream_with(
+        EcgSynthesiser::new(quiet, 3, breathing()).unwrap(),
+        &beats,
+        20.0,
+        0.0,
+        |_| {},
+        |_| false,
+    );
+    let cut = switched
+        .windows(2)
+        .position(|w| w[1].index != w[0].index + 1)
+        .unwrap()
+        + 1;
+    let (before, after) = switched.split_at(cut);
+    // up to the switch: the 500-Hz stream; after it: the 1000-Hz stream, from the next instant
+    assert_eq!(before, &at_slow[..cut]);
+    let last_s = before.last().unwrap().t_s;
+    assert_eq!(after[0].index, (last_s * 1000.0).round() as u64 + 2);
+    assert!(after[0].t_s > last_s && after[0].t_s - last_s <= 1.0 / 500.0);
+    assert_eq!(after, &at_fast[after[0].index as usize..][..after.len()]);
+    // every beat marked once
+    let beats_marked: Vec<u64> = switched.iter().filter_map(|s| s.r_peak_beat).collect();
+    assert!(
+        beats_marked.windows(2).all(|w| w[1] == w[0] + 1),
+        "{beats_marked:?}"
+    );
+}
+
+#[test]
+fn a_refused_setting_changes_nothing() {
+    let mut synth = EcgSynthesiser::new(EcgConfig::default(), 1, Respiration::off()).unwrap();
+    let _ = synth.ready(2.0).count();
+    let next = synth.next_index();
+    let bad = EcgConfig {
+        sample_rate_hz: 2000.0,
+        ..EcgConfig::default()
+    };
+    assert_eq!(
+        synth.reconfigure(bad).unwrap_err().to_string(),
+        "ecg_rate_hz = 2000 is out of range: allowed 125 ..= 1000"
+    );
+    assert_eq!(synth.next_index(), next);
+    assert_eq!(synth.config(), &EcgConfig::default());
+}
