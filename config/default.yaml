@@ -90,6 +90,13 @@ node:
   realtime_priority: 0       # SCHED_FIFO priority 1 ..= 99 (like chrt -f); 0 = normal scheduler
   skip_unsubscribed: true    # write volatile topics only while a subscriber is matched (saves CPU)
   remap: {}                  # topic/service remapping, e.g. {blood_pressure: abp} (like -r from:=to)
+  # The synthetic ECG on `ecg` (docs/ECG.md), each R peak a model beat; 0.5 s behind the model.
+  ecg_enabled: true          # publish it (like every volatile topic, not written without a subscriber)
+  ecg_rate_hz: 500.0         # sample rate, Hz of simulated time (125 ..= 1000)
+  ecg_noise_mv: 0.0          # white measurement noise, SD, mV (0 ..= 5)
+  ecg_wander_mv: 0.0         # baseline wander, RMS, mV (0 ..= 5)
+  ecg_mains_mv: 0.0          # mains interference amplitude, mV (0 ..= 5)
+  ecg_mains_hz: 50.0         # mains frequency, Hz: 50 | 60
 
 # The built-in MCAP recorder; see docs/RECORDING.md.
 record:

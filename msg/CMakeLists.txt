@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimulationStatus.msg"
   "msg/HrvMetrics.msg"
   "msg/Cohort.msg"
+  "msg/Ecg.msg"
   "srv/SetDelays.srv"
   "srv/SetNoise.srv"
   "srv/Reset.srv"

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`definition`] | a small `.msg`/`.srv` parser (fields in order, the `---` split) |
 //! | [`builtin`] | upstream types used here: `builtin_interfaces/Time`, `std_msgs/Header`, `rosgraph_msgs/Clock` |
-//! | [`messages`] | the topic types: the simulator's four, the HRV node's `HrvMetrics`, a ward's `Cohort` |
+//! | [`messages`] | the topic types: the simulator's five, the HRV node's `HrvMetrics`, a ward's `Cohort` |
 //! | [`services`] | the service request/response types and the [`services::RosService`] trait |
 
 pub mod builtin;
@@ -20,7 +20,7 @@ pub mod services;
 
 pub use builtin::{Clock, Header, Time};
 pub use messages::{
-    BloodPressure, Cohort, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus,
+    BloodPressure, Cohort, Ecg, Heartbeat, HrvMetrics, NeuralActivity, SimulationStatus,
 };
 pub use services::{
     CommandResponse, ComputeHrv, ComputeHrvRequest, ComputeHrvResponse, Reset, ResetRequest,
@@ -182,7 +182,7 @@ impl SchemaInfo {
     }
 }
 
-/// Schemas of every type the node publishes (its four topics and `/clock`).
+/// Schemas of every type the node publishes (its five topics and `/clock`).
 pub fn published_schemas() -> Vec<SchemaInfo> {
     vec![
         SchemaInfo::of::<BloodPressure>(),
@@ -190,6 +190,7 @@ pub fn published_schemas() -> Vec<SchemaInfo> {
         SchemaInfo::of::<Heartbeat>(),
         SchemaInfo::of::<SimulationStatus>(),
         SchemaInfo::of::<Clock>(),
+        SchemaInfo::of::<Ecg>(),
     ]
 }
 
@@ -337,6 +338,14 @@ mod tests {
             ..Cohort::default()
         };
         assert_value_mirrors("Cohort", Cohort::DEFINITION, &cohort);
+        let block = Ecg {
+            samples_mv: vec![0.5],
+            r_peak_offsets: vec![0],
+            r_peak_beat_indices: vec![3],
+            ..Ecg::default()
+        };
+        assert_mirrors::<Ecg>("Ecg", Ecg::DEFINITION);
+        assert_value_mirrors("Ecg", Ecg::DEFINITION, &block);
     }
 
     #[test]
@@ -380,6 +389,7 @@ mod tests {
             "msg/HrvMetrics.msg",
             "srv/ComputeHrv.srv",
             "msg/Cohort.msg",
+            "msg/Ecg.msg",
         ] {
             assert!(cmake.contains(&format!("\"{file}\"")), "{file} missing");
         }
@@ -597,6 +607,49 @@ mod tests {
         let decoded: HrvMetrics = from_cdr(&bytes).unwrap();
         assert!(decoded.sdnn_ms.is_nan());
         assert_eq!(to_cdr(&decoded).unwrap(), bytes);
+    }
+
+    #[test]
+    fn ecg_cdr_bytes_are_pinned() {
+        let block = Ecg {
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 2 },
+                frame_id: String::new(),
+            },
+            sim_time_s: 0.5,
+            first_sample_index: 250,
+            sample_rate_hz: 500.0,
+            latency_s: 0.5,
+            lead: "ECG".into(),
+            unit: "mV".into(),
+            samples_mv: vec![1.0, -0.5],
+            r_peak_offsets: vec![1],
+            r_peak_beat_indices: vec![7],
+        };
+        #[rustfmt::skip]
+        let expected: Vec<u8> = vec![
+            0x00, 0x01, 0x00, 0x00,                         // CDR_LE encapsulation
+            0x01, 0, 0, 0, 0x02, 0, 0, 0,                   // stamp sec=1, nanosec=2
+            0x01, 0, 0, 0, 0x00,                            // frame_id "" (the NUL)
+            0, 0, 0,                                        // pad 13 -> 16
+            0, 0, 0, 0, 0, 0, 0xe0, 0x3f,                   // sim_time_s 0.5
+            0xfa, 0, 0, 0, 0, 0, 0, 0,                      // first_sample_index 250
+            0, 0, 0, 0, 0, 0x40, 0x7f, 0x40,                // sample_rate_hz 500.0
+            0, 0, 0, 0, 0, 0, 0xe0, 0x3f,                   // latency_s 0.5
+            0x04, 0, 0, 0, b'E', b'C', b'G', 0x00,          // lead "ECG"
+            0x03, 0, 0, 0, b'm', b'V', 0x00,                // unit "mV"
+            0x00,                                           // pad 63 -> 64
+            0x02, 0, 0, 0,                                  // samples_mv: 2 elements
+            0, 0, 0, 0,                                     // pad 68 -> 72 (float64 aligns to 8)
+            0, 0, 0, 0, 0, 0, 0xf0, 0x3f,                   // 1.0
+            0, 0, 0, 0, 0, 0, 0xe0, 0xbf,                   // -0.5
+            0x01, 0, 0, 0, 0x01, 0, 0, 0,                   // r_peak_offsets [1]
+            0x01, 0, 0, 0, 0, 0, 0, 0,                      // r_peak_beat_indices: 1, pad 100 -> 104
+            0x07, 0, 0, 0, 0, 0, 0, 0,                      // 7
+        ];
+        let bytes = to_cdr(&block).unwrap();
+        assert_eq!(bytes, expected);
+        assert_eq!(from_cdr::<Ecg>(&bytes).unwrap(), block);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! | [`topic`] | [`TopicId`] (the node's topics), [`TopicInfo`] (resolved name and type), [`TopicQos`] |
 //! | [`message`] | [`Outgoing`] (a published message, typed) and [`PublishedMessage`] (one publication for a recorder) |
 //! | [`sink`] | [`MessageSink`], the recorder hook, with its status and errors, and [`MemorySink`] |
-//! | [`outputs`] | [`Outputs`], where the driver's messages go, and [`RunningValues`] |
+//! | [`outputs`] | [`Outputs`], where the driver's messages go, and [`RunningValues`] (with [`EcgSettings`]) |
 //! | [`fan_in`] | [`FanIn`]: many patients' sinks into one recorder (a ward's one MCAP file) |
 //! | [`logger`] | [`Logger`]: stderr plus an optional second writer (`/rosout`) |
 
@@ -22,7 +22,7 @@ pub mod topic;
 pub use fan_in::{FanIn, FanInHandle};
 pub use logger::{LogLevel, LogWriter, Logger};
 pub use message::{Outgoing, PublishedMessage};
-pub use outputs::{Outputs, RunningValues};
+pub use outputs::{EcgSettings, Outputs, RunningValues};
 pub use sink::{
     MemorySink, MemorySinkState, MessageSink, RecordingStatus, SinkError, StartError, StopError,
 };

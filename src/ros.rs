@@ -21,7 +21,8 @@
 //! | [`pacer`] | the drift-free wall-time → step-count mapping |
 //! | [`realtime`] | the simulation threads' waits: tick grid, optional spin and `SCHED_FIFO` |
 //! | [`commands`] | the model services' requests: checks and application to the model |
-//! | [`convert`] | model samples and beats → wire messages |
+//! | [`convert`] | model samples, beats and ECG blocks → wire messages |
+//! | [`ecg_stream`] | a patient's live ECG: the synthesiser fed the model's beats, one block per tick |
 //! | [`stats`] | jitter, lateness, drift and CPU figures of a run |
 //! | [`driver`] | the [`driver::Driver`]: pacing, what to publish, status, commands; no DDS, the clock passed in |
 //! | [`sim_pool`] | the simulation threads: patients on one deadline order, commands between steps |
@@ -38,6 +39,7 @@ pub mod commands;
 pub mod convert;
 pub mod dds_threads;
 pub mod driver;
+pub mod ecg_stream;
 pub mod entities;
 pub mod host;
 pub mod hrv_node;

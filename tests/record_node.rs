@@ -120,6 +120,7 @@ impl MessageSink for Tee {
             Outgoing::Heartbeat(m) => serde_json::to_value(m),
             Outgoing::Status(m) => serde_json::to_value(m),
             Outgoing::Clock(m) => serde_json::to_value(m),
+            Outgoing::Ecg(m) => serde_json::to_value(m),
         }
         .unwrap();
         if self.recorder.status().recording {

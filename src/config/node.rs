@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ports::TopicId;
+use crate::ecg::{EcgConfig, EcgConfigError};
+use crate::ports::{EcgSettings, TopicId};
 
 /// Highest sensor-topic rate accepted, Hz: a 1 ms model step gives at most one new sample per
 /// millisecond.
@@ -67,6 +68,20 @@ pub struct NodeConfig {
     /// Topic and service remapping, `from: to` (ROS names, relative to the namespace or
     /// absolute), like `-r from:=to` (which `sh_cardio node --ros-args` adds here).
     pub remap: std::collections::BTreeMap<String, String>,
+    /// Publish the synthetic ECG on `ecg` (docs/ECG.md). On by default: it is the node's one
+    /// waveform with ground truth, its synthesiser costs about 0.005 % of a core at real
+    /// time, and like every volatile topic it is not written while nobody subscribes.
+    pub ecg_enabled: bool,
+    /// ECG sample rate, Hz of simulated time (125 ..= 1000).
+    pub ecg_rate_hz: f64,
+    /// ECG white measurement noise, standard deviation, mV (0 ..= 5).
+    pub ecg_noise_mv: f64,
+    /// ECG random baseline wander, RMS, mV (0 ..= 5).
+    pub ecg_wander_mv: f64,
+    /// ECG mains interference amplitude, mV (0 ..= 5).
+    pub ecg_mains_mv: f64,
+    /// Mains frequency, Hz: 50 or 60.
+    pub ecg_mains_hz: f64,
 }
 
 impl Default for NodeConfig {
@@ -88,6 +103,12 @@ impl Default for NodeConfig {
             realtime_priority: 0,
             skip_unsubscribed: true,
             remap: Default::default(),
+            ecg_enabled: true,
+            ecg_rate_hz: EcgConfig::default().sample_rate_hz,
+            ecg_noise_mv: EcgConfig::default().noise_mv,
+            ecg_wander_mv: EcgConfig::default().wander_mv,
+            ecg_mains_mv: EcgConfig::default().mains_mv,
+            ecg_mains_hz: EcgConfig::default().mains_hz,
         }
     }
 }
@@ -199,15 +220,20 @@ pub enum NodeConfigError {
         /// The one name both resolve to.
         resolved: String,
     },
+    /// An ECG setting out of its range (the synthesiser's own check, whose names are the
+    /// `node:` keys).
+    #[error("node.{0}")]
+    Ecg(#[from] EcgConfigError),
 }
 
 /// The node's topics, as named before remapping (what `remap` rules and `record.topics` name).
-pub const TOPIC_NAMES: [&str; 5] = [
+pub const TOPIC_NAMES: [&str; 6] = [
     TopicId::BloodPressure.name(),
     TopicId::NeuralActivity.name(),
     TopicId::Heartbeat.name(),
     TopicId::Status.name(),
     TopicId::Clock.name(),
+    TopicId::Ecg.name(),
 ];
 
 /// The node's own services, as named before remapping.
@@ -226,6 +252,11 @@ impl NodeConfigError {
             NodeConfigError::OutOfRange { name, .. } => name,
             NodeConfigError::BadName { field, .. } => field,
             NodeConfigError::NameClash { .. } => "remap",
+            NodeConfigError::Ecg(
+                EcgConfigError::NotFinite { name, .. }
+                | EcgConfigError::OutOfRange { name, .. }
+                | EcgConfigError::NotOneOf { name, .. },
+            ) => name,
         }
     }
 }
@@ -287,6 +318,7 @@ impl NodeConfig {
         if let Some(domain) = self.domain_id {
             check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
         }
+        self.ecg_settings().config.validate()?;
         self.node_name()?;
         self.check_distinct("topic", &TOPIC_NAMES)?;
         self.check_distinct("service", &SERVICE_NAMES)
@@ -337,6 +369,22 @@ impl NodeConfig {
             .map(|(a, b)| (a.clone(), b.clone()))
             .collect();
         super::ros_args::remapped(&namespace, name, &rules)
+    }
+
+    /// The live ECG's settings (the respiratory modulation at the synthesiser's defaults, as
+    /// `simulate` has them).
+    pub fn ecg_settings(&self) -> EcgSettings {
+        EcgSettings {
+            enabled: self.ecg_enabled,
+            config: EcgConfig {
+                sample_rate_hz: self.ecg_rate_hz,
+                noise_mv: self.ecg_noise_mv,
+                wander_mv: self.ecg_wander_mv,
+                mains_mv: self.ecg_mains_mv,
+                mains_hz: self.ecg_mains_hz,
+                ..EcgConfig::default()
+            },
+        }
     }
 
     /// Whether `/clock` is published at this time scale.
@@ -411,6 +459,16 @@ mod tests {
             ..NodeConfig::default()
         };
         assert!(config.validate().is_err());
+        let config = NodeConfig {
+            ecg_rate_hz: 100.0,
+            ..NodeConfig::default()
+        };
+        let err = config.validate().unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "node.ecg_rate_hz = 100 is out of range: allowed 125 ..= 1000"
+        );
+        assert_eq!(err.field(), "ecg_rate_hz");
     }
 
     #[test]

@@ -246,6 +246,32 @@ pub struct Cohort {
     pub patient_values: Vec<String>,
 }
 
+/// `sh_cardio_msgs/msg/Ecg` (topic `ecg`): one block of the synthetic ECG, every sample the
+/// stream released since the previous block.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Ecg {
+    /// Stamp: the time of `samples_mv[0]` on ROS time.
+    pub header: Header,
+    /// Simulated time of `samples_mv[0]` since start or reset [s].
+    pub sim_time_s: f64,
+    /// Number of `samples_mv[0]` since start or reset.
+    pub first_sample_index: u64,
+    /// Sample rate [Hz].
+    pub sample_rate_hz: f64,
+    /// How far the stream runs behind the model [s].
+    pub latency_s: f64,
+    /// Lead name.
+    pub lead: String,
+    /// Unit of `samples_mv` (`mV`).
+    pub unit: String,
+    /// The samples [mV].
+    pub samples_mv: Vec<f64>,
+    /// Positions in `samples_mv` of the R-peak samples.
+    pub r_peak_offsets: Vec<u32>,
+    /// Beat index of each R peak, parallel to `r_peak_offsets`.
+    pub r_peak_beat_indices: Vec<u64>,
+}
+
 macro_rules! message_interface {
     ($rust:ty, $name:literal) => {
         impl ros2_client::Message for $rust {}
@@ -263,6 +289,7 @@ message_interface!(Heartbeat, "Heartbeat");
 message_interface!(SimulationStatus, "SimulationStatus");
 message_interface!(HrvMetrics, "HrvMetrics");
 message_interface!(Cohort, "Cohort");
+message_interface!(Ecg, "Ecg");
 
 /// Builds a header stamped at `nanos` nanoseconds of ROS time.
 pub fn header_at(nanos: i64) -> Header {

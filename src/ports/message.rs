@@ -2,7 +2,7 @@
 //! receives it ([`PublishedMessage`]).
 
 use crate::interfaces::{
-    to_cdr, BloodPressure, CdrError, Clock, Heartbeat, NeuralActivity, RosInterface,
+    to_cdr, BloodPressure, CdrError, Clock, Ecg, Heartbeat, NeuralActivity, RosInterface,
     SimulationStatus, TypeName,
 };
 
@@ -19,6 +19,8 @@ pub enum Outgoing {
     Status(SimulationStatus),
     /// On `/clock`.
     Clock(Clock),
+    /// On `ecg`.
+    Ecg(Ecg),
 }
 
 impl Outgoing {
@@ -30,6 +32,7 @@ impl Outgoing {
             Outgoing::Heartbeat(_) => Heartbeat::TYPE,
             Outgoing::Status(_) => SimulationStatus::TYPE,
             Outgoing::Clock(_) => Clock::TYPE,
+            Outgoing::Ecg(_) => Ecg::TYPE,
         }
     }
 
@@ -41,6 +44,7 @@ impl Outgoing {
             Outgoing::Heartbeat(m) => to_cdr(m),
             Outgoing::Status(m) => to_cdr(m),
             Outgoing::Clock(m) => to_cdr(m),
+            Outgoing::Ecg(m) => to_cdr(m),
         }
     }
 }

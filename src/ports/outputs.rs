@@ -2,6 +2,7 @@
 //! force it reports after a command ([`RunningValues`]). The node implements it with DDS
 //! publishers and the recorder, a ward with one per patient, the tests with a list.
 
+use crate::ecg::EcgConfig;
 use crate::model::Params;
 
 use super::message::Outgoing;
@@ -22,6 +23,17 @@ pub struct RunningValues {
     pub preset: String,
     /// Seed of the delay noise in use.
     pub seed: u64,
+    /// The live ECG's settings in force.
+    pub ecg: EcgSettings,
+}
+
+/// What the live `ecg` topic publishes: whether it does, and the synthesiser's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EcgSettings {
+    /// Whether `ecg` is published.
+    pub enabled: bool,
+    /// Rate and noise (and the respiratory modulation, which the node leaves at its defaults).
+    pub config: EcgConfig,
 }
 
 /// Where the driver's messages go.

@@ -41,16 +41,19 @@ pub enum TopicId {
     Status,
     /// `/clock`.
     Clock,
+    /// `ecg`.
+    Ecg,
 }
 
 impl TopicId {
     /// Every topic, in the order the node advertises them.
-    pub const ALL: [TopicId; 5] = [
+    pub const ALL: [TopicId; 6] = [
         TopicId::BloodPressure,
         TopicId::NeuralActivity,
         TopicId::Heartbeat,
         TopicId::Status,
         TopicId::Clock,
+        TopicId::Ecg,
     ];
 
     /// The name before remapping (what `remap` rules and `record.topics` name).
@@ -61,6 +64,7 @@ impl TopicId {
             TopicId::Heartbeat => "heartbeat",
             TopicId::Status => "status",
             TopicId::Clock => "/clock",
+            TopicId::Ecg => "ecg",
         }
     }
 

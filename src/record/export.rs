@@ -3,7 +3,8 @@
 //! Payloads are decoded with the Rust mirrors of the message types (`crate::interfaces`),
 //! chosen by the channel's schema name; a message becomes columns by flattening its serde
 //! form (`header.stamp.sec`, `pressure_mmhg`, …). Topics whose type has no mirror are skipped
-//! and reported, not guessed at.
+//! and reported, not guessed at. An `Ecg` block, whose length varies, becomes one row per
+//! sample instead ([`ECG_SAMPLE_COLUMNS`]), so the file reads like `simulate --ecg`'s.
 //!
 //! The CSV files appear only when the whole export succeeded: each is written under a
 //! temporary name beside its final one ([`super::atomic_file::AtomicFile`]) and all are moved into
@@ -16,21 +17,67 @@ use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use serde_yaml::Value;
+use serde_yaml::{Mapping, Value};
+
+use crate::interfaces::Ecg;
 
 use super::atomic_file::{same_file, AtomicFile, FileIdentity};
 use super::profile::{deserialize_cdr, PayloadError};
 use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent};
 
-/// Decodes one payload into its serde form.
-pub type DecodeFn = fn(&[u8]) -> Result<Value, PayloadError>;
+/// Decodes one payload into its CSV rows (serde forms), appended to the list: one row for
+/// most types, one per sample for an ECG block.
+pub type DecodeFn = fn(&[u8], &mut Vec<Value>) -> Result<(), PayloadError>;
 
 fn decode_as<T: serde::de::DeserializeOwned + serde::Serialize>(
     payload: &[u8],
-) -> Result<Value, PayloadError> {
+    rows: &mut Vec<Value>,
+) -> Result<(), PayloadError> {
     let value: T = deserialize_cdr(payload)?;
     // serde_yaml's mapping keeps field order (serde_json's would sort the columns).
-    Ok(serde_yaml::to_value(&value).expect("message types serialize to a YAML value"))
+    rows.push(serde_yaml::to_value(&value).expect("message types serialize to a YAML value"));
+    Ok(())
+}
+
+/// The columns of an ECG sample row, after `log_time_ns,publish_time_ns` (the block's): the
+/// sample's number since start or reset, its ROS time (`header.stamp` + round(k·10⁹ / f_s)
+/// for the block's k-th sample), its simulated time `index / f_s` (the very expression the
+/// synthesiser uses, so the value equals `simulate --ecg`'s `t_s`), its value, and the beat
+/// whose R peak it carries (empty when none): the last three are `simulate --ecg`'s columns.
+pub const ECG_SAMPLE_COLUMNS: [&str; 5] =
+    ["sample_index", "stamp_ns", "t_s", "ecg_mv", "r_peak_beat"];
+
+fn decode_ecg_samples(payload: &[u8], rows: &mut Vec<Value>) -> Result<(), PayloadError> {
+    let block: Ecg = deserialize_cdr(payload)?;
+    let stamp_ns =
+        i64::from(block.header.stamp.sec) * 1_000_000_000 + i64::from(block.header.stamp.nanosec);
+    let mut peaks = block
+        .r_peak_offsets
+        .iter()
+        .zip(&block.r_peak_beat_indices)
+        .peekable();
+    for (k, &ecg_mv) in block.samples_mv.iter().enumerate() {
+        let index = block.first_sample_index + k as u64;
+        let r_peak_beat = match peaks.next_if(|(offset, _)| **offset as usize == k) {
+            Some((_, beat)) => Value::from(*beat),
+            None => Value::Null,
+        };
+        let offset_ns = (k as f64 * 1e9 / block.sample_rate_hz).round() as i64;
+        let cells = [
+            Value::from(index),
+            Value::from(stamp_ns + offset_ns),
+            Value::from(index as f64 / block.sample_rate_hz),
+            Value::from(ecg_mv),
+            r_peak_beat,
+        ];
+        let row: Mapping = ECG_SAMPLE_COLUMNS
+            .iter()
+            .map(|c| Value::from(*c))
+            .zip(cells)
+            .collect();
+        rows.push(Value::Mapping(row));
+    }
+    Ok(())
 }
 
 /// Decoders by ROS type name (`pkg/msg/Type`).
@@ -45,7 +92,7 @@ impl Decoders {
         Self::default()
     }
 
-    /// Registers `T` for `type_name`.
+    /// Registers `T` for `type_name`: one row per message, its fields as columns.
     pub fn register<T: serde::de::DeserializeOwned + serde::Serialize>(
         &mut self,
         type_name: &str,
@@ -54,12 +101,19 @@ impl Decoders {
         self
     }
 
+    /// Registers `decode` for `type_name`.
+    pub fn register_fn(&mut self, type_name: &str, decode: DecodeFn) -> &mut Self {
+        self.by_type.insert(type_name.to_string(), decode);
+        self
+    }
+
     /// The decoder for `type_name`.
     pub fn get(&self, type_name: &str) -> Option<DecodeFn> {
         self.by_type.get(type_name).copied()
     }
 
-    /// Decoders for every type this project publishes (`crate::interfaces`), by ROS name.
+    /// Decoders for every type this project publishes (`crate::interfaces`), by ROS name; an
+    /// `Ecg` block as one row per sample.
     pub fn project() -> Self {
         use crate::interfaces::{
             BloodPressure, Clock, Heartbeat, HrvMetrics, NeuralActivity, RosInterface,
@@ -71,7 +125,8 @@ impl Decoders {
             .register::<Heartbeat>(&Heartbeat::TYPE.ros_name())
             .register::<SimulationStatus>(&SimulationStatus::TYPE.ros_name())
             .register::<Clock>(&Clock::TYPE.ros_name())
-            .register::<HrvMetrics>(&HrvMetrics::TYPE.ros_name());
+            .register::<HrvMetrics>(&HrvMetrics::TYPE.ros_name())
+            .register_fn(&Ecg::TYPE.ros_name(), decode_ecg_samples);
         d
     }
 
@@ -286,6 +341,7 @@ fn export_into(
     // channel id → (topic, decoder)
     let mut channels: BTreeMap<u16, (String, Option<DecodeFn>)> = BTreeMap::new();
     let mut sheets: BTreeMap<u16, Sheet> = BTreeMap::new();
+    let mut values = Vec::new();
     let mut cells = Vec::new();
     let mut row = String::new();
     let wanted =
@@ -312,53 +368,35 @@ fn export_into(
                 let Some((topic, Some(decode))) = channels.get(&header.channel_id) else {
                     return Ok(());
                 };
-                let value = match decode(data) {
-                    Ok(v) => v,
-                    Err(err) => {
-                        let entry = report
-                            .decode_errors
-                            .entry(topic.clone())
-                            .or_insert((0, err.to_string()));
-                        entry.0 += 1;
-                        return Ok(());
-                    }
-                };
-                cells.clear();
-                flatten("", &value, &mut cells);
-                let sheet = match sheets.entry(header.channel_id) {
-                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        let path = dir.join(csv_name(topic));
-                        let same =
-                            same_file(identity, &path).map_err(|source| ExportError::Create {
-                                path: path.clone(),
-                                source,
-                            })?;
-                        if same {
-                            return Err(ExportError::SameFile {
-                                input: input.to_path_buf(),
-                                output: path,
-                                identity,
-                            });
-                        }
-                        let columns: Vec<String> = cells.iter().map(|(k, _)| k.clone()).collect();
-                        report.files.insert(topic.clone(), (path.clone(), 0));
-                        e.insert(Sheet::create(path, columns)?)
-                    }
-                };
-                let by_name: BTreeMap<&str, &str> = cells
-                    .iter()
-                    .map(|(k, v)| (k.as_str(), v.as_str()))
-                    .collect();
-                row.clear();
-                row.push_str(&format!("{},{}", header.log_time, header.publish_time));
-                for c in &sheet.columns {
-                    row.push(',');
-                    row.push_str(by_name.get(c.as_str()).copied().unwrap_or(""));
+                values.clear();
+                if let Err(err) = decode(data, &mut values) {
+                    let entry = report
+                        .decode_errors
+                        .entry(topic.clone())
+                        .or_insert((0, err.to_string()));
+                    entry.0 += 1;
+                    return Ok(());
                 }
-                row.push('\n');
-                sheet.write(row.as_bytes())?;
-                sheet.rows += 1;
+                for value in &values {
+                    cells.clear();
+                    flatten("", value, &mut cells);
+                    let time = (header.log_time, header.publish_time);
+                    let at = SheetAt {
+                        dir,
+                        input,
+                        identity,
+                        topic,
+                    };
+                    write_row(
+                        &mut sheets,
+                        header.channel_id,
+                        &at,
+                        time,
+                        &cells,
+                        &mut report,
+                        &mut row,
+                    )?;
+                }
             }
             _ => {}
         }
@@ -387,6 +425,61 @@ fn export_into(
             .map_err(|source| ExportError::Write { path, source })?;
     }
     Ok(report)
+}
+
+/// Where a topic's sheet goes and what it must not overwrite.
+struct SheetAt<'a> {
+    dir: &'a Path,
+    input: &'a Path,
+    identity: FileIdentity,
+    topic: &'a str,
+}
+
+/// Writes one row of `cells` to the sheet of `channel` (created, with the columns of this first
+/// row, when the channel has none yet), `time` being the message's (log, publish) times.
+fn write_row(
+    sheets: &mut BTreeMap<u16, Sheet>,
+    channel: u16,
+    at: &SheetAt<'_>,
+    time: (u64, u64),
+    cells: &[(String, String)],
+    report: &mut ExportReport,
+    row: &mut String,
+) -> Result<(), ExportError> {
+    let sheet = match sheets.entry(channel) {
+        std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::btree_map::Entry::Vacant(e) => {
+            let path = at.dir.join(csv_name(at.topic));
+            let same = same_file(at.identity, &path).map_err(|source| ExportError::Create {
+                path: path.clone(),
+                source,
+            })?;
+            if same {
+                return Err(ExportError::SameFile {
+                    input: at.input.to_path_buf(),
+                    output: path,
+                    identity: at.identity,
+                });
+            }
+            let columns: Vec<String> = cells.iter().map(|(k, _)| k.clone()).collect();
+            report.files.insert(at.topic.to_string(), (path.clone(), 0));
+            e.insert(Sheet::create(path, columns)?)
+        }
+    };
+    let by_name: BTreeMap<&str, &str> = cells
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    row.clear();
+    row.push_str(&format!("{},{}", time.0, time.1));
+    for c in &sheet.columns {
+        row.push(',');
+        row.push_str(by_name.get(c.as_str()).copied().unwrap_or(""));
+    }
+    row.push('\n');
+    sheet.write(row.as_bytes())?;
+    sheet.rows += 1;
+    Ok(())
 }
 
 #[cfg(test)]

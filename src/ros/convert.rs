@@ -1,8 +1,10 @@
 //! From the model's values to the wire messages.
 
 use crate::interfaces::messages::header_at;
-use crate::interfaces::{BloodPressure, Heartbeat, NeuralActivity};
+use crate::interfaces::{BloodPressure, Ecg, Heartbeat, NeuralActivity};
 use crate::model::{Beat, Sample};
+
+use super::ecg_stream::{EcgBlock, LEAD, UNIT};
 
 /// `blood_pressure` from a sample stamped at `stamp_ns` (ROS time).
 pub fn blood_pressure(sample: &Sample, stamp_ns: i64) -> BloodPressure {
@@ -30,6 +32,23 @@ pub fn neural_activity(sample: &Sample, stamp_ns: i64) -> NeuralActivity {
         c_vna: sample.c_vna,
         sinus_phase: sample.phi,
         sim_time_s: sample.t_s,
+    }
+}
+
+/// `ecg` from a block whose first sample maps to `stamp_ns`, published `latency_s` behind the
+/// model.
+pub fn ecg(block: &EcgBlock, stamp_ns: i64, latency_s: f64) -> Ecg {
+    Ecg {
+        header: header_at(stamp_ns),
+        sim_time_s: block.first_t_s,
+        first_sample_index: block.first_index,
+        sample_rate_hz: block.sample_rate_hz,
+        latency_s,
+        lead: LEAD.into(),
+        unit: UNIT.into(),
+        samples_mv: block.samples_mv.clone(),
+        r_peak_offsets: block.r_peaks.iter().map(|&(offset, _)| offset).collect(),
+        r_peak_beat_indices: block.r_peaks.iter().map(|&(_, beat)| beat).collect(),
     }
 }
 

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::oneshot;
 
+use crate::ecg::Respiration;
 use crate::interfaces::{
     Clock, CommandResponse, ResetRequest, SetDelaysRequest, SetNoiseRequest, SimulationStatus,
     StartRecordingRequest, StartRecordingResponse, StopRecordingResponse, Time,
@@ -25,6 +26,7 @@ use crate::ports::{Logger, MessageSink, Outgoing, Outputs, RunningValues, TopicI
 
 use super::commands;
 use super::convert;
+use super::ecg_stream::{EcgBlock, EcgStream};
 use super::pacer::Pacer;
 use super::parameters::{self, ParameterChange};
 use super::realtime::{self, next_on_grid};
@@ -84,6 +86,9 @@ pub struct Driver {
     /// Reads the monotonic clock where the driver must know the time after work it did (the
     /// tick's budget, the grid point after a tick that overran); `Instant::now` in the node.
     clock: Box<dyn Fn() -> Instant + Send>,
+    /// The live ECG (`None` only if its settings were refused, which a validated
+    /// configuration rules out).
+    ecg: Option<EcgStream>,
 }
 
 /// What a run did, for the report.
@@ -113,6 +118,17 @@ impl Driver {
         let period = Duration::from_secs_f64(1.0 / node_config.publish_rate_hz);
         let status_period = Duration::from_secs_f64(1.0 / node_config.status_rate_hz);
         let status_grid = started + period / 2;
+        let ecg = match EcgStream::new(
+            node_config.ecg_settings(),
+            sim.seed(),
+            Respiration::of(sim.params()),
+        ) {
+            Ok(stream) => Some(stream),
+            Err(e) => {
+                logger.error(&format!("no ecg topic: {e}"));
+                None
+            }
+        };
         Driver {
             pacer: Pacer::new(sim.params().step_s, node_config.time_scale, started, 0),
             schedule: Schedule {
@@ -136,6 +152,7 @@ impl Driver {
             late_ticks: 0,
             dropped_publications: 0,
             clock: Box::new(Instant::now),
+            ecg,
         }
     }
 
@@ -178,6 +195,10 @@ impl Driver {
             publish_rate_hz: self.node_config.publish_rate_hz,
             preset: self.preset.clone(),
             seed: self.sim.seed(),
+            ecg: match &self.ecg {
+                Some(stream) => stream.settings(),
+                None => self.node_config.ecg_settings(),
+            },
         }
     }
 
@@ -202,6 +223,29 @@ impl Driver {
         let stamp = self.stamp_ns(beat.t_s);
         let message = Outgoing::Heartbeat(convert::heartbeat(beat, stamp));
         self.publish(out, TopicId::Heartbeat, stamp, message);
+    }
+
+    /// A beat for the ECG stream as well as for `heartbeat`.
+    fn on_beat(&mut self, out: &mut dyn Outputs, beat: &Beat) {
+        self.publish_beat(out, beat);
+        if let Some(Err(e)) = self.ecg.as_mut().map(|ecg| ecg.on_beat(beat)) {
+            self.logger.warn(&format!("ecg: {e}"));
+        }
+    }
+
+    /// The ECG samples the model's progress made final, as one `ecg` message.
+    fn publish_ecg(&mut self, out: &mut dyn Outputs) {
+        let now_s = self.sim.time_s();
+        if let Some(block) = self.ecg.as_mut().and_then(|ecg| ecg.take_block(now_s)) {
+            self.publish_ecg_block(out, &block);
+        }
+    }
+
+    fn publish_ecg_block(&mut self, out: &mut dyn Outputs, block: &EcgBlock) {
+        let stamp = self.stamp_ns(block.first_t_s);
+        let latency_s = self.ecg.as_ref().map_or(0.0, EcgStream::latency_s);
+        let message = Outgoing::Ecg(convert::ecg(block, stamp, latency_s));
+        self.publish(out, TopicId::Ecg, stamp, message);
     }
 
     fn publish_samples(&mut self, out: &mut dyn Outputs) {
@@ -261,7 +305,7 @@ impl Driver {
         let mut done = 0u32;
         while self.total_steps() < target {
             match self.sim.step() {
-                Ok(Some(beat)) => self.publish_beat(out, &beat),
+                Ok(Some(beat)) => self.on_beat(out, &beat),
                 Ok(None) => {}
                 Err(e) => {
                     self.on_model_error(&e);
@@ -276,6 +320,7 @@ impl Driver {
             }
         }
         self.publish_samples(out);
+        self.publish_ecg(out);
         let published = (self.clock)();
         // The stamp just published against the pacer's mapping at this instant: at
         // `time_scale` 1, how far behind the wall clock a subscriber finds it.
@@ -339,14 +384,28 @@ impl Driver {
 
     /// Puts the model back to t = 0 (`reset`, `preset`) with `restart`, then places the new
     /// run's t = 0 at the pacer's current point, so ROS time goes on from where the mapping is
-    /// at `now` and the stamps stay on it (see [`Pacer::steps_at_restart`]).
-    fn restart<R>(&mut self, now: Instant, restart: impl FnOnce(&mut Simulation) -> R) -> R {
+    /// at `now` and the stamps stay on it (see [`Pacer::steps_at_restart`]). The old run's
+    /// last ECG samples go out first, on the old run's stamps; the new run's ECG starts at 0.
+    fn restart<R>(
+        &mut self,
+        now: Instant,
+        out: &mut dyn Outputs,
+        restart: impl FnOnce(&mut Simulation) -> R,
+    ) -> R {
+        let end_s = self.sim.time_s();
+        if let Some(block) = self.ecg.as_mut().and_then(|ecg| ecg.finish_run(end_s)) {
+            self.publish_ecg_block(out, &block);
+        }
         let steps_of_old_run = self.sim.steps();
         let result = restart(&mut self.sim);
         self.steps_before_reset = self
             .pacer
             .steps_at_restart(now, self.steps_before_reset + steps_of_old_run);
         self.failure_logged = false;
+        let (seed, respiration) = (self.sim.seed(), Respiration::of(self.sim.params()));
+        if let Some(ecg) = self.ecg.as_mut() {
+            ecg.restart(seed, respiration);
+        }
         result
     }
 
@@ -366,7 +425,7 @@ impl Driver {
                 let _ = reply.send(response);
             }
             Command::Reset(request, reply) => {
-                let response = self.restart(now, |sim| commands::reset(sim, &request));
+                let response = self.restart(now, out, |sim| commands::reset(sim, &request));
                 self.report("reset", &response);
                 let _ = reply.send(response);
             }
@@ -382,12 +441,12 @@ impl Driver {
                     .info(&format!("stop_recording: {}", response.message));
                 let _ = reply.send(response);
             }
-            Command::Parameter(change) => self.apply_parameter(change, now),
+            Command::Parameter(change) => self.apply_parameter(change, now, out),
         }
         out.parameters_changed(self.running_values(), applied_change);
     }
 
-    fn apply_parameter(&mut self, change: ParameterChange, now: Instant) {
+    fn apply_parameter(&mut self, change: ParameterChange, now: Instant, out: &mut dyn Outputs) {
         let result: Result<String, String> = match change.clone() {
             ParameterChange::Delays(c, v) => self
                 .sim
@@ -401,6 +460,14 @@ impl Driver {
                 .map_err(|e| e.to_string()),
             ParameterChange::Respiration(on) => {
                 self.sim.set_respiration(on);
+                let (now_s, respiration) = (self.sim.time_s(), Respiration::of(self.sim.params()));
+                if let Some(Err(e)) = self
+                    .ecg
+                    .as_mut()
+                    .map(|ecg| ecg.set_respiration(now_s, respiration))
+                {
+                    self.logger.warn(&format!("ecg: {e}"));
+                }
                 Ok(format!("respiration = {on}"))
             }
             ParameterChange::TimeScale(scale) => {
@@ -416,7 +483,7 @@ impl Driver {
                 let params = parameters::preset_params(preset, self.sim.params());
                 match Simulation::new(params, self.sim.seed()) {
                     Ok(sim) => {
-                        self.restart(now, |old| *old = sim);
+                        self.restart(now, out, |old| *old = sim);
                         self.preset = preset.to_string();
                         Ok(format!("preset = {preset}: model restarted at t = 0"))
                     }
@@ -431,6 +498,8 @@ impl Driver {
                     .map(|()| format!("seed = {seed}: the delay noise reseeded"))
                     .map_err(|e| e.to_string())
             }
+            ParameterChange::EcgEnabled(enabled) => self.apply_ecg(|s| s.enabled = enabled),
+            ParameterChange::Ecg(config) => self.apply_ecg(|s| s.config = config),
         };
         match result {
             Ok(text) => self.logger.info(&format!("parameter set: {text}")),
@@ -438,6 +507,25 @@ impl Driver {
                 .logger
                 .warn(&format!("parameter change {change:?} not applied: {e}")),
         }
+    }
+
+    /// Changes the ECG's settings with `edit`; the text for the log.
+    fn apply_ecg(
+        &mut self,
+        edit: impl FnOnce(&mut crate::ports::EcgSettings),
+    ) -> Result<String, String> {
+        let Some(ecg) = self.ecg.as_mut() else {
+            return Err("this node has no ecg stream".into());
+        };
+        let mut settings = ecg.settings();
+        edit(&mut settings);
+        ecg.apply(settings).map_err(|e| e.to_string())?;
+        let c = settings.config;
+        Ok(format!(
+            "ecg_enabled = {}, ecg_rate_hz = {} Hz, ecg_noise_mv = {} mV, ecg_wander_mv = {} mV, \
+             ecg_mains_mv = {} mV at {} Hz",
+            settings.enabled, c.sample_rate_hz, c.noise_mv, c.wander_mv, c.mains_mv, c.mains_hz
+        ))
     }
 
     /// A new sensor rate re-anchors the tick grid at `now`: the next tick is one new period
@@ -524,6 +612,7 @@ mod tests {
     struct Recorded {
         published: Vec<(TopicId, i64)>,
         mirrored: Vec<RunningValues>,
+        ecg: Vec<crate::interfaces::Ecg>,
     }
 
     impl Recorded {
@@ -537,8 +626,11 @@ mod tests {
     }
 
     impl Outputs for Recorded {
-        fn publish(&mut self, topic: TopicId, stamp_ns: i64, _: Outgoing) -> bool {
+        fn publish(&mut self, topic: TopicId, stamp_ns: i64, message: Outgoing) -> bool {
             self.published.push((topic, stamp_ns));
+            if let Outgoing::Ecg(block) = message {
+                self.ecg.push(block);
+            }
             true
         }
         fn sink(&mut self) -> Option<&mut (dyn MessageSink + 'static)> {
@@ -717,6 +809,77 @@ mod tests {
         let stamps = bench.out.stamps(TopicId::BloodPressure);
         assert_eq!(*stamps.last().unwrap(), ORIGIN_NS + 120 * STEP_NS);
         assert!(stamps.windows(2).all(|w| w[0] < w[1]), "{stamps:?}");
+    }
+
+    #[test]
+    fn ecg_blocks_carry_every_sample_once_stamped_at_its_true_time_half_a_second_behind() {
+        let mut bench = Bench::new(1.0);
+        bench.run_until(ms(2000));
+        let blocks = &bench.out.ecg;
+        // from the tick at 0.5 s on, one block per tick, each starting where the last ended
+        assert_eq!(blocks.len(), 151);
+        let mut next = 0;
+        for block in blocks {
+            assert_eq!(block.first_sample_index, next);
+            assert_eq!(block.sim_time_s, next as f64 / 500.0);
+            let stamp = block.header.stamp.sec as i64 * 1_000_000_000
+                + i64::from(block.header.stamp.nanosec);
+            assert_eq!(stamp, ORIGIN_NS + next as i64 * 2 * STEP_NS);
+            assert_eq!((block.lead.as_str(), block.unit.as_str()), ("ECG", "mV"));
+            assert_eq!(block.latency_s, 0.5);
+            next += block.samples_mv.len() as u64;
+        }
+        assert_eq!(next, 751, "samples up to 1.5 s: 2 s less the latency");
+        let stamps = bench.out.stamps(TopicId::Ecg);
+        assert_eq!(stamps.len(), blocks.len());
+    }
+
+    #[test]
+    fn a_reset_flushes_the_old_runs_ecg_and_the_new_run_starts_at_sample_zero() {
+        let mut bench = Bench::new(1.0);
+        bench.run_until(ms(1000));
+        let (tx, _rx) = oneshot::channel();
+        bench.apply(ms(1004), Command::Reset(ResetRequest::default(), tx));
+        let flushed = bench.out.ecg.len();
+        let last = bench.out.ecg.last().unwrap();
+        let end = last.first_sample_index + last.samples_mv.len() as u64;
+        assert_eq!(end, 501, "the old run's samples up to its end, 1.0 s");
+        bench.run_until(ms(1600));
+        let first_of_new_run = &bench.out.ecg[flushed];
+        assert_eq!(first_of_new_run.first_sample_index, 0);
+        let stamp = first_of_new_run.header.stamp.sec as i64 * 1_000_000_000
+            + i64::from(first_of_new_run.header.stamp.nanosec);
+        assert_eq!(stamp, ORIGIN_NS + 1004 * STEP_NS, "t = 0 of the new run");
+    }
+
+    #[test]
+    fn ecg_parameters_switch_the_topic_and_change_the_rate_between_ticks() {
+        let mut bench = Bench::new(1.0);
+        bench.run_until(ms(1000));
+        let mut settings = bench.driver.running_values().ecg;
+        settings.enabled = false;
+        bench.apply(
+            ms(1001),
+            Command::Parameter(ParameterChange::EcgEnabled(false)),
+        );
+        assert_eq!(bench.out.mirrored.last().unwrap().ecg, settings);
+        let before = bench.out.ecg.len();
+        bench.run_until(ms(1500));
+        assert_eq!(bench.out.ecg.len(), before, "off: nothing published");
+        bench.apply(
+            ms(1501),
+            Command::Parameter(ParameterChange::EcgEnabled(true)),
+        );
+        settings.enabled = true;
+        settings.config.sample_rate_hz = 250.0;
+        bench.apply(
+            ms(1502),
+            Command::Parameter(ParameterChange::Ecg(settings.config)),
+        );
+        bench.run_until(ms(2000));
+        let last = bench.out.ecg.last().unwrap();
+        assert_eq!(last.sample_rate_hz, 250.0);
+        assert_eq!(bench.out.mirrored.last().unwrap().ecg, settings);
     }
 
     #[test]

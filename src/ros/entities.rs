@@ -13,8 +13,8 @@ use ros2_client::{Name, Node, Publisher, Server};
 use tokio::sync::oneshot;
 
 use crate::interfaces::{
-    BloodPressure, Clock, Heartbeat, NeuralActivity, Reset, RosInterface, RosService, SetDelays,
-    SetNoise, SimulationStatus, StartRecording, StopRecording, StopRecordingRequest,
+    BloodPressure, Clock, Ecg, Heartbeat, NeuralActivity, Reset, RosInterface, RosService,
+    SetDelays, SetNoise, SimulationStatus, StartRecording, StopRecording, StopRecordingRequest,
 };
 
 use crate::config::node::{ClockMode, NodeConfig};
@@ -44,6 +44,8 @@ struct Publishers {
     /// `None` when the node never publishes `/clock` (`clock: never`; a ward's patients but
     /// the first), so the graph shows one `/clock` publisher per process.
     clock: Option<Publisher<Clock>>,
+    /// Created whether or not the ECG is on, so that `ecg_enabled` can switch it at run time.
+    ecg: Publisher<Ecg>,
 }
 
 /// Where the driver's messages go: the DDS publishers, the recorder, and the parameter store.
@@ -73,6 +75,7 @@ fn create_publishers(
 ) -> Result<(Publishers, Vec<TopicInfo>), CreateError> {
     let sensor = qos::sensor(config);
     let heartbeat = qos::heartbeat(config);
+    let ecg = qos::ecg(config);
     let mut topics = Vec::new();
     let mut infos = Vec::new();
     for id in TopicId::ALL {
@@ -82,6 +85,7 @@ fn create_publishers(
             TopicId::Heartbeat => (Heartbeat::TYPE, heartbeat),
             TopicId::Status => (SimulationStatus::TYPE, qos::STATUS),
             TopicId::Clock => (Clock::TYPE, qos::CLOCK),
+            TopicId::Ecg => (Ecg::TYPE, ecg),
         };
         let resolved = config.resolved_name(id.name());
         let ros_name = Name::parse(&resolved).map_err(create_err(id.name()))?;
@@ -129,6 +133,12 @@ fn create_publishers(
                     .map_err(create_err("/clock publisher"))?,
             ),
         },
+        ecg: node
+            .create_publisher(
+                topic(TopicId::Ecg),
+                Some(ecg.profile(qos::SENSOR_WHEN_FULL)),
+            )
+            .map_err(create_err("ecg publisher"))?,
     };
     Ok((publishers, infos))
 }
@@ -280,6 +290,7 @@ impl Outputs for RosOutputs {
                     }
             }
             Outgoing::Status(m) => p.status.publish(m).is_ok(),
+            Outgoing::Ecg(m) => !self.wanted(&p.ecg) || p.ecg.publish(m).is_ok(),
             // A `/clock` sample that is not written is superseded by the next one.
             Outgoing::Clock(m) => {
                 if let Some(clock) = p.clock.as_ref().filter(|c| self.wanted(c)) {

@@ -19,6 +19,8 @@ use std::str::FromStr;
 use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 use ros2_client::ParameterValue;
 
+use crate::ecg::config::{AMPLITUDE_RANGE_MV, MAINS_HZ, SAMPLE_RATE_RANGE_HZ};
+use crate::ecg::{EcgConfig, EcgConfigError};
 use crate::model::params::DELAY_RANGE_S;
 use crate::model::{NoiseMode, ParamError, Params, Preset};
 
@@ -56,6 +58,8 @@ pub enum Range {
     None,
     /// Inclusive (min, max) of a double, from the constants the checks use.
     Double(f64, f64),
+    /// Inclusive (min, max) of a double whose values are `min + k·step` only.
+    DoubleStep(f64, f64, f64),
     /// Inclusive (min, max) of an integer.
     Integer(i64, i64),
 }
@@ -132,6 +136,9 @@ pub enum ParameterRefusal {
         #[source]
         source: ParamError,
     },
+    /// The ECG synthesiser's own check refused it (rate, noise level, mains frequency).
+    #[error(transparent)]
+    Ecg(#[from] EcgConfigError),
     /// The simulation's mirror of an older value, refused because a user's change of the
     /// parameter is on its way (it brings its own mirror once applied).
     #[error("{name}: the simulation's older value is not mirrored, a newer change is on its way")]
@@ -158,6 +165,10 @@ pub enum ParameterChange {
     Preset(Preset),
     /// Reseed the delay noise from now on.
     Seed(u64),
+    /// Publish the ECG or not.
+    EcgEnabled(bool),
+    /// New ECG settings (one of rate, noise, wander, mains changed), from the next sample on.
+    Ecg(EcgConfig),
 }
 
 const DOUBLE_HINT: &str = " (write 3.0, not 3)";
@@ -200,7 +211,7 @@ fn seed_value(seed: u64) -> ParameterValue {
 }
 
 /// Every parameter of the node, and ros2-client's built-in `use_sim_time`.
-pub const PARAMETERS: [Parameter; 11] = [
+pub const PARAMETERS: [Parameter; 17] = [
     Parameter {
         name: "theta_cna_s",
         config_key: Some("model.theta_cna_s"),
@@ -376,6 +387,109 @@ pub const PARAMETERS: [Parameter; 11] = [
         }),
     },
     Parameter {
+        name: "ecg_enabled",
+        config_key: Some("node.ecg_enabled"),
+        kind: ValueKind::Bool,
+        description: "Publish the synthetic ECG on the ecg topic (sh_cardio_msgs/msg/Ecg), \
+                      0.5 s behind the model; off, the stream keeps its place without computing \
+                      samples",
+        additional_constraints: "",
+        range: Range::None,
+        access: Some(Access {
+            current: |r| ParameterValue::Boolean(r.ecg.enabled),
+            change: |_, v| match v {
+                ParameterValue::Boolean(on) => Ok(ParameterChange::EcgEnabled(*on)),
+                other => Err(wrong_type("ecg_enabled", ValueKind::Bool, other)),
+            },
+        }),
+    },
+    Parameter {
+        name: "ecg_rate_hz",
+        config_key: Some("node.ecg_rate_hz"),
+        kind: ValueKind::Double,
+        description: "Sample rate of the ECG, in simulated time [Hz]; a change takes effect from \
+                      the next sample, without a gap",
+        additional_constraints: "",
+        range: Range::Double(SAMPLE_RATE_RANGE_HZ.0, SAMPLE_RATE_RANGE_HZ.1),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.config.sample_rate_hz),
+            change: |r, v| {
+                Ok(ParameterChange::Ecg(EcgConfig {
+                    sample_rate_hz: double("ecg_rate_hz", v)?,
+                    ..r.ecg.config
+                }))
+            },
+        }),
+    },
+    Parameter {
+        name: "ecg_noise_mv",
+        config_key: Some("node.ecg_noise_mv"),
+        kind: ValueKind::Double,
+        description: "White measurement noise on the ECG, standard deviation [mV]",
+        additional_constraints: "",
+        range: Range::Double(AMPLITUDE_RANGE_MV.0, AMPLITUDE_RANGE_MV.1),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.config.noise_mv),
+            change: |r, v| {
+                Ok(ParameterChange::Ecg(EcgConfig {
+                    noise_mv: double("ecg_noise_mv", v)?,
+                    ..r.ecg.config
+                }))
+            },
+        }),
+    },
+    Parameter {
+        name: "ecg_wander_mv",
+        config_key: Some("node.ecg_wander_mv"),
+        kind: ValueKind::Double,
+        description: "Random baseline wander of the ECG (0.3 Hz low-pass), RMS [mV]",
+        additional_constraints: "",
+        range: Range::Double(AMPLITUDE_RANGE_MV.0, AMPLITUDE_RANGE_MV.1),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.config.wander_mv),
+            change: |r, v| {
+                Ok(ParameterChange::Ecg(EcgConfig {
+                    wander_mv: double("ecg_wander_mv", v)?,
+                    ..r.ecg.config
+                }))
+            },
+        }),
+    },
+    Parameter {
+        name: "ecg_mains_mv",
+        config_key: Some("node.ecg_mains_mv"),
+        kind: ValueKind::Double,
+        description: "Mains interference on the ECG, amplitude [mV]",
+        additional_constraints: "",
+        range: Range::Double(AMPLITUDE_RANGE_MV.0, AMPLITUDE_RANGE_MV.1),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.config.mains_mv),
+            change: |r, v| {
+                Ok(ParameterChange::Ecg(EcgConfig {
+                    mains_mv: double("ecg_mains_mv", v)?,
+                    ..r.ecg.config
+                }))
+            },
+        }),
+    },
+    Parameter {
+        name: "ecg_mains_hz",
+        config_key: Some("node.ecg_mains_hz"),
+        kind: ValueKind::Double,
+        description: "Frequency of the mains interference on the ECG [Hz]",
+        additional_constraints: "50.0 or 60.0",
+        range: Range::DoubleStep(MAINS_HZ[0], MAINS_HZ[1], MAINS_HZ[1] - MAINS_HZ[0]),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.config.mains_hz),
+            change: |r, v| {
+                Ok(ParameterChange::Ecg(EcgConfig {
+                    mains_hz: double("ecg_mains_hz", v)?,
+                    ..r.ecg.config
+                }))
+            },
+        }),
+    },
+    Parameter {
         name: "use_sim_time",
         config_key: None,
         kind: ValueKind::Bool,
@@ -421,6 +535,11 @@ impl Parameter {
                     from_value,
                     to_value,
                     step: 0.0,
+                },
+                Range::DoubleStep(from_value, to_value, step) => NumericRange::FloatingPointRange {
+                    from_value,
+                    to_value,
+                    step,
                 },
                 Range::Integer(from_value, to_value) => NumericRange::IntegerRange {
                     from_value,
@@ -471,6 +590,8 @@ impl RunningValues {
                 self.preset = preset.to_string();
             }
             ParameterChange::Seed(seed) => self.seed = seed,
+            ParameterChange::EcgEnabled(on) => self.ecg.enabled = on,
+            ParameterChange::Ecg(config) => self.ecg.config = config,
         }
     }
 }
@@ -508,9 +629,11 @@ impl ParameterChange {
             ParameterChange::PublishRate(rate) => {
                 in_range("publish_rate_hz", rate, PUBLISH_RATE_RANGE_HZ)
             }
+            ParameterChange::Ecg(config) => Ok(config.validate()?),
             ParameterChange::Respiration(_)
             | ParameterChange::Preset(_)
-            | ParameterChange::Seed(_) => Ok(()),
+            | ParameterChange::Seed(_)
+            | ParameterChange::EcgEnabled(_) => Ok(()),
         }
     }
 }
@@ -678,6 +801,7 @@ mod tests {
             publish_rate_hz: 100.0,
             preset: "printed".into(),
             seed: 1,
+            ecg: crate::config::node::NodeConfig::default().ecg_settings(),
         }
     }
 

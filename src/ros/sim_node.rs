@@ -258,6 +258,7 @@ pub fn start_patient(
         publish_rate_hz: config.publish_rate_hz,
         preset: preset.clone(),
         seed: sim.seed(),
+        ecg: config.ecg_settings(),
     };
     let set_action = SetAction::new(running.clone());
     let options = node_options(&config, &running, &set_action, commands.clone());
