@@ -18,7 +18,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use node_support::{call, collect_for, first_message, setup, wait_for, Peer, MATCH_TIMEOUT};
 use sh_cardio::interfaces::{
-    from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
+    from_cdr, BloodPressure, Clock, Ecg, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
     StartRecording, StartRecordingRequest, StopRecording, StopRecordingRequest,
 };
 use sh_cardio::ports::MessageSink;
@@ -54,6 +54,8 @@ fn decode_file(path: &Path) -> (Vec<Decoded>, BTreeMap<String, String>) {
             j::<SimulationStatus>(&m.payload)
         } else if t == Clock::TYPE.ros_name() {
             j::<Clock>(&m.payload)
+        } else if t == Ecg::TYPE.ros_name() {
+            j::<Ecg>(&m.payload)
         } else {
             panic!("unexpected type {t}")
         };
