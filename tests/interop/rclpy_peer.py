@@ -22,6 +22,8 @@ missing reply or sample is data, reported as such). Modes:
   simtime     a use_sim_time node following /clock (the node should run at time_scale 10)
   beats       every heartbeat for N s (the node should run at time_scale 100)
   latency     blood_pressure for N s: receive time - header.stamp (and - source timestamp)
+  ecg         every ecg block until they span N s of simulated time (the node should run at
+              time_scale 10): headers, samples and R peaks, floats exact
 
 Times: "wall" is this host's system clock (ns since the epoch), the clock the node maps its
 stamps onto at time_scale 1. `received_timestamp` and `source_timestamp` are the ones rmw hands
@@ -53,7 +55,7 @@ from rclpy.qos import (
 from rcl_interfaces.msg import Log, ParameterEvent, ParameterType, ParameterValue
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rosgraph_msgs.msg import Clock
-from sh_cardio_msgs.msg import BloodPressure, Heartbeat, NeuralActivity, SimulationStatus
+from sh_cardio_msgs.msg import BloodPressure, Ecg, Heartbeat, NeuralActivity, SimulationStatus
 from sh_cardio_msgs.srv import Reset, SetDelays, SetNoise, StartRecording, StopRecording
 
 # Longest wait for discovery of the node, its topics and services.
@@ -1019,6 +1021,44 @@ def mode_latency(peer, args):
 
 
 # ---------------------------------------------------------------------------------------------
+# ecg
+
+
+def mode_ecg(peer, args):
+    ecg = Recorder(peer, Ecg, peer.name("ecg"), QoSProfile(depth=args.depth))
+
+    def spanned():
+        got = ecg.snapshot()
+        if not got:
+            return 0.0
+        first, last = got[0][0], got[-1][0]
+        return (last.first_sample_index + len(last.samples_mv) - first.first_sample_index) / first.sample_rate_hz
+
+    first = wait_until(lambda: ecg.count > 0, DISCOVERY_TIMEOUT_S)
+    wait_until(lambda: spanned() >= args.sim_seconds, args.deadline_s)
+    samples = ecg.snapshot()
+    return {
+        "received_any": bool(first),
+        "spanned_s": spanned(),
+        "blocks": [
+            {
+                "stamp_ns": stamp_ns(m.header.stamp),
+                "sim_time_s": m.sim_time_s,
+                "first_sample_index": m.first_sample_index,
+                "sample_rate_hz": m.sample_rate_hz,
+                "latency_s": m.latency_s,
+                "lead": m.lead,
+                "unit": m.unit,
+                "samples_mv": [float(v) for v in m.samples_mv],
+                "r_peak_offsets": [int(v) for v in m.r_peak_offsets],
+                "r_peak_beat_indices": [int(v) for v in m.r_peak_beat_indices],
+            }
+            for m, *_ in samples
+        ],
+    }
+
+
+# ---------------------------------------------------------------------------------------------
 
 
 def main():
@@ -1049,6 +1089,10 @@ def main():
     p = sub.add_parser("latency", help="blood_pressure: receive time - header.stamp")
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--warmup-s", type=float, default=1.0)
+    p = sub.add_parser("ecg", help="every ecg block until they span N s of simulated time")
+    p.add_argument("--sim-seconds", type=float, default=60.0)
+    p.add_argument("--deadline-s", type=float, default=120.0, help="give up after this long")
+    p.add_argument("--depth", type=int, default=1000, help="reader keep-last depth")
     args = parser.parse_args()
 
     modes = {
@@ -1059,6 +1103,7 @@ def main():
         "simtime": mode_simtime,
         "beats": mode_beats,
         "latency": mode_latency,
+        "ecg": mode_ecg,
     }
     peer = Peer(args, f"rclpy_peer_{args.mode}", use_sim_time=args.mode == "simtime")
     try:
