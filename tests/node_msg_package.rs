@@ -54,7 +54,7 @@ fn rosidl_reads_every_interface_file_with_the_fields_we_mirror() {
         expected.insert(format!("{name}_Request"), our_fields(request));
         expected.insert(format!("{name}_Response"), our_fields(response));
     }
-    assert_eq!(rosidl.len(), 6 + 2 * 6, "6 messages and 6 services");
+    assert_eq!(rosidl.len(), 7 + 2 * 6, "7 messages and 6 services");
     assert_eq!(rosidl, expected);
 }
 
