@@ -5,6 +5,8 @@
 #   bash tests/interop/bench_node.sh [SECONDS]      (default 60; the drift figure wants 600)
 #   NODE_ARGS="--set node.spin_wait_us=500" bash tests/interop/bench_node.sh 60   (extra node flags)
 #   PEER_ARGS=--subscribe-all bash tests/interop/bench_node.sh 60   (subscribe to neural_activity too)
+#   PEER_ARGS=--subscribe-ecg bash tests/interop/bench_node.sh 60   (subscribe to ecg too)
+#   NODE_ARGS="--set node.ecg_enabled=false" bash tests/interop/bench_node.sh 60   (the node without its ECG)
 #
 # 0. The floor: how late this machine wakes a bare thread that waits the way the node's
 #    simulation thread does (`sh_cardio bench --wakeup-s`), for SECONDS/3.
@@ -95,7 +97,7 @@ print(f"   interval jitter p50/p99/max: {r['interval_jitter']['p50_us']}/{r['int
 print(f"   publish lateness p50/p99/max: {r['publish_lateness']['p50_us']}/{r['publish_lateness']['p99_us']}/{r['publish_lateness']['max_us']} us")
 print(f"   late ticks {r['late_ticks']}, dropped publications {r['dropped_publications']}")
 print(f"   drift at last tick {1e3*r['drift_at_last_tick_s']:.3f} ms (max lag after a tick {1e3*r['max_lag_s']:.3f} ms)")
-print(f"   Cyclone: {len(p['blood_pressure'])} blood_pressure, {p['neural_activity_count']} neural_activity, {len(beats)} beats (in order: {in_order})")
+print(f"   Cyclone: {len(p['blood_pressure'])} blood_pressure, {p['neural_activity_count']} neural_activity, {len(beats)} beats (in order: {in_order}), {p['ecg_sample_count']} ecg samples in {p['ecg_block_count']} blocks")
 print(f"   latency to Cyclone p50/p99/max: {p['latency_us_p50']:.0f}/{p['latency_us_p99']:.0f}/{p['latency_us_max']:.0f} us")
 print(f"   stamp - arrival, first/last tenth median: {p['offset_us_first_tenth_median']:.0f}/{p['offset_us_last_tenth_median']:.0f} us")
 PY

@@ -17,9 +17,10 @@ on rmw_cyclonedds does (rq/sh_cardio/set_parametersRequest, get_parameters, list
 in the same request format.
 
 With --subscribe-all it also takes rt/neural_activity (counted only), so every 100 Hz topic
-has a subscriber (for the CPU benchmark).
+has a subscriber (for the CPU benchmark); with --subscribe-ecg it takes rt/ecg (counted only).
 
 Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters] [--subscribe-all]
+       [--subscribe-ecg]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
 """
 
@@ -97,6 +98,21 @@ class Heartbeat_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Heartbeat_"):
     xi_vna_s: float64
     theta_cna_nominal_s: float64
     theta_vna_nominal_s: float64
+
+
+@dataclass
+@final
+class Ecg_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Ecg_"):
+    header: Header_
+    sim_time_s: float64
+    first_sample_index: uint64
+    sample_rate_hz: float64
+    latency_s: float64
+    lead: str
+    unit: str
+    samples_mv: sequence[float64]
+    r_peak_offsets: sequence[uint32]
+    r_peak_beat_indices: sequence[uint64]
 
 
 @dataclass
@@ -341,6 +357,7 @@ def main():
     with_service = "--no-service" not in sys.argv
     with_parameters = "--parameters" in sys.argv
     subscribe_all = "--subscribe-all" in sys.argv
+    subscribe_ecg = "--subscribe-ecg" in sys.argv
     participant = DomainParticipant(domain_id)
 
     result = {"blood_pressure": [], "heartbeat": []}
@@ -359,6 +376,10 @@ def main():
         readers.append(
             DataReader(participant, Topic(participant, "rt/neural_activity", NeuralActivity_), qos(100), listener=na_listener)
         )
+    ecg = []
+    if subscribe_ecg:
+        ecg_listener = Receiver(ecg)
+        readers.append(DataReader(participant, Topic(participant, "rt/ecg", Ecg_), qos(1000), listener=ecg_listener))
 
     # Wait for the first blood-pressure sample (discovery), then listen for `seconds`. The
     # samples arrive in the listeners, on Cyclone's receive thread; this one only sleeps.
@@ -415,6 +436,8 @@ def main():
     result["offset_us_last_tenth_median"] = quantile(offsets[-tenth:], 0.5)
     result["listen_s"] = seconds
     result["neural_activity_count"] = len(neural)
+    result["ecg_block_count"] = len(ecg)
+    result["ecg_sample_count"] = sum(len(b.samples_mv) for b in ecg)
     print(json.dumps(result))
 
 

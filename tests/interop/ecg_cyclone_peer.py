@@ -16,32 +16,13 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from cyclone_peer import Header_, Receiver, qos  # noqa: E402
+from cyclone_peer import Ecg_, Receiver, qos  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.annotations import final  # noqa: E402
-from cyclonedds.idl.types import float64, sequence, uint32, uint64  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
-
-
-@dataclass
-@final
-class Ecg_(IdlStruct, typename="sh_cardio_msgs::msg::dds_::Ecg_"):
-    header: Header_
-    sim_time_s: float64
-    first_sample_index: uint64
-    sample_rate_hz: float64
-    latency_s: float64
-    lead: str
-    unit: str
-    samples_mv: sequence[float64]
-    r_peak_offsets: sequence[uint32]
-    r_peak_beat_indices: sequence[uint64]
 
 
 def main():
