@@ -12,3 +12,6 @@
     respiration: false       # respiratory modulation on/off
     time_scale: 1.0          # simulated s per wall s (1 = real time)
     publish_rate_hz: 100.0   # blood_pressure / neural_activity rate [Hz]
+    ecg_enabled: true        # publish the synthetic ECG on ecg
+    ecg_rate_hz: 500.0       # ECG sample rate [Hz] (125 ..= 1000)
+    ecg_noise_mv: 0.0        # ECG white measurement noise, SD [mV]

@@ -37,7 +37,7 @@ pub fn neural_activity(sample: &Sample, stamp_ns: i64) -> NeuralActivity {
 
 /// `ecg` from a block whose first sample maps to `stamp_ns`, published `latency_s` behind the
 /// model.
-pub fn ecg(block: &EcgBlock, stamp_ns: i64, latency_s: f64) -> Ecg {
+pub fn ecg(block: EcgBlock, stamp_ns: i64, latency_s: f64) -> Ecg {
     Ecg {
         header: header_at(stamp_ns),
         sim_time_s: block.first_t_s,
@@ -46,7 +46,7 @@ pub fn ecg(block: &EcgBlock, stamp_ns: i64, latency_s: f64) -> Ecg {
         latency_s,
         lead: LEAD.into(),
         unit: UNIT.into(),
-        samples_mv: block.samples_mv.clone(),
+        samples_mv: block.samples_mv,
         r_peak_offsets: block.r_peaks.iter().map(|&(offset, _)| offset).collect(),
         r_peak_beat_indices: block.r_peaks.iter().map(|&(_, beat)| beat).collect(),
     }

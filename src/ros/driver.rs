@@ -237,11 +237,11 @@ impl Driver {
     fn publish_ecg(&mut self, out: &mut dyn Outputs) {
         let now_s = self.sim.time_s();
         if let Some(block) = self.ecg.as_mut().and_then(|ecg| ecg.take_block(now_s)) {
-            self.publish_ecg_block(out, &block);
+            self.publish_ecg_block(out, block);
         }
     }
 
-    fn publish_ecg_block(&mut self, out: &mut dyn Outputs, block: &EcgBlock) {
+    fn publish_ecg_block(&mut self, out: &mut dyn Outputs, block: EcgBlock) {
         let stamp = self.stamp_ns(block.first_t_s);
         let latency_s = self.ecg.as_ref().map_or(0.0, EcgStream::latency_s);
         let message = Outgoing::Ecg(convert::ecg(block, stamp, latency_s));
@@ -394,7 +394,7 @@ impl Driver {
     ) -> R {
         let end_s = self.sim.time_s();
         if let Some(block) = self.ecg.as_mut().and_then(|ecg| ecg.finish_run(end_s)) {
-            self.publish_ecg_block(out, &block);
+            self.publish_ecg_block(out, block);
         }
         let steps_of_old_run = self.sim.steps();
         let result = restart(&mut self.sim);

@@ -64,10 +64,6 @@ impl EcgBlock {
     }
 }
 
-/// Why the stream could not take a beat (a driver bug: beats out of order or behind the
-/// stream). The stream is unchanged; the beat is missing from the ECG.
-pub type EcgBeatRefused = EcgStreamError;
-
 /// One patient's ECG stream.
 #[derive(Debug, Clone)]
 pub struct EcgStream {
@@ -98,8 +94,9 @@ impl EcgStream {
         LATENCY_S
     }
 
-    /// Takes a beat the model just made.
-    pub fn on_beat(&mut self, beat: &Beat) -> Result<(), EcgBeatRefused> {
+    /// Takes a beat the model just made. A refusal (beats out of order or behind the stream: a
+    /// driver bug) leaves the stream unchanged, the beat missing from the ECG.
+    pub fn on_beat(&mut self, beat: &Beat) -> Result<(), EcgStreamError> {
         self.synth.push_beat(beat.into())
     }
 
