@@ -2,10 +2,12 @@
 //! ROS node in its own namespace; an Eclipse Cyclone DDS peer (tests/interop/ward_peer.py)
 //! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`. Every wait is
 //! for a condition with a generous deadline; what is asserted is counts, order and exact values.
-//! Everything in the test process's private network namespace, domains 222-225.
+//! Everything in the test process's private network namespace, domains 222-224, 47 and 49.
 
 #[path = "node_support/process.rs"]
 mod process;
+#[path = "ward_support/rclpy.rs"]
+mod rclpy;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
@@ -166,4 +168,219 @@ fn a_patient_is_the_same_run_whatever_the_size_of_its_cohort() {
         }
     }
     assert!(compared >= 25, "only {compared} beats in common");
+}
+
+/// A ward process whose stderr lines arrive on a channel as they are written.
+struct Running {
+    child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Running {
+    fn start(domain: u16, args: &[&str]) -> Running {
+        sandbox::confine();
+        let mut child = on_domain(
+            Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+                .arg("cohort")
+                .args(args)
+                .args(["--duration-s", "300"]),
+            domain,
+        )
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start sh_cardio cohort");
+        let stderr = child.stderr.take().unwrap();
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Running {
+            child,
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits (up to 120 s) for a stderr line containing `text`; false when the process ended
+    /// or the deadline passed first.
+    fn wait_for(&mut self, text: &str) -> bool {
+        self.wait_for_within(text, Duration::from_secs(120))
+    }
+
+    /// [`Running::wait_for`] with another deadline.
+    fn wait_for_within(&mut self, text: &str, within: Duration) -> bool {
+        let deadline = std::time::Instant::now() + within;
+        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    let found = line.contains(text);
+                    self.seen.push(line);
+                    if found {
+                        return true;
+                    }
+                }
+                Err(_) => return false,
+            }
+        }
+        false
+    }
+
+    /// Stops it with SIGINT (unless it ended) and returns its exit status and whole stderr.
+    fn finish(mut self) -> (std::process::ExitStatus, String) {
+        if self.child.try_wait().unwrap().is_none() {
+            signal(&self.child, "INT");
+        }
+        let status = wait_with_timeout(&mut self.child, Duration::from_secs(60), "the ward");
+        self.seen.extend(self.lines.iter());
+        (status, self.seen.join("\n"))
+    }
+}
+
+#[test]
+fn a_second_process_with_an_overlapping_range_sees_the_first_and_refuses() {
+    let domain = 47;
+    let mut first = Running::start(domain, &["--patients", "0..3", "--time-scale", "5"]);
+    assert!(
+        first.wait_for("[/patient_002] "),
+        "the first ward's last patient never started: {:?}",
+        first.seen
+    );
+    // Listens long enough for discovery on a starved machine; the first ward is up already.
+    let mut second = Running::start(domain, &["--patients", "2..5", "--graph-wait-s", "20"]);
+    let (status, err) = {
+        let ended = wait_with_timeout(&mut second.child, Duration::from_secs(120), "the second");
+        second.seen.extend(second.lines.iter());
+        (ended, second.seen.join("\n"))
+    };
+    assert_eq!(status.code(), Some(1), "the overlapping ward: {err}");
+    assert!(
+        err.contains(
+            "1 of these patients already run elsewhere on domain 47: /patient_002/sh_cardio"
+        ),
+        "the refusal names the patient: {err}"
+    );
+    assert!(
+        !err.contains("/patient_003]"),
+        "nothing of the second ward started: {err}"
+    );
+    // A disjoint range joins the same graph and starts.
+    let mut third = Running::start(domain, &["--patients", "3..5", "--graph-wait-s", "5"]);
+    assert!(
+        third.wait_for("none of this ward's"),
+        "the disjoint ward: {:?}",
+        third.seen
+    );
+    let (status, err) = third.finish();
+    assert!(status.success(), "the disjoint ward: {err}");
+    let (status, err) = first.finish();
+    assert!(status.success(), "the first ward: {err}");
+}
+
+#[test]
+fn rclpy_sees_every_patient_its_topics_services_and_parameters() {
+    let domain = 49;
+    let ros = sandbox::ros2_env();
+    let mut ward = Running::start(domain, &["--patients", "3", "--time-scale", "5"]);
+    let namespaces = ["/patient_000", "/patient_001", "/patient_002"];
+    let mut args = vec!["20".to_string(), "2.5".to_string()];
+    args.extend(namespaces.iter().map(|s| s.to_string()));
+    let json = rclpy::run_rclpy_ward_peer(ros.python(), domain, &args);
+    assert!(
+        ward.child.try_wait().unwrap().is_none(),
+        "the ward still runs"
+    );
+    let (status, err) = ward.finish();
+    assert!(status.success(), "the ward: {err}");
+    rclpy::check_rclpy_view(&json, &namespaces, 2.5, 5.0);
+}
+
+#[test]
+fn a_stalled_subscriber_of_one_patient_holds_up_no_other_patient() {
+    let domain = 50;
+    let report = std::env::temp_dir().join(format!("ward_stall_{}.json", std::process::id()));
+    // RustDDS's reliable send window holds 8192 unacknowledged samples; at time_scale 200 a
+    // patient beats about 240 times a second, so a stalled reader fills it within a minute.
+    let mut ward = Running::start(
+        domain,
+        &[
+            "--patients",
+            "3",
+            "--time-scale",
+            "200",
+            "--report",
+            report.to_str().unwrap(),
+        ],
+    );
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/ward_peer.py");
+    let mut stalled = peer_on_domain(Command::new(python()).arg(script), domain)
+        .args([&domain.to_string(), "5", "/patient_000", "--stall"])
+        .spawn()
+        .expect("start the stalling peer");
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(stalled.stdout.as_mut().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line.trim(), "stalled", "{}", stderr_of(&mut stalled));
+    // Once the window is full, /patient_000's beats are deferred, never waited for.
+    assert!(
+        ward.wait_for_within(
+            "/patient_000/sh_cardio: heartbeat",
+            Duration::from_secs(400)
+        ),
+        "patient 0's beats were never deferred: {:?}",
+        ward.seen
+    );
+    // Meanwhile a healthy subscriber gets every beat of the other two patients.
+    let mut healthy = peer_on_domain(Command::new(python()).arg(script), domain)
+        .args([&domain.to_string(), "150", "/patient_001", "/patient_002"])
+        .spawn()
+        .expect("start the healthy peer");
+    let status = wait_with_timeout(&mut healthy, Duration::from_secs(240), "the healthy peer");
+    let mut out = String::new();
+    std::io::Read::read_to_string(&mut healthy.stdout.take().unwrap(), &mut out).unwrap();
+    let err = stderr_of(&mut healthy);
+    let _ = stalled.kill();
+    let _ = stalled.wait();
+    let (ward_status, ward_err) = ward.finish();
+    assert!(status.success(), "healthy peer: {err}");
+    assert!(ward_status.success(), "the ward: {ward_err}");
+    let json: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(json["complete"], true, "{json}");
+    for ns in ["/patient_001", "/patient_002"] {
+        let got = beats(&json, ns);
+        assert!(got.len() >= 150, "{ns}: {}", got.len());
+        assert!(
+            got.windows(2).all(|w| w[1].0 == w[0].0 + 1),
+            "{ns}: every beat in order"
+        );
+    }
+    assert!(
+        ward_err.contains("/patient_000/sh_cardio: heartbeat")
+            && ward_err.contains("deferred: the reliable send window is full"),
+        "{ward_err}"
+    );
+    assert!(
+        !ward_err.contains("/patient_001/sh_cardio: heartbeat")
+            && !ward_err.contains("/patient_002/sh_cardio: heartbeat"),
+        "only the stalled patient's beats were held: {ward_err}"
+    );
+    // Only patient 0 can have lost beats (its deferred queue holds heartbeat_depth, 1000).
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let patients = report["patients"].as_array().unwrap();
+    for entry in &patients[1..] {
+        assert_eq!(entry[1]["dropped_publications"], 0, "{entry}");
+    }
 }

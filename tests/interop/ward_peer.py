@@ -8,12 +8,18 @@ the new delay, then prints one JSON object:
    "cohort": [the /cohort messages received], "set_delays": {...} or null,
    "complete": true|false}
 
-Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA]
-CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
+With --stall, once it has BEATS beats of every patient, it opens a reader that is never read
+(reliable, keep-all, room for one sample), prints "stalled" and sleeps until killed: a
+subscriber that stays matched and stops acknowledging.
+
+Usage: python ward_peer.py DOMAIN_ID BEATS NAMESPACE... [--set-delays NAMESPACE THETA_CNA THETA_VNA] [--stall]
+CYCLONEDDS_URI must keep Cyclone on loopback, or on the two-host test's own veth link (the Rust
+tests set it).
 """
 
 import json
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass
@@ -56,14 +62,21 @@ DEADLINE_S = 120.0
 
 def main():
     uri = os.environ.get("CYCLONEDDS_URI", "")
-    if '<NetworkInterface address="127.0.0.1"' not in uri or "<AllowMulticast>false</AllowMulticast>" not in uri:
-        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast")
+    loopback = '<NetworkInterface address="127.0.0.1"' in uri and "<AllowMulticast>false</AllowMulticast>" in uri
+    # The two-host test's veth, in namespaces the test made: 198.18.0.0/15 exists nowhere else.
+    test_link = re.search(r'<NetworkInterface address="198\.1[89]\.\d+\.\d+"', uri) is not None
+    if not (loopback or test_link):
+        sys.exit("refusing to start: CYCLONEDDS_URI must pin Cyclone DDS to 127.0.0.1 without multicast, "
+                 "or to the two-host test's 198.18.0.0/15 link")
     args = sys.argv[1:]
     set_delays = None
     if "--set-delays" in args:
         at = args.index("--set-delays")
         set_delays = (args[at + 1], float(args[at + 2]), float(args[at + 3]))
         args = args[:at] + args[at + 4:]
+    stall = "--stall" in args
+    if stall:
+        args.remove("--stall")
     domain_id, beats, namespaces = int(args[0]), int(args[1]), args[2:]
     participant = DomainParticipant(domain_id)
     received = {ns: [] for ns in namespaces}
@@ -77,6 +90,26 @@ def main():
     deadline = time.monotonic() + DEADLINE_S
     while time.monotonic() < deadline and (not cohort or any(len(v) < beats for v in received.values())):
         time.sleep(0.02)
+    if stall:
+        # A subscriber that stops reading: a second reader of the same topics, reliable and
+        # keep-all with room for one sample, that is never taken from. Its participant stays
+        # alive (discovery goes on), so the writer keeps it matched, and Cyclone acknowledges
+        # nothing past what fits: the writer's reliable send window fills.
+        stuck = Qos(
+            Policy.Reliability.Reliable(max_blocking_time=100_000_000),
+            Policy.Durability.Volatile,
+            Policy.History.KeepAll,
+            Policy.ResourceLimits(max_samples=1, max_instances=1, max_samples_per_instance=1),
+            Policy.DataRepresentation(use_cdrv0_representation=True),
+        )
+        stalled_readers = [
+            DataReader(participant, Topic(participant, f"rt{ns}/heartbeat", Heartbeat_), stuck) for ns in namespaces
+        ]
+        for listener in listeners.values():
+            listener.closed = True
+        print("stalled", flush=True)
+        while True:
+            time.sleep(3600)
     result = {"set_delays": None}
     result["cohort"] = [
         {
