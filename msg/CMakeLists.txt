@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/HrvMetrics.msg"
   "msg/Cohort.msg"
   "msg/HrvSummary.msg"
+  "msg/Ecg.msg"
   "srv/SetDelays.srv"
   "srv/SetNoise.srv"
   "srv/Reset.srv"
