@@ -1,6 +1,8 @@
 //! The node's ROS 2 parameters through the standard `rcl_interfaces` services (what
 //! `ros2 param set /sh_cardio theta_cna_s 3.0` calls): declared, validated, applied; refusals
 //! carry the reason. ros2-client serves parameters with the Enhanced (Fast DDS) mapping only.
+//! Every wait is for a condition (a status showing the change, a number of samples) with a
+//! generous deadline; what is asserted does not depend on the machine's speed.
 //! Domains 14, 153 and 154.
 
 #[path = "sandbox/mod.rs"]
@@ -8,14 +10,17 @@ mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 
-use std::time::Duration;
-
 use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::{Name, Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
 use sh_cardio::interfaces::{BloodPressure, SetDelays, SetDelaysRequest, SimulationStatus};
-use support::{call, collect_for, first_message, setup, wait_for, Peer, TestNode};
+use support::{
+    call, collect_until, first_message, setup, wait_for, Peer, TestNode, DATA_TIMEOUT, DEEP,
+};
+
+/// Samples the stream must deliver after a change to show that it goes on.
+const SAMPLES_AFTER: usize = 50;
 
 fn set(name: &str, value: ParameterValue) -> SetParametersRequest {
     SetParametersRequest {
@@ -32,7 +37,7 @@ fn parameters_are_declared_validated_and_applied() {
     let node = TestNode::start(setup(14));
     let mut peer = Peer::new(&node.runtime, 14, "param_client");
     let status = peer.subscribe::<SimulationStatus>("/status", 10);
-    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let qos = sh_cardio::ros::qos::service();
     let set_client = peer
         .node
@@ -84,7 +89,7 @@ fn parameters_are_declared_validated_and_applied() {
     wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "θ_cNa = 3 in status",
         |s| s.theta_cna_s == 3.0,
     );
@@ -125,17 +130,10 @@ fn parameters_are_declared_validated_and_applied() {
     }
 
     // A refused value leaves the running node as it was; the stream never stopped.
-    let samples = collect_for(&node.runtime, &pressure, Duration::from_secs(1));
-    assert!(samples.len() >= 70, "{} samples in 1 s", samples.len());
-    let s = wait_for(
-        &node.runtime,
-        &status,
-        Duration::from_secs(5),
-        "status",
-        |_| true,
-    );
+    let s = wait_for(&node.runtime, &status, DATA_TIMEOUT, "status", |_| true);
     assert_eq!((s.theta_cna_s, s.theta_vna_s, s.xi_cna_s), (3.0, 1.65, 0.0));
     assert_eq!(s.publish_rate_hz, 100.0);
+    samples_after(&node, &pressure, s.sim_time_s, "after the refusals");
 
     // Rate and time scale are applied live.
     let result = call(
@@ -152,21 +150,17 @@ fn parameters_are_declared_validated_and_applied() {
         set("time_scale", ParameterValue::Double(5.0)),
     );
     assert!(result.results[0].successful, "{}", result.results[0].reason);
+    // At time_scale 1 simulated time never runs ahead of the node's wall time; a second ahead
+    // proves it runs faster than real time, however slowly the machine runs it.
     let fast = wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
-        "rtf ≈ 5",
-        |s| s.time_scale == 5.0 && (s.real_time_factor - 5.0).abs() < 0.5,
+        DATA_TIMEOUT,
+        "time_scale 5 in status, simulated time a second ahead of wall time",
+        |s| s.time_scale == 5.0 && s.sim_time_s > s.wall_time_s + 1.0,
     );
     assert_eq!(fast.publish_rate_hz, 200.0);
-    collect_for(&node.runtime, &pressure, Duration::from_millis(200));
-    let samples = collect_for(&node.runtime, &pressure, Duration::from_secs(2));
-    let rate = samples.len() as f64 / 2.0;
-    assert!(
-        (rate - 200.0).abs() < 40.0,
-        "blood_pressure at {rate} Hz after the change"
-    );
+    samples_after(&node, &pressure, fast.sim_time_s, "after the change");
 
     // A service change is mirrored into the parameters.
     let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
@@ -213,7 +207,7 @@ fn parameters_are_declared_validated_and_applied() {
     wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "seed 7 in status",
         |s| s.seed == 7,
     );
@@ -251,6 +245,31 @@ fn parameters_are_declared_validated_and_applied() {
     let values: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
     assert_eq!(values, vec![ParameterValue::Integer(42)]);
     node.stop();
+}
+
+/// The first [`SAMPLES_AFTER`] samples on `pressure` simulated after `since_s`, in order.
+fn samples_after(
+    node: &TestNode,
+    pressure: &ros2_client::Subscription<BloodPressure>,
+    since_s: f64,
+    what: &str,
+) -> Vec<BloodPressure> {
+    let samples: Vec<BloodPressure> = collect_until(
+        &node.runtime,
+        pressure,
+        &format!("{SAMPLES_AFTER} blood_pressure samples {what}"),
+        |got| got.iter().filter(|m| m.sim_time_s > since_s).count() >= SAMPLES_AFTER,
+    )
+    .into_iter()
+    .filter(|m| m.sim_time_s > since_s)
+    .collect();
+    assert!(
+        samples
+            .windows(2)
+            .all(|w| w[1].sim_time_s > w[0].sim_time_s),
+        "blood_pressure {what} in order"
+    );
+    samples
 }
 
 /// `ros2 param describe`: every parameter has a description (with its unit, for a number), and

@@ -2,7 +2,8 @@
 //! there, and finishes cleanly on SIGTERM and SIGINT with its run report; `--ros-args` renames,
 //! remaps and sets parameters the way `ros2 run`/`ros2 launch` users write them, and a bad ROS
 //! argument stops start-up with the argument named; at steady state it logs nothing per tick, whatever the libraries' log level.
-//! Domains 15-17, 21, 22 and 151.
+//! Every wait is for something the node shows (a message, a log line, its exit) with a
+//! generous deadline. Domains 15-17, 21, 22 and 151.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -15,7 +16,10 @@ use std::time::Duration;
 
 use ros2_client::ServiceMapping;
 use sh_cardio::interfaces::{BloodPressure, SetDelays, SetDelaysRequest, SimulationStatus};
-use support::{call, first_message, wait_for, Peer};
+use support::{call, first_message, wait_for, Peer, DATA_TIMEOUT};
+
+/// Longest wait for the node's process to exit after a signal or a refused start.
+const EXIT_TIMEOUT: Duration = Duration::from_secs(60);
 
 #[test]
 fn the_node_publishes_under_its_namespace_and_stops_on_sigterm() {
@@ -60,35 +64,55 @@ fn the_node_publishes_under_its_namespace_and_stops_on_sigterm() {
         },
     );
     assert!(reply.success, "{}", reply.message);
-    wait_for(&runtime, &status, Duration::from_secs(5), "θ = 2.2", |s| {
-        s.theta_cna_s == 2.2
-    });
+    // Some simulated time after the change, so the report has something to count.
+    let ran = wait_for(
+        &runtime,
+        &status,
+        DATA_TIMEOUT,
+        "θ = 2.2 and a second simulated",
+        |s| s.theta_cna_s == 2.2 && s.sim_time_s >= 1.0,
+    );
 
     process::signal(&node, "TERM");
-    let exit =
-        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node after SIGTERM");
     let stderr = process::stderr_of(&mut node);
     assert!(exit.success(), "exit {exit:?}: {stderr}");
     assert!(stderr.contains("SIGTERM received"), "{stderr}");
     assert!(stderr.contains("shutting down"), "{stderr}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).expect("report written")).unwrap();
-    assert!(json["steps"].as_u64().unwrap() > 500, "{json}");
-    assert!(json["wall_s"].as_f64().unwrap() > 0.5, "{json}");
+    // The report covers the whole run: at least what the last status showed.
+    assert!(json["steps"].as_u64().unwrap() >= ran.steps, "{json}");
+    assert!(
+        json["wall_s"].as_f64().unwrap() >= ran.wall_time_s,
+        "{json}"
+    );
+    assert!(
+        json["sim_s"].as_f64().unwrap() <= json["wall_s"].as_f64().unwrap(),
+        "simulated time ahead of the wall clock at time_scale 1: {json}"
+    );
     let _ = std::fs::remove_file(&report);
 }
 
 #[test]
 fn sigint_stops_the_node_cleanly() {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
     let mut node = process::spawn_node(16, &["--time-scale", "10"]);
-    std::thread::sleep(Duration::from_secs(2));
+    // Its first status comes a status period after the node started serving (and listening
+    // for signals).
+    let mut peer = Peer::new(&runtime, 16, "sigint_sender");
+    let status = peer.subscribe::<SimulationStatus>("/status", 10);
+    first_message(&runtime, &status, "the node's first status");
     assert!(
         node.try_wait().unwrap().is_none(),
         "the node runs until told to stop"
     );
     process::signal(&node, "INT");
-    let exit =
-        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGINT");
+    let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node after SIGINT");
     let stderr = process::stderr_of(&mut node);
     assert!(exit.success(), "exit {exit:?}: {stderr}");
     assert!(stderr.contains("SIGINT received"), "{stderr}");
@@ -98,11 +122,7 @@ fn sigint_stops_the_node_cleanly() {
 #[test]
 fn a_bad_flag_value_stops_with_a_clear_error() {
     let mut node = process::spawn_node(17, &["--publish-rate-hz", "5000"]);
-    let exit = process::wait_with_timeout(
-        &mut node,
-        Duration::from_secs(15),
-        "the node with a bad rate",
-    );
+    let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node with a bad rate");
     let stderr = process::stderr_of(&mut node);
     assert!(!exit.success());
     assert!(
@@ -158,8 +178,7 @@ fn ros_arguments_rename_remap_and_set_parameters() {
     assert_eq!(s.publish_rate_hz, 20.0, "-p wins over --publish-rate-hz");
     assert_eq!(s.time_scale, 2.0, "flags after `--` are ordinary flags");
     process::signal(&node, "TERM");
-    let exit =
-        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node after SIGTERM");
     let stderr = process::stderr_of(&mut node);
     assert!(exit.success(), "exit {exit:?}: {stderr}");
     assert!(stderr.contains("/ward/patient on domain 21"), "{stderr}");
@@ -194,8 +213,7 @@ fn a_bad_ros_argument_stops_start_up_naming_it() {
         ),
     ] {
         let mut node = process::spawn_node(22, &args);
-        let exit =
-            process::wait_with_timeout(&mut node, Duration::from_secs(15), "the refused node");
+        let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the refused node");
         let stderr = process::stderr_of(&mut node);
         assert!(!exit.success(), "{args:?} was accepted: {stderr}");
         assert!(stderr.contains(expected), "{args:?}: {stderr}");
@@ -222,20 +240,27 @@ fn an_idle_node_logs_nothing_per_tick_at_info_level() {
     const MAX_LINES: usize = 10;
     let mut node = process::spawn_node_logging(151, &[], "info");
     // Read as it comes, with arrival instants (a flood would also fill the pipe and block
-    // the node).
+    // the node); the start-up line is announced when it arrives.
     let pipe = node.stderr.take().expect("stderr piped");
+    let (started_tx, started_rx) = std::sync::mpsc::channel::<Instant>();
     let reader = std::thread::spawn(move || {
-        std::io::BufReader::new(pipe)
-            .lines()
-            .map_while(Result::ok)
-            .map(|line| (Instant::now(), line))
-            .collect::<Vec<_>>()
+        let mut lines = Vec::new();
+        for line in std::io::BufReader::new(pipe).lines().map_while(Result::ok) {
+            let at = Instant::now();
+            if line.contains(" on domain 151") {
+                let _ = started_tx.send(at);
+            }
+            lines.push((at, line));
+        }
+        lines
     });
-    std::thread::sleep(SETTLE + QUIET + Duration::from_secs(1));
+    let started = started_rx.recv_timeout(DATA_TIMEOUT);
+    if started.is_ok() {
+        std::thread::sleep(SETTLE + QUIET);
+    }
     let signalled = Instant::now();
     process::signal(&node, "TERM");
-    let exit =
-        process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+    let exit = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node after SIGTERM");
     let lines = reader.join().expect("stderr reader");
     let text = || {
         lines
@@ -244,21 +269,14 @@ fn an_idle_node_logs_nothing_per_tick_at_info_level() {
             .collect::<Vec<_>>()
             .join("\n")
     };
+    let started = started.unwrap_or_else(|_| panic!("no start-up line: {}", text()));
     assert!(exit.success(), "exit {exit:?}: {}", text());
-    let started = lines
-        .iter()
-        .find(|(_, line)| line.contains(" on domain 151"))
-        .map(|(at, _)| *at)
-        .unwrap_or_else(|| panic!("no start-up line: {}", text()));
+    // The lines logged in the QUIET window that follows SETTLE after the start-up line.
     let idle: Vec<&str> = lines
         .iter()
         .filter(|(at, _)| *at > started + SETTLE && *at < signalled)
         .map(|(_, line)| line.as_str())
         .collect();
-    assert!(
-        signalled > started + SETTLE + QUIET,
-        "the node took too long to start"
-    );
     assert!(
         idle.len() < MAX_LINES,
         "{} lines logged while idle, e.g.:\n{}",

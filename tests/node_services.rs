@@ -1,20 +1,26 @@
 //! The node's services over real DDS (loopback, Fast DDS mapping): valid requests change the
 //! running model (seen in `status` and in the beats), bad requests are refused with a message
-//! naming field, value and range while publishing goes on untouched. Domains 12 and 13.
+//! naming field, value and range while publishing goes on untouched. Each check waits for a
+//! condition (a status, a number of beats) with a generous deadline. Domains 12 and 13.
 
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 
-use std::time::Duration;
-
 use ros2_client::ServiceMapping;
 use sh_cardio::interfaces::{
     BloodPressure, Heartbeat, Reset, ResetRequest, SetDelays, SetDelaysRequest, SetNoise,
     SetNoiseRequest, SimulationStatus, StartRecording, StartRecordingRequest,
 };
-use support::{call, collect_for, first_message, setup, wait_for, Peer, TestNode};
+use sh_cardio::ports::Outgoing;
+use support::{
+    assert_in_order_with_at_most, call, collect_until, first_message, published, run_origin_ns,
+    setup, wait_for, wall_now_ns, Peer, TestNode, CLOCKS_TOLERANCE_NS, DATA_TIMEOUT, DEEP, STEP_NS,
+};
+
+/// Beats with drawn noise the check of `set_noise` looks at.
+const NOISY_BEATS: usize = 5;
 
 #[test]
 fn set_delays_and_set_noise_change_status_and_beats() {
@@ -46,7 +52,7 @@ fn set_delays_and_set_noise_change_status_and_beats() {
     wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "status with θ = 3/1.5",
         |s| s.theta_cna_s == 3.0 && s.theta_vna_s == 1.5,
     );
@@ -54,7 +60,7 @@ fn set_delays_and_set_noise_change_status_and_beats() {
     wait_for(
         &node.runtime,
         &beats,
-        Duration::from_secs(10),
+        DATA_TIMEOUT,
         "a beat under θ = 3/1.5",
         |b| (b.theta_cna_s - 3.0).abs() < 1e-9 && (b.theta_vna_s - 1.5).abs() < 1e-9,
     );
@@ -75,19 +81,20 @@ fn set_delays_and_set_noise_change_status_and_beats() {
     let noisy = wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "status with noise",
         |s| s.xi_cna_s == 1.0 && s.xi_vna_s == 0.5,
     );
     assert_eq!(noisy.seed, 42);
     assert_eq!(noisy.noise_mode, "per-beat");
     // Beats now carry drawn noise within ±ξ̂, not all equal.
-    let noisy_beats: Vec<Heartbeat> = collect_for(&node.runtime, &beats, Duration::from_secs(3))
+    let noisy_beats: Vec<Heartbeat> =
+        collect_until(&node.runtime, &beats, "beats with drawn noise", |got| {
+            got.iter().filter(|b| b.xi_cna_s != 0.0).count() >= NOISY_BEATS
+        })
         .into_iter()
-        .map(|(b, _)| b)
         .filter(|b| b.xi_cna_s != 0.0)
         .collect();
-    assert!(noisy_beats.len() >= 5, "{} noisy beats", noisy_beats.len());
     for b in &noisy_beats {
         assert!(b.xi_cna_s.abs() <= 1.0 && b.xi_vna_s.abs() <= 0.5, "{b:?}");
         // One message, one RR interval: effective = nominal + that interval's noise, exactly.
@@ -108,14 +115,14 @@ fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     let node = TestNode::start(setup(13));
     let mut peer = Peer::reading_rosout(&node.runtime, 13, "bad_caller");
     let status = peer.subscribe::<SimulationStatus>("/status", 10);
-    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
     let set_noise = peer.client::<SetNoise>("/set_noise", ServiceMapping::Enhanced);
     let reset = peer.client::<Reset>("/reset", ServiceMapping::Enhanced);
     let start_recording =
         peer.client::<StartRecording>("/start_recording", ServiceMapping::Enhanced);
     let before = first_message(&node.runtime, &status, "status");
-    first_message(&node.runtime, &pressure, "blood_pressure");
+    let first_pressure = first_message(&node.runtime, &pressure, "blood_pressure");
 
     let refused_delays = [
         (-1.0, 1.65, ["theta_cna_s", "-1", "0 ..= 30"]),
@@ -194,20 +201,23 @@ fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     );
     assert!(!response.success, "{}", response.message);
 
-    // Publishing went on throughout, and the model is as it was.
-    let during = collect_for(&node.runtime, &pressure, Duration::from_secs(1));
-    assert!(
-        during.len() >= 70,
-        "{} samples in 1 s after refusals",
-        during.len()
-    );
+    // Publishing went on throughout (checked against what the node published when it has
+    // stopped), and the model is as it was.
     let after = wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "a fresh status",
         |s| s.sim_time_s > before.sim_time_s,
     );
+    let throughout: Vec<BloodPressure> = std::iter::once(first_pressure)
+        .chain(collect_until(
+            &node.runtime,
+            &pressure,
+            "a sample simulated after the fresh status",
+            |got| got.last().is_some_and(|m| m.sim_time_s > after.sim_time_s),
+        ))
+        .collect();
     assert_eq!(
         (
             after.theta_cna_s,
@@ -229,7 +239,7 @@ fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     let log = wait_for(
         &node.runtime,
         peer.rosout(),
-        Duration::from_secs(10),
+        DATA_TIMEOUT,
         "a refusal on /rosout",
         |log| {
             log.name == "sh_cardio"
@@ -239,20 +249,46 @@ fn bad_requests_are_refused_clearly_and_the_model_runs_on_untouched() {
     );
     assert_eq!(log.level, 30, "a refusal is a warning: {log:?}");
 
-    // reset takes the model back to t = 0.
+    // reset takes the model back to t = 0, at the instant it is applied: the new run's t = 0
+    // lies between the request and the reply on ROS time (less a step: the mapping counts
+    // whole steps), so its simulated time is no more than the time since the request.
+    let old_run = run_origin_ns(&after.header.stamp, after.sim_time_s);
+    let sent_ns = wall_now_ns();
     let response = call(&node.runtime, &peer, &reset, ResetRequest::default());
+    let replied_ns = wall_now_ns();
     assert!(response.success, "{}", response.message);
     let restarted = wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
+        DATA_TIMEOUT,
         "status after reset",
-        |s| s.sim_time_s < after.sim_time_s,
+        |s| run_origin_ns(&s.header.stamp, s.sim_time_s) != old_run,
+    );
+    let seen_ns = wall_now_ns();
+    let new_run = run_origin_ns(&restarted.header.stamp, restarted.sim_time_s);
+    assert!(
+        new_run > sent_ns - STEP_NS - CLOCKS_TOLERANCE_NS
+            && new_run <= replied_ns + CLOCKS_TOLERANCE_NS,
+        "the new run starts {:.3} ms after the request, {:.3} ms after the reply",
+        (new_run - sent_ns) as f64 * 1e-6,
+        (new_run - replied_ns) as f64 * 1e-6
     );
     assert!(
-        restarted.sim_time_s < 2.0,
-        "sim time {} s after reset",
-        restarted.sim_time_s
+        restarted.sim_time_s * 1e9 <= (seen_ns - sent_ns + STEP_NS + CLOCKS_TOLERANCE_NS) as f64,
+        "sim time {} s after a reset {:.3} s ago",
+        restarted.sim_time_s,
+        (seen_ns - sent_ns) as f64 * 1e-9
     );
-    node.stop();
+    let sink = node.sink.clone();
+    let report = node.stop();
+    let sent_pressure = published(&sink, |m| match m {
+        Outgoing::BloodPressure(b) => Some(b.clone()),
+        _ => None,
+    });
+    assert_in_order_with_at_most(
+        &throughout,
+        &sent_pressure,
+        report.dropped_publications,
+        "blood_pressure through the refusals",
+    );
 }

@@ -1,97 +1,85 @@
 //! Header stamps stay on the wall clock through commands that restart or re-time the model
-//! (`reset`, `time_scale` set to its current value, `preset`): at `time_scale` 1 a subscriber
-//! sees the same stamp-to-arrival offset before and after twenty of them. Each such command
-//! used to re-anchor the pacer at "now" with the step count of the last tick, losing up to a
-//! tick every time (about 100 ms after twenty). Domain 150.
+//! (`reset`, `time_scale` set to its current value, `preset` changes). Each such command used to
+//! re-anchor the pacer at "now" with the step count of the last tick, losing up to a tick every
+//! time (about 100 ms after twenty).
+//!
+//! What is checked holds however late the machine runs the node, because it rests on
+//! causality rather than on measured delays: a stamp is the sample's simulated instant on ROS
+//! time, so `stamp − sim_time_s` is the ROS time at which that run's t = 0 lies. A restart
+//! places the new run's t = 0 on the wall-clock mapping at the instant the command is applied,
+//! which lies between the moment the test sent the request and the moment it got the reply:
+//! the new run's t = 0 must lie in that interval (less one integration step, since the mapping
+//! counts whole steps). A lost tick puts it before the request was sent, and twenty commands
+//! add their losses up. Every heartbeat lies on the same time line, and no stamp is ever ahead
+//! of the wall clock. How far behind the wall clock a subscriber finds the stamps on a given
+//! machine is what `cargo bench --bench node_timing` prints. Domain 150.
 
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 #[path = "node_support/support.rs"]
 mod support;
 
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::collections::BTreeSet;
+use std::time::Duration;
 
 use ros2_client::rcl_interfaces::{SetParametersRequest, SetParametersResponse};
 use ros2_client::{Name, Parameter, ParameterValue, ServiceMapping, ServiceTypeName, Subscription};
-use sh_cardio::interfaces::{
-    BloodPressure, Heartbeat, Reset, ResetRequest, SimulationStatus, Time,
+use sh_cardio::interfaces::{BloodPressure, Heartbeat, Reset, ResetRequest, SimulationStatus};
+use support::{
+    call, collect_n, first_message, run_origin_ns, setup, stamp_ns, wait_for, wall_now_ns, Peer,
+    TestNode, CLOCKS_TOLERANCE_NS, DATA_TIMEOUT, DEEP, STEP_NS,
 };
-use support::{call, collect_for, first_message, setup, Peer, TestNode};
 
 const DOMAIN: u16 = 150;
-/// How much the stamp-to-arrival offset may grow over the twenty commands. The defect grew it
-/// by about 100 ms; a loaded machine delays single samples by a few ms, and medians hardly move.
-const OFFSET_GROWTH_TOLERANCE_S: f64 = 0.020;
-/// How far in the future a stamp may seem: the wall clock may be slewed against the monotonic
-/// clock the node paces with (by well under 1 ms over a test here).
-const FUTURE_STAMP_TOLERANCE_S: f64 = 0.003;
 /// Between two commands: not a multiple of the 10 ms tick, so the commands land at varying
 /// points between ticks.
 const COMMAND_SPACING: Duration = Duration::from_millis(53);
 
-fn ns_of(stamp: &Time) -> i128 {
-    i128::from(stamp.sec) * 1_000_000_000 + i128::from(stamp.nanosec)
+fn origin_of(sample: &BloodPressure) -> i64 {
+    run_origin_ns(&sample.header.stamp, sample.sim_time_s)
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
-    assert!(!values.is_empty(), "no samples");
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
-
-/// Arrival (wall clock) minus header stamp of every message received during `duration`, s.
-fn offsets_s<T: 'static + serde::de::DeserializeOwned>(
+/// The run origin of the first blood_pressure sample of a run other than `previous`.
+fn next_run_origin(
     node: &TestNode,
-    subscription: &Subscription<T>,
-    duration: Duration,
-    stamp: impl Fn(&T) -> &Time,
-) -> Vec<f64> {
-    collect_for(&node.runtime, subscription, duration)
-        .into_iter()
-        .map(|(message, arrived)| {
-            // `collect_for` gives a monotonic arrival instant; turn it into wall time.
-            let now_wall = SystemTime::now().duration_since(UNIX_EPOCH).unwrap();
-            let arrived_wall = now_wall.saturating_sub(arrived.elapsed()).as_nanos() as i128;
-            (arrived_wall - ns_of(stamp(&message))) as f64 * 1e-9
-        })
-        .collect()
+    pressure: &Subscription<BloodPressure>,
+    previous: i64,
+    what: &str,
+) -> i64 {
+    let sample = wait_for(&node.runtime, pressure, DATA_TIMEOUT, what, |m| {
+        origin_of(m) != previous
+    });
+    origin_of(&sample)
 }
 
-/// Median arrival − stamp of each topic, s.
-struct Offsets {
-    blood_pressure_s: f64,
-    heartbeat_s: f64,
-}
-
-impl Offsets {
-    /// Over 2 s of `blood_pressure`, then 4 s of `heartbeat` (≈ 4 beats; a beat is stamped at
-    /// its onset and published at the next tick, so its offset is up to a tick larger).
-    fn measure(
-        node: &TestNode,
-        pressure: &Subscription<BloodPressure>,
-        beats: &Subscription<Heartbeat>,
-    ) -> Offsets {
-        // Drop what queued up before: its arrival instant would be the take, not the arrival.
-        collect_for(&node.runtime, pressure, Duration::ZERO);
-        let blood_pressure_s = median(offsets_s(node, pressure, Duration::from_secs(2), |m| {
-            &m.header.stamp
-        }));
-        collect_for(&node.runtime, beats, Duration::ZERO);
-        let heartbeat_s = median(offsets_s(node, beats, Duration::from_secs(4), |m| {
-            &m.header.stamp
-        }));
-        Offsets {
-            blood_pressure_s,
-            heartbeat_s,
-        }
+/// Takes `n` samples and asserts that none is stamped ahead of the wall clock at its take.
+fn assert_not_ahead(node: &TestNode, pressure: &Subscription<BloodPressure>, n: usize) {
+    for sample in collect_n(&node.runtime, pressure, n, "blood_pressure samples") {
+        let taken_ns = wall_now_ns();
+        let ahead_ns = stamp_ns(&sample.header.stamp) - taken_ns;
+        assert!(
+            ahead_ns <= CLOCKS_TOLERANCE_NS,
+            "a blood_pressure stamp {:.3} ms ahead of the wall clock",
+            ahead_ns as f64 * 1e-6
+        );
     }
+}
+
+/// A command that the test sends.
+#[derive(Clone, Copy)]
+enum Command {
+    Reset,
+    /// `time_scale` set to the 1.0 it is: no change, so it must leave the mapping alone.
+    TimeScaleOne,
+    /// `preset` set to a preset other than the one in force: a restart.
+    Preset(&'static str),
 }
 
 #[test]
 fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_sets() {
     let node = TestNode::start(setup(DOMAIN));
     let mut peer = Peer::new(&node.runtime, DOMAIN, "stamp_checker");
-    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", 1000);
+    let pressure = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let beats = peer.subscribe::<Heartbeat>("/heartbeat", 1000);
     let status = peer.subscribe::<SimulationStatus>("/status", 10);
     let reset = peer.client::<Reset>("/reset", ServiceMapping::Enhanced);
@@ -106,18 +94,11 @@ fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_set
             qos,
         )
         .expect("set_parameters client");
-    first_message(&node.runtime, &pressure, "blood_pressure");
+    let first = first_message(&node.runtime, &pressure, "blood_pressure");
     first_message(&node.runtime, &status, "status");
-
-    let before = Offsets::measure(&node, &pressure, &beats);
-    // A sample is stamped with the model's state at its tick and published after it: its stamp
-    // is never in the wall clock's future (beyond the drift between the wall and the monotonic
-    // clock over the run, well below a millisecond here).
-    assert!(
-        before.blood_pressure_s > -FUTURE_STAMP_TOLERANCE_S,
-        "blood_pressure stamps {:.3} ms ahead of the wall clock",
-        -before.blood_pressure_s * 1e3
-    );
+    // A sample is stamped with the model's state at its tick and published after it: never
+    // in the wall clock's future.
+    assert_not_ahead(&node, &pressure, 10);
 
     let set = |name: &str, value: ParameterValue| {
         let response = call(
@@ -134,62 +115,104 @@ fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_set
         );
         assert!(response.results.iter().all(|r| r.successful), "{name}");
     };
-    // Commands spread over the tick grid (as from separate `ros2 service call`s), not in one
-    // burst: a burst inside one tick interval would lose at most that one interval.
-    let pause = || std::thread::sleep(COMMAND_SPACING);
-    for _ in 0..10 {
-        let response = call(&node.runtime, &peer, &reset, ResetRequest::default());
-        assert!(response.success, "{}", response.message);
-        pause();
+    // Ten resets, five time-scale sets, five preset changes, and a last reset that shows where
+    // the mapping stands after the ones that do not restart.
+    let presets = ["figure-fit", "printed"].into_iter().cycle().take(5);
+    let commands = std::iter::repeat_n(Command::Reset, 10)
+        .chain(std::iter::repeat_n(Command::TimeScaleOne, 5))
+        .chain(presets.map(Command::Preset))
+        .chain(std::iter::once(Command::Reset));
+    let mut runs = vec![origin_of(&first)];
+    for (k, command) in commands.enumerate() {
+        let sent_ns = wall_now_ns();
+        let restarts = match command {
+            Command::Reset => {
+                let response = call(&node.runtime, &peer, &reset, ResetRequest::default());
+                assert!(response.success, "{}", response.message);
+                true
+            }
+            Command::TimeScaleOne => {
+                set("time_scale", ParameterValue::Double(1.0));
+                false
+            }
+            Command::Preset(name) => {
+                set("preset", ParameterValue::String(name.into()));
+                true
+            }
+        };
+        let replied_ns = wall_now_ns();
+        if restarts {
+            let previous = *runs.last().unwrap();
+            let origin = next_run_origin(
+                &node,
+                &pressure,
+                previous,
+                &format!("the first sample after restart {k}"),
+            );
+            // The command was applied between the request and the reply, and the new run
+            // starts on the mapping at that instant (rounded down to a whole step).
+            let early_ms = (sent_ns - STEP_NS - CLOCKS_TOLERANCE_NS - origin) as f64 * 1e-6;
+            assert!(
+                early_ms < 0.0,
+                "command {k}: the new run starts {early_ms:.3} ms before its request was sent \
+                 (less a step and the clock tolerance): simulated time fell behind the wall \
+                 clock"
+            );
+            assert!(
+                origin <= replied_ns + CLOCKS_TOLERANCE_NS,
+                "command {k}: the new run starts {:.3} ms after the reply",
+                (origin - replied_ns) as f64 * 1e-6
+            );
+            runs.push(origin);
+        }
+        // Commands spread over the tick grid (as from separate `ros2 service call`s), not in
+        // one burst: a burst inside one tick interval would lose at most that one interval.
+        std::thread::sleep(COMMAND_SPACING);
     }
-    for _ in 0..5 {
-        set("time_scale", ParameterValue::Double(1.0));
-        pause();
+    assert_eq!(runs.len(), 17, "the first run and sixteen restarts");
+    assert_not_ahead(&node, &pressure, 50);
+
+    // Heartbeats are stamped on the same time line: each belongs to one of the runs, and a
+    // beat of the last run arrives.
+    let last_run = *runs.last().unwrap();
+    let beat_run = |b: &Heartbeat| run_origin_ns(&b.header.stamp, b.beat_time_s);
+    let mut beats_seen: Vec<Heartbeat> =
+        std::iter::from_fn(|| beats.take().ok().flatten().map(|(m, _)| m)).collect();
+    if !beats_seen.iter().any(|b| beat_run(b) == last_run) {
+        beats_seen.push(wait_for(
+            &node.runtime,
+            &beats,
+            DATA_TIMEOUT,
+            "a beat of the last run",
+            |b| beat_run(b) == last_run,
+        ));
     }
-    for _ in 0..5 {
-        set("preset", ParameterValue::String("printed".into()));
-        pause();
-    }
-    let after = Offsets::measure(&node, &pressure, &beats);
-    for (topic, before_s, after_s) in [
-        (
-            "blood_pressure",
-            before.blood_pressure_s,
-            after.blood_pressure_s,
-        ),
-        ("heartbeat", before.heartbeat_s, after.heartbeat_s),
-    ] {
-        let growth_s = after_s - before_s;
-        eprintln!(
-            "{topic}: median arrival − stamp {:.3} ms before, {:.3} ms after 20 commands \
-             (growth {:.3} ms)",
-            before_s * 1e3,
-            after_s * 1e3,
-            growth_s * 1e3
-        );
+    let known: BTreeSet<i64> = runs.iter().copied().collect();
+    for b in &beats_seen {
         assert!(
-            growth_s.abs() < OFFSET_GROWTH_TOLERANCE_S,
-            "{topic} stamps moved {:.1} ms against the wall clock over 20 commands",
-            growth_s * 1e3
+            known.contains(&beat_run(b)),
+            "beat {} at {} s is on no run's time line: {b:?}",
+            b.beat_index,
+            b.beat_time_s
         );
     }
-    // The node's own figure is the same quantity: small in `status` and in the run report.
-    collect_for(&node.runtime, &status, Duration::ZERO);
-    let reported = support::wait_for(
+
+    // The node's own figure of the same quantity: the stamps lag the mapping, never lead it.
+    let reported = wait_for(
         &node.runtime,
         &status,
-        Duration::from_secs(5),
-        "a fresh status",
-        |_| true,
+        DATA_TIMEOUT,
+        "a status of the last run",
+        |s| run_origin_ns(&s.header.stamp, s.sim_time_s) == last_run,
     );
     assert!(
-        (0.0..OFFSET_GROWTH_TOLERANCE_S).contains(&reported.stamp_lag_s),
-        "status reports a stamp lag of {} s",
-        reported.stamp_lag_s
+        reported.stamp_lag_s >= 0.0,
+        "status reports stamps {} s ahead",
+        -reported.stamp_lag_s
     );
     let report = node.stop();
     assert!(
-        (0.0..OFFSET_GROWTH_TOLERANCE_S).contains(&report.drift_at_last_tick_s),
+        report.drift_at_last_tick_s >= 0.0 && report.drift_at_last_tick_s <= report.max_lag_s,
         "{}",
         report.summary()
     );

@@ -1,8 +1,11 @@
-//! The recorder inside the real node, over real DDS on loopback (ROS_DOMAIN_ID 70-79):
+//! The recorder inside the real node, over real DDS on loopback (ROS_DOMAIN_ID 70-74 and 40):
 //! what the file holds equals what a subscriber received; the recording services; SIGTERM gives
-//! a finished file; SIGKILL + `mcap recover` keeps all but the last second; a disk that fills up
-//! stops the recorder with an error in `status` while the node keeps publishing. Every file is
-//! also read by the independent Python readers.
+//! a finished file; after SIGKILL, `mcap recover` gives a valid file that is a prefix of what
+//! the node published (in order, nothing missing); a disk that fills up stops the recorder with
+//! an error in `status` while the node keeps publishing. Every file is also read by the
+//! independent Python readers. Each test waits for a count (messages in the file, samples
+//! received) with a generous deadline, never for a fixed time; how much a SIGKILL loses in wall
+//! time is what `cargo bench --bench node_timing` prints.
 
 #[path = "node_support/support.rs"]
 mod node_support;
@@ -14,9 +17,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
-use node_support::{call, collect_for, first_message, setup, wait_for, Peer, MATCH_TIMEOUT};
+use node_support::{
+    call, collect_n, collect_until, first_message, setup, wait_for, Peer, DATA_TIMEOUT, DEEP,
+    MATCH_TIMEOUT,
+};
 use sh_cardio::interfaces::{
     from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
     StartRecording, StartRecordingRequest, StopRecording, StopRecordingRequest,
@@ -207,15 +213,11 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
     );
     let mut peer = Peer::new(&node.runtime, 70, "record_listener");
     let beats_sub = peer.subscribe::<Heartbeat>("/heartbeat", 1000);
-    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 1000);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
     let first_bp = first_message(&node.runtime, &bp_sub, "the first blood_pressure");
-    let bp: Vec<BloodPressure> = collect_for(&node.runtime, &bp_sub, Duration::from_secs(4))
-        .into_iter()
-        .map(|(m, _)| m)
-        .collect();
-    let beats: Vec<Heartbeat> =
-        std::iter::from_fn(|| beats_sub.take().ok().flatten().map(|(m, _)| m)).collect();
+    let bp: Vec<BloodPressure> = collect_n(&node.runtime, &bp_sub, 400, "400 blood_pressure");
+    let beats: Vec<Heartbeat> = collect_n(&node.runtime, &beats_sub, 10, "10 heartbeats");
     let status = wait_for(
         &node.runtime,
         &status_sub,
@@ -253,9 +255,10 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
         .map(|(_, _, v)| serde_json::from_value(v.clone()).unwrap())
         .collect();
     assert!(
-        recorded_beats.len() >= 10,
-        "{} beats in ~5 s at time scale 5",
-        recorded_beats.len()
+        recorded_beats.len() >= beats.len(),
+        "{} beats recorded, {} received",
+        recorded_beats.len(),
+        beats.len()
     );
     assert!(
         recorded_beats
@@ -278,7 +281,6 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
         .iter()
         .position(|m| *m == first_bp)
         .expect("first received sample recorded");
-    assert!(bp.len() > 300, "only {} samples received in 4 s", bp.len());
     assert_eq!(
         &recorded_bp[start + 1..start + 1 + bp.len()],
         &bp[..],
@@ -307,8 +309,9 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
             "{topic}: recorded ≠ published"
         );
     }
+    // blood_pressure, neural_activity and /clock at each of the 401 ticks or more.
     assert!(
-        published.len() > 1000,
+        published.len() > 1200,
         "{} messages published",
         published.len()
     );
@@ -329,7 +332,7 @@ fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count
     let mapping = ros2_client::ServiceMapping::Enhanced;
     let start = peer.client::<StartRecording>("/start_recording", mapping);
     let stop = peer.client::<StopRecording>("/stop_recording", mapping);
-    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
     first_message(&node.runtime, &bp_sub, "blood_pressure");
 
@@ -359,7 +362,7 @@ fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count
     );
     assert!(!status.recording);
     // The node kept publishing.
-    assert!(collect_for(&node.runtime, &bp_sub, Duration::from_millis(500)).len() > 20);
+    samples_simulated_after(&node.runtime, &bp_sub, status.sim_time_s, 20);
 
     let path = dir.path().join("by_service.mcap");
     let started = call(
@@ -372,7 +375,13 @@ fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count
     );
     assert!(started.success, "{}", started.message);
     assert_eq!(started.path, path.display().to_string());
-    std::thread::sleep(Duration::from_secs(2));
+    let recording = wait_for(
+        &node.runtime,
+        &status_sub,
+        DATA_TIMEOUT,
+        "300 messages recorded",
+        |s| s.recording && s.recorded_messages >= 300,
+    );
     let stopped = call(&node.runtime, &peer, &stop, StopRecordingRequest::default());
     assert!(stopped.success, "{}", stopped.message);
     assert_eq!(stopped.path, path.display().to_string());
@@ -382,9 +391,10 @@ fn recording_services_refuse_an_unwritable_path_then_record_and_report_the_count
         .expect("finished by stop_recording");
     assert_eq!(summary.stats.unwrap().message_count, stopped.message_count);
     assert!(
-        stopped.message_count > 300,
-        "{} messages in 2 s",
-        stopped.message_count
+        stopped.message_count >= recording.recorded_messages,
+        "{} messages in the file, {} recorded before the stop",
+        stopped.message_count,
+        recording.recorded_messages
     );
     node.stop();
 }
@@ -452,11 +462,10 @@ fn start_recording_never_destroys_a_file_and_stays_in_the_recording_directory() 
         &node.runtime,
         &status_sub,
         MATCH_TIMEOUT,
-        "status while recording",
-        |s| s.recording,
+        "status while recording, with messages written",
+        |s| s.recording && s.recorded_messages > 0,
     );
     assert_eq!(status.recording_error, "", "the recording is healthy");
-    std::thread::sleep(Duration::from_millis(500));
     let stopped = call(&node.runtime, &peer, &stop, StopRecordingRequest::default());
     assert!(stopped.success, "{}", stopped.message);
     let recorded = std::fs::read(dir.join("day1/run.mcap")).unwrap();
@@ -525,28 +534,61 @@ fn wait_exit(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
     }
 }
 
-/// Waits until `path` holds at least one flushed chunk.
-fn wait_for_file(path: &Path, min_len: u64, limit: Duration) {
-    let deadline = Instant::now() + limit;
-    while std::fs::metadata(path).map(|m| m.len()).unwrap_or(0) < min_len {
+/// Waits until the file at `path`, read as it is being written, satisfies `done` (`what`).
+fn wait_for_file(
+    path: &Path,
+    what: &str,
+    done: impl Fn(&sh_cardio::record::info::FileInfo) -> bool,
+) {
+    let deadline = Instant::now() + DATA_TIMEOUT;
+    loop {
+        if let Ok(info) = sh_cardio::record::info::info_file(path) {
+            if done(&info) {
+                return;
+            }
+        }
         assert!(
             Instant::now() < deadline,
-            "{} did not grow to {min_len} bytes",
+            "{} has not {what} after {DATA_TIMEOUT:?}",
             path.display()
         );
         std::thread::sleep(Duration::from_millis(50));
     }
 }
 
+/// Waits until the file at `path`, read as it is being written, holds `messages` messages.
+fn wait_for_messages_in(path: &Path, messages: u64) {
+    wait_for_file(path, &format!("{messages} readable messages"), |info| {
+        info.messages >= messages
+    });
+}
+
+/// Messages in the file at `path` that `mcap recover` keeps after a SIGKILL, and before it.
+const MESSAGES_BEFORE_THE_SIGNAL: u64 = 200;
+
+/// Takes blood_pressure samples until `n` of them were simulated after `since_s`.
+fn samples_simulated_after(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &ros2_client::Subscription<BloodPressure>,
+    since_s: f64,
+    n: usize,
+) -> Vec<BloodPressure> {
+    collect_until(
+        runtime,
+        subscription,
+        &format!("{n} blood_pressure samples simulated after {since_s} s"),
+        |got| got.iter().filter(|m| m.sim_time_s > since_s).count() >= n,
+    )
+}
+
 #[test]
 fn sigterm_gives_a_finished_file_without_recovery() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("term.mcap");
-    let mut child = spawn_node(72, &["--record", path.to_str().unwrap()], None);
-    wait_for_file(&path, 4096, Duration::from_secs(20));
-    std::thread::sleep(Duration::from_secs(2));
+    let mut child = spawn_node(40, &["--record", path.to_str().unwrap()], None);
+    wait_for_messages_in(&path, MESSAGES_BEFORE_THE_SIGNAL);
     signal(&child, "TERM");
-    let status = wait_exit(&mut child, Duration::from_secs(20));
+    let status = wait_exit(&mut child, DATA_TIMEOUT);
     assert!(status.success(), "node exit status {status}");
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes)
@@ -554,8 +596,8 @@ fn sigterm_gives_a_finished_file_without_recovery() {
         .expect("a SIGTERM-ed recording is finished");
     let stats = summary.stats.unwrap();
     assert!(
-        stats.message_count > 200,
-        "{} messages",
+        stats.message_count >= MESSAGES_BEFORE_THE_SIGNAL,
+        "{} messages in the finished file, {MESSAGES_BEFORE_THE_SIGNAL} readable before SIGTERM",
         stats.message_count
     );
     assert!(summary
@@ -565,22 +607,66 @@ fn sigterm_gives_a_finished_file_without_recovery() {
     let info = sh_cardio::record::info::info_file(&path).unwrap();
     assert!(info.scan.data_end_seen);
     assert_eq!(info.profile, "ros2");
+    assert_eq!(info.messages, stats.message_count);
     python_readers_agree(&path, dir.path(), &[]);
 }
 
+/// The wall clock in ns since the Unix epoch (what the recorder logs messages at).
+fn wall_now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
+/// The values of `topic` in a decoded file, in file order.
+fn recorded<T: serde::de::DeserializeOwned>(decoded: &[Decoded], topic: &str) -> Vec<T> {
+    decoded
+        .iter()
+        .filter(|(t, _, _)| t == topic)
+        .map(|(_, _, v)| serde_json::from_value(v.clone()).unwrap())
+        .collect()
+}
+
 #[test]
-fn sigkill_then_recover_keeps_all_but_the_last_second_and_both_readers_accept_it() {
+fn sigkill_then_recover_gives_a_valid_prefix_of_what_the_node_published() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("killed.mcap");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    // A subscriber sees what the node published, to hold the recording against.
+    let mut peer = Peer::new(&runtime, 73, "killed_node_listener");
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
+    let beats_sub = peer.subscribe::<Heartbeat>("/heartbeat", 1000);
     let mut child = spawn_node(73, &["--record", path.to_str().unwrap()], None);
-    wait_for_file(&path, 4096, Duration::from_secs(20));
-    std::thread::sleep(Duration::from_secs(3));
-    let killed_at_ns = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap()
-        .as_nanos() as u64;
+    // Kill once the file holds what the subscriber received first: messages logged after
+    // the 100th sample arrived (the recorder logs them in publication order, at the wall
+    // time of publication).
+    let received_bp = collect_n(&runtime, &bp_sub, 100, "100 blood_pressure samples");
+    let received_by_ns = wall_now_ns();
+    wait_for_file(
+        &path,
+        "messages logged after the 100th sample arrived",
+        |info| {
+            info.messages >= MESSAGES_BEFORE_THE_SIGNAL
+                && info
+                    .log_time_range_ns
+                    .is_some_and(|(_, last)| last >= received_by_ns)
+        },
+    );
     signal(&child, "KILL");
-    wait_exit(&mut child, Duration::from_secs(10));
+    wait_exit(&mut child, DATA_TIMEOUT);
+    let received_bp: Vec<BloodPressure> = received_bp
+        .into_iter()
+        .chain(std::iter::from_fn(|| {
+            bp_sub.take().ok().flatten().map(|(m, _)| m)
+        }))
+        .collect();
+    let received_beats: Vec<Heartbeat> =
+        std::iter::from_fn(|| beats_sub.take().ok().flatten().map(|(m, _)| m)).collect();
 
     let bytes = std::fs::read(&path).unwrap();
     assert!(
@@ -591,7 +677,8 @@ fn sigkill_then_recover_keeps_all_but_the_last_second_and_both_readers_accept_it
     );
     let recovered = dir.path().join("recovered.mcap");
     let report = recover_file(&path, &recovered, BadCrcPolicy::Drop).unwrap();
-    assert!(report.messages > 200, "{report}");
+    // The file only grew after it held that many messages.
+    assert!(report.messages >= MESSAGES_BEFORE_THE_SIGNAL, "{report}");
     let bytes = std::fs::read(&recovered).unwrap();
     let stats = mcap::Summary::read(&bytes)
         .unwrap()
@@ -599,10 +686,61 @@ fn sigkill_then_recover_keeps_all_but_the_last_second_and_both_readers_accept_it
         .stats
         .unwrap();
     assert_eq!(stats.message_count, report.messages);
-    // log_time is the wall clock at publication: the last kept message is at most ~1 s (the
-    // flush interval plus scheduling) before the kill.
-    let lost_s = killed_at_ns.saturating_sub(stats.message_end_time) as f64 * 1e-9;
-    assert!(lost_s <= 1.0, "recovery lost the last {lost_s:.3} s");
+
+    // A prefix of the node's output: beats from the first, one by one; samples in order; and
+    // every sample and beat the subscriber received up to the recording's end is in it, equal,
+    // in the order received.
+    let (decoded, _) = decode_file(&recovered);
+    let beats: Vec<Heartbeat> = recorded(&decoded, "/heartbeat");
+    assert!(
+        beats
+            .iter()
+            .enumerate()
+            .all(|(i, b)| b.beat_index == i as u64),
+        "the recovered beats are not 0, 1, 2, …: {:?}",
+        beats.iter().map(|b| b.beat_index).collect::<Vec<_>>()
+    );
+    let pressures: Vec<BloodPressure> = recorded(&decoded, "/blood_pressure");
+    assert!(!pressures.is_empty(), "no blood_pressure recovered");
+    assert!(
+        pressures
+            .windows(2)
+            .all(|w| w[1].sim_time_s > w[0].sim_time_s),
+        "recovered blood_pressure out of order"
+    );
+    let end_s = pressures.last().unwrap().sim_time_s;
+    let received_in_file: Vec<&BloodPressure> = received_bp
+        .iter()
+        .filter(|m| m.sim_time_s <= end_s)
+        .collect();
+    assert!(
+        received_in_file.len() >= 100,
+        "only {} of the samples received before the file's end are in it",
+        received_in_file.len()
+    );
+    let mut at = 0;
+    for m in &received_in_file {
+        let found = pressures[at..]
+            .iter()
+            .position(|p| p == *m)
+            .unwrap_or_else(|| {
+                panic!(
+                    "received sample at {} s (recording ends at {end_s} s) is missing from the \
+                     recovered file",
+                    m.sim_time_s
+                )
+            });
+        at += found + 1;
+    }
+    for beat in received_beats
+        .iter()
+        .filter(|b| (b.beat_index as usize) < beats.len())
+    {
+        assert_eq!(
+            &beats[beat.beat_index as usize], beat,
+            "received ≠ recovered"
+        );
+    }
     python_readers_agree(&recovered, dir.path(), &[]);
 }
 
@@ -619,7 +757,7 @@ fn a_disk_that_fills_up_stops_the_recorder_with_an_error_while_the_node_keeps_pu
         .unwrap();
     let mut peer = Peer::new(&runtime, 74, "full_disk_listener");
     let status_sub = peer.subscribe::<SimulationStatus>("/status", 10);
-    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", 100);
+    let bp_sub = peer.subscribe::<BloodPressure>("/blood_pressure", DEEP);
     let mut child = spawn_node(
         74,
         &[
@@ -633,7 +771,7 @@ fn a_disk_that_fills_up_stops_the_recorder_with_an_error_while_the_node_keeps_pu
     let failed = wait_for(
         &runtime,
         &status_sub,
-        Duration::from_secs(60),
+        DATA_TIMEOUT,
         "status reporting the recorder error",
         |s| !s.recording_error.is_empty(),
     );
@@ -644,18 +782,13 @@ fn a_disk_that_fills_up_stops_the_recorder_with_an_error_while_the_node_keeps_pu
         failed.recording_error
     );
     // Still publishing after the recorder stopped.
-    let after = collect_for(&runtime, &bp_sub, Duration::from_secs(1));
-    assert!(
-        after.len() > 200,
-        "only {} samples after the recorder failed",
-        after.len()
-    );
+    samples_simulated_after(&runtime, &bp_sub, failed.sim_time_s, 200);
     assert!(
         child.try_wait().unwrap().is_none(),
         "the node must keep running"
     );
     signal(&child, "TERM");
-    let status = wait_exit(&mut child, Duration::from_secs(20));
+    let status = wait_exit(&mut child, DATA_TIMEOUT);
     assert!(status.success(), "exit {status}");
     // What was flushed before the failure is recoverable.
     let report =

@@ -3,7 +3,10 @@
 //! environment ignored) and a second, independent ros2-client `Context` that
 //! subscribes and calls services, as a separate ROS 2 process would. RustDDS never matches a
 //! reader and a writer of the same participant, hence the second context. Every wait has a
-//! timeout.
+//! timeout, and every timeout is generous: the tests must pass on a starved machine (two CPU
+//! hogs on two cores), so they wait for a condition and then assert exactly what the node's
+//! logic guarantees, never how fast it got there. Wall-clock figures are what
+//! `cargo bench --bench node_timing` prints.
 
 #![allow(dead_code)]
 
@@ -12,17 +15,24 @@ use std::time::{Duration, Instant};
 
 use ros2_client::{Name, Node, NodeName, NodeOptions, ServiceMapping, Subscription};
 use serde::de::DeserializeOwned;
-use sh_cardio::interfaces::{RosInterface, RosService};
+use sh_cardio::interfaces::{RosInterface, RosService, Time};
 use sh_cardio::model::{Params, Preset};
-use sh_cardio::ports::{MemorySink, MessageSink};
+use sh_cardio::ports::{MemorySink, MessageSink, Outgoing};
 use sh_cardio::ros::network::loopback_context;
 use sh_cardio::ros::{run_node, NodeConfig, NodeSetup, RunReport};
 use tokio::sync::oneshot;
 
-/// Longest wait for discovery and matching on loopback.
-pub const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
+/// Longest wait for discovery and matching on loopback (seconds when idle; only a defect
+/// makes it expire, however loaded the machine).
+pub const MATCH_TIMEOUT: Duration = Duration::from_secs(120);
 /// Longest wait for one service reply.
-pub const CALL_TIMEOUT: Duration = Duration::from_secs(15);
+pub const CALL_TIMEOUT: Duration = Duration::from_secs(60);
+/// Longest wait for a stream to deliver what a test waits for (a number of samples, a status
+/// showing a change).
+pub const DATA_TIMEOUT: Duration = Duration::from_secs(120);
+/// A subscriber history deep enough that a test taking samples late loses none (100 s of a
+/// 100 Hz topic).
+pub const DEEP: usize = 10_000;
 
 /// A node running inside this test process.
 pub struct TestNode {
@@ -90,8 +100,8 @@ impl TestNode {
         let _ = self.stop.take().expect("not stopped").send(());
         let task = self.task.take().expect("not stopped");
         self.runtime
-            .block_on(async { tokio::time::timeout(Duration::from_secs(10), task).await })
-            .expect("the node stops within 10 s of the shutdown signal")
+            .block_on(async { tokio::time::timeout(Duration::from_secs(60), task).await })
+            .expect("the node stops within 60 s of the shutdown signal")
             .expect("the node task did not panic")
             .expect("the node ran without error")
     }
@@ -285,4 +295,107 @@ pub fn wait_for<T: 'static + DeserializeOwned>(
             }
         }
     })
+}
+
+/// Takes messages from `subscription` until `done` holds for all taken so far, failing the
+/// test after [`DATA_TIMEOUT`] with `what`.
+pub fn collect_until<T: 'static + DeserializeOwned>(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &Subscription<T>,
+    what: &str,
+    done: impl Fn(&[T]) -> bool,
+) -> Vec<T> {
+    let mut received = Vec::new();
+    within(runtime, DATA_TIMEOUT, what, async {
+        while !done(&received) {
+            let (message, _) = subscription.async_take().await.expect("readable");
+            received.push(message);
+        }
+    });
+    received
+}
+
+/// The next `n` messages on `subscription` (discovery and matching included).
+pub fn collect_n<T: 'static + DeserializeOwned>(
+    runtime: &tokio::runtime::Runtime,
+    subscription: &Subscription<T>,
+    n: usize,
+    what: &str,
+) -> Vec<T> {
+    collect_until(runtime, subscription, what, |got| got.len() >= n)
+}
+
+/// A ROS time stamp in ns.
+pub fn stamp_ns(stamp: &Time) -> i64 {
+    stamp.to_nanos()
+}
+
+/// The model's default integration step h, ns: the node maps wall time to whole steps.
+pub const STEP_NS: i64 = 1_000_000;
+/// How far the wall clock a test reads (`SystemTime`) and the monotonic clock the node paces
+/// with may come apart during a test. The node reads both together at start; NTP slews them
+/// alike, so only a step of the wall clock would move them apart.
+pub const CLOCKS_TOLERANCE_NS: i64 = 3_000_000;
+
+/// The wall clock, ns since the Unix epoch (ROS time at `time_scale` 1).
+pub fn wall_now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .expect("after 1970")
+        .as_nanos() as i64
+}
+
+/// The ROS time of t = 0 of the run a message stamped `stamp` at simulated `sim_time_s`
+/// belongs to, ns: the node stamps `origin + round(t × 10⁹)`, so this changes exactly when a
+/// `reset` or `preset` starts a new run.
+pub fn run_origin_ns(stamp: &Time, sim_time_s: f64) -> i64 {
+    stamp_ns(stamp) - (sim_time_s * 1e9).round() as i64
+}
+
+/// What the node published through its sink, in order, of the kind `pick` selects
+/// (e.g. `|m| match m { Outgoing::BloodPressure(b) => Some(b.clone()), _ => None }`).
+pub fn published<T>(sink: &MemorySink, pick: impl Fn(&Outgoing) -> Option<T>) -> Vec<T> {
+    sink.snapshot()
+        .messages
+        .iter()
+        .filter_map(|m| pick(&m.payload))
+        .collect()
+}
+
+/// Asserts that `received` is the run of `published` that starts at `received[0]`, in order,
+/// each message equal, with at most `allowed_missing` of that run missing (the publications
+/// DDS refused, which the node counts). Returns how many were missing.
+pub fn assert_in_order_with_at_most<T: PartialEq + std::fmt::Debug>(
+    received: &[T],
+    published: &[T],
+    allowed_missing: u64,
+    what: &str,
+) -> u64 {
+    let first = received
+        .first()
+        .unwrap_or_else(|| panic!("{what}: none received"));
+    let mut at = published
+        .iter()
+        .position(|p| p == first)
+        .unwrap_or_else(|| panic!("{what}: the first received was never published: {first:?}"));
+    let mut missing = 0u64;
+    for (i, message) in received.iter().enumerate() {
+        let found = published[at..]
+            .iter()
+            .position(|p| p == message)
+            .unwrap_or_else(|| {
+                panic!(
+                    "{what}: received message {i} is not published after message {}: {message:?}",
+                    i.saturating_sub(1)
+                )
+            });
+        missing += found as u64;
+        at += found + 1;
+    }
+    assert!(
+        missing <= allowed_missing,
+        "{what}: {missing} published messages did not arrive between the first and the last \
+         received, but DDS refused only {allowed_missing} publications"
+    );
+    missing
 }

@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 use crate::record_support::{topic_specs, Published};
 use ros2_client::{Name, NodeName, NodeOptions, Subscription};
 use serde::de::DeserializeOwned;
-use sh_cardio::interfaces::{from_cdr, BloodPressure, Clock, Heartbeat, RosInterface};
+use sh_cardio::interfaces::{
+    from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
+};
 use sh_cardio::record::recorder::RecorderOptions;
 use sh_cardio::record::{RecordConfig, Recorder};
 use sh_cardio::replay::{load, play, ReplayOptions};
@@ -55,24 +57,44 @@ pub fn subscribe<T: RosInterface + DeserializeOwned>(
     node.create_subscription::<T>(&topic, Some(qos)).unwrap()
 }
 
-/// Receives until `idle` passes without a message; returns (message, receive instant).
-pub async fn collect<T: DeserializeOwned + 'static>(
+/// Longest a replay and its reception may take (seconds when idle; only a defect makes it
+/// expire, however loaded the machine).
+pub const REPLAY_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Receives until `n` messages arrived (or [`REPLAY_TIMEOUT`] passed: the caller's count
+/// check then says what is missing); returns (message, receive instant).
+pub async fn collect_n<T: DeserializeOwned + 'static>(
     sub: Subscription<T>,
-    idle: Duration,
-    limit: Duration,
+    n: usize,
+) -> Vec<(T, Instant)> {
+    collect_until(sub, tokio::sync::watch::channel(Some(n)).1).await
+}
+
+/// Receives until as many messages arrived as `target` says (it may say so only later), or
+/// [`REPLAY_TIMEOUT`] passed.
+async fn collect_until<T: DeserializeOwned + 'static>(
+    sub: Subscription<T>,
+    mut target: tokio::sync::watch::Receiver<Option<usize>>,
 ) -> Vec<(T, Instant)> {
     let mut out = Vec::new();
-    let deadline = tokio::time::Instant::now() + limit;
+    let deadline = tokio::time::sleep(REPLAY_TIMEOUT);
+    tokio::pin!(deadline);
     loop {
-        let wait = if out.is_empty() {
-            deadline
-        } else {
-            (tokio::time::Instant::now() + idle).min(deadline)
-        };
-        match tokio::time::timeout_at(wait, sub.async_take()).await {
-            Ok(Ok((msg, _))) => out.push((msg, Instant::now())),
-            Ok(Err(e)) => panic!("read error {e:?}"),
-            Err(_) => break,
+        let wanted = *target.borrow_and_update();
+        if wanted.is_some_and(|n| out.len() >= n) {
+            break;
+        }
+        tokio::select! {
+            taken = sub.async_take() => match taken {
+                Ok((msg, _)) => out.push((msg, Instant::now())),
+                Err(e) => panic!("read error {e:?}"),
+            },
+            changed = target.changed(), if wanted.is_none() => {
+                if changed.is_err() {
+                    break;
+                }
+            }
+            _ = &mut deadline => break,
         }
     }
     out
@@ -85,7 +107,9 @@ pub struct Received {
     pub clock: Vec<(Clock, Instant)>,
 }
 
-/// Replays `path` at `rate` on `domain` to a listener of blood_pressure, heartbeat and /clock.
+/// Replays `path` at `rate` on `domain` to a listener of blood_pressure, heartbeat and /clock,
+/// receiving until every recorded blood_pressure and heartbeat message arrived and as many
+/// `/clock` messages as the player reports it published.
 pub fn replay_and_receive(
     domain: u16,
     path: &Path,
@@ -108,29 +132,41 @@ pub fn replay_and_receive(
         let pressure = subscribe::<BloodPressure>(&mut node, "/blood_pressure");
         let beats = subscribe::<Heartbeat>(&mut node, "/heartbeat");
         let clock = subscribe::<Clock>(&mut node, "/clock");
+        // Not checked, but subscribed: the player starts once every replayed topic has a
+        // subscriber.
+        let _neural = subscribe::<NeuralActivity>(&mut node, "/neural_activity");
+        let _status = subscribe::<SimulationStatus>(&mut node, "/status");
         let spinner = node.spinner().unwrap();
         tokio::spawn(async move {
             let _ = spinner.spin().await;
         });
 
         let recording = load(path, topics).unwrap();
+        let recorded = |topic: &str| {
+            recording
+                .channel_index(topic)
+                .map_or(0, |i| recording.channels[i].messages as usize)
+        };
+        let (pressure_n, beats_n) = (recorded("/blood_pressure"), recorded("/heartbeat"));
         let player = loopback_context(domain).unwrap();
         let options = ReplayOptions {
             rate,
-            wait_for_subscribers: Some(Duration::from_secs(15)),
+            wait_for_subscribers: Some(Duration::from_secs(60)),
             delay: Duration::from_millis(700),
             ..ReplayOptions::default()
         };
-        let limit = Duration::from_secs(40);
+        let (clock_n_tx, clock_n_rx) = tokio::sync::watch::channel(None);
         let (report, pressure, beats, clock) = tokio::join!(
             async {
-                play(&player, &recording, &options, std::future::pending::<()>())
+                let report = play(&player, &recording, &options, std::future::pending::<()>())
                     .await
-                    .unwrap()
+                    .unwrap();
+                let _ = clock_n_tx.send(Some(report.clock_messages as usize));
+                report
             },
-            collect(pressure, Duration::from_secs(2), limit),
-            collect(beats, Duration::from_secs(3), limit),
-            collect(clock, Duration::from_secs(2), limit),
+            collect_n(pressure, pressure_n),
+            collect_n(beats, beats_n),
+            collect_until(clock, clock_n_rx),
         );
         (
             Received {
