@@ -5,7 +5,8 @@
 //! `--service-mapping cyclonedds`; and sets, gets and lists the node's ROS 2 parameters through
 //! the rcl_interfaces services in that format, as `ros2 param` on rmw_cyclonedds does.
 //! Everything on loopback (a loopback-only `CYCLONEDDS_URI`, `ROS_LOCALHOST_ONLY=1` for the
-//! node). Domains 90 and 91.
+//! node). The peer listens until the counts the test asserts have arrived, every wait bounded
+//! generously; latency is printed, not asserted. Domains 90 and 91.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -19,6 +20,13 @@ use process::{python, signal, spawn_node, stderr_of, wait_with_timeout, CYCLONED
 
 const DOMAIN: u16 = 90;
 const LISTEN_S: f64 = 4.0;
+/// blood_pressure samples and beats the peer waits for (4 s of them at real time).
+const MIN_PRESSURE: usize = 20;
+const MIN_BEATS: usize = 3;
+/// How long the peer waits for discovery, for those counts and for a service reply.
+const PATIENCE_S: &str = "120";
+/// Longest wait for the peer process (its waits and Python's start-up together).
+const PEER_TIMEOUT: Duration = Duration::from_secs(600);
 
 /// Starts the node (Cyclone service mapping) on `domain`, runs the Cyclone peer against it for
 /// `listen_s` with `peer_args`, stops the node with SIGTERM, and returns the peer's JSON and
@@ -38,19 +46,22 @@ fn run_against_node(domain: u16, listen_s: f64, peer_args: &[&str]) -> (serde_js
     );
     let mut node = spawn_node(
         domain,
-        &["--service-mapping", "cyclonedds", "--duration-s", "180"],
+        &["--service-mapping", "cyclonedds", "--duration-s", "3600"],
     );
     let mut peer = Command::new(&python)
         .arg(script)
         .arg(domain.to_string())
         .arg(listen_s.to_string())
         .args(peer_args)
+        .args(["--min-pressure", &MIN_PRESSURE.to_string()])
+        .args(["--min-beats", &MIN_BEATS.to_string()])
+        .args(["--patience-s", PATIENCE_S])
         .env("CYCLONEDDS_URI", CYCLONEDDS_URI)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("start the Cyclone DDS peer");
-    let status = wait_with_timeout(&mut peer, Duration::from_secs(120), "the Cyclone DDS peer");
+    let status = wait_with_timeout(&mut peer, PEER_TIMEOUT, "the Cyclone DDS peer");
     let output = {
         use std::io::Read;
         let mut out = String::new();
@@ -64,7 +75,7 @@ fn run_against_node(domain: u16, listen_s: f64, peer_args: &[&str]) -> (serde_js
     let peer_err = stderr_of(&mut peer);
     signal(&node, "TERM");
     let node_status =
-        wait_with_timeout(&mut node, Duration::from_secs(15), "the node after SIGTERM");
+        wait_with_timeout(&mut node, Duration::from_secs(60), "the node after SIGTERM");
     let node_err = stderr_of(&mut node);
     assert!(
         status.success(),
@@ -82,11 +93,10 @@ fn run_against_node(domain: u16, listen_s: f64, peer_args: &[&str]) -> (serde_js
 fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
     let (result, node_err) = run_against_node(DOMAIN, LISTEN_S, &[]);
     let pressures = result["blood_pressure"].as_array().expect("blood_pressure");
-    // How many of the 100 samples a second arrive depends on how often a loaded machine
-    // schedules the peer: the check is that samples flow and decode, not a delivery rate.
+    // The peer waited for that many: the check is that samples flow and decode.
     assert!(
-        pressures.len() >= 20,
-        "Cyclone received {} blood_pressure samples in {LISTEN_S} s",
+        pressures.len() >= MIN_PRESSURE,
+        "Cyclone received {} blood_pressure samples",
         pressures.len()
     );
     for p in pressures {
@@ -103,7 +113,7 @@ fn a_cyclone_dds_peer_decodes_the_topics_and_calls_set_delays() {
     );
 
     let beats = result["heartbeat"].as_array().expect("heartbeat");
-    assert!(beats.len() >= 3, "{} beats", beats.len());
+    assert!(beats.len() >= MIN_BEATS, "{} beats", beats.len());
     let indices: Vec<u64> = beats
         .iter()
         .map(|b| b["beat_index"].as_u64().unwrap())

@@ -1,7 +1,9 @@
 //! Signals a user's shell, debugger or hypervisor sends: a SIGSTOP/SIGCONT pause (Ctrl-Z then
 //! `fg`, a debugger break, a VM or container freeze) leaves the node and `replay` on DDS, so a
 //! peer that starts afterwards still discovers them and receives their messages; SIGHUP (a
-//! closing terminal) finishes a recording as SIGTERM does. Domains 30-33.
+//! closing terminal) finishes a recording as SIGTERM does. Every wait is for something the
+//! node shows (a message, messages in its recording, its exit) with a generous deadline.
+//! Domains 30-33.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -15,7 +17,12 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use sh_cardio::interfaces::{BloodPressure, Heartbeat, SimulationStatus};
-use support::{first_message, wait_for, Peer};
+use support::{first_message, wait_for, Peer, DATA_TIMEOUT};
+
+/// Longest wait for a process to exit after a signal.
+const EXIT_TIMEOUT: Duration = Duration::from_secs(60);
+/// A self-stop far beyond any test's length: the tests stop the node themselves.
+const LONG_RUN_S: &str = "3600";
 
 /// How long the process stays stopped: long enough for every DDS thread to sit in a wait the
 /// stop interrupts.
@@ -50,7 +57,7 @@ fn assert_still_running(child: &mut Child, what: &str) {
 fn after_a_stop_and_continue_a_new_peer_discovers_the_node_and_receives_beats() {
     sandbox::confine();
     let runtime = runtime();
-    let mut node = process::spawn_node(30, &["--duration-s", "120", "--time-scale", "4"]);
+    let mut node = process::spawn_node(30, &["--duration-s", LONG_RUN_S, "--time-scale", "4"]);
     // A first peer proves the node is up before the pause.
     {
         let mut before = Peer::new(&runtime, 30, "before_the_pause");
@@ -78,7 +85,7 @@ fn after_a_stop_and_continue_a_new_peer_discovers_the_node_and_receives_beats() 
     );
 
     process::signal(&node, "TERM");
-    let status = process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node");
+    let status = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node");
     let stderr = process::stderr_of(&mut node);
     assert!(status.success(), "node exit {status:?}: {stderr}");
     assert!(
@@ -87,7 +94,34 @@ fn after_a_stop_and_continue_a_new_peer_discovers_the_node_and_receives_beats() 
     );
 }
 
-/// Records `seconds` of the node's output at time_scale 10 into `path`.
+/// Waits until the recording at `path`, read as it is being written, holds `n` messages on
+/// `topic` (`None`: on any topic).
+fn wait_for_recorded(path: &Path, topic: Option<&str>, n: u64) {
+    let deadline = std::time::Instant::now() + DATA_TIMEOUT;
+    let readable = || {
+        sh_cardio::record::info::info_file(path)
+            .map(|info| {
+                info.topics
+                    .values()
+                    .filter(|t| topic.is_none_or(|name| t.topic == name))
+                    .map(|t| t.messages)
+                    .sum::<u64>()
+            })
+            .unwrap_or(0)
+    };
+    while readable() < n {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{} holds {} readable messages on {topic:?} after {DATA_TIMEOUT:?}, not {n}",
+            path.display(),
+            readable()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Records the node's output at time_scale 10 into `path`, until it holds 100 blood_pressure
+/// samples.
 fn make_recording(path: &Path, domain: u16) {
     let mut node = process::spawn_node(
         domain,
@@ -95,12 +129,14 @@ fn make_recording(path: &Path, domain: u16) {
             "--time-scale",
             "10",
             "--duration-s",
-            "2",
+            LONG_RUN_S,
             "--record",
             path.to_str().unwrap(),
         ],
     );
-    let status = process::wait_with_timeout(&mut node, Duration::from_secs(60), "recording node");
+    wait_for_recorded(path, Some("/blood_pressure"), 100);
+    process::signal(&node, "TERM");
+    let status = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "recording node");
     assert!(status.success(), "{}", process::stderr_of(&mut node));
 }
 
@@ -137,7 +173,7 @@ fn after_a_stop_and_continue_a_new_peer_receives_a_looping_replay() {
     first_message(&runtime, &bp, "replayed blood pressure after SIGCONT");
 
     process::signal(&replay, "TERM");
-    let status = process::wait_with_timeout(&mut replay, Duration::from_secs(15), "replay");
+    let status = process::wait_with_timeout(&mut replay, EXIT_TIMEOUT, "replay");
     let stderr = process::stderr_of(&mut replay);
     assert!(status.success(), "replay exit {status:?}: {stderr}");
 }
@@ -149,18 +185,17 @@ fn sighup_finishes_the_recording_like_sigterm() {
     let path = dir.path().join("hangup.mcap");
     let mut node = process::spawn_node(
         33,
-        &["--duration-s", "120", "--record", path.to_str().unwrap()],
+        &[
+            "--duration-s",
+            LONG_RUN_S,
+            "--record",
+            path.to_str().unwrap(),
+        ],
     );
-    // Let it record a little: wait until the file has its header and some data.
-    let deadline = std::time::Instant::now() + Duration::from_secs(30);
-    while std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) < 8
-        && std::time::Instant::now() < deadline
-    {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    std::thread::sleep(Duration::from_secs(1));
+    // Let it record a little: wait until the file holds messages.
+    wait_for_recorded(&path, None, 1);
     process::signal(&node, "HUP");
-    let status = process::wait_with_timeout(&mut node, Duration::from_secs(15), "the node");
+    let status = process::wait_with_timeout(&mut node, EXIT_TIMEOUT, "the node");
     let stderr = process::stderr_of(&mut node);
     assert!(status.success(), "node exit {status:?} on SIGHUP: {stderr}");
     assert!(stderr.contains("SIGHUP received"), "{stderr}");

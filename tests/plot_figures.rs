@@ -7,14 +7,10 @@ use sh_cardio::plot::{
     OVERLAID_HISTOGRAM_SIZE_PX, SCATTER_SIZE_PX,
 };
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 /// A pixel counts as ink when a channel is below this: text, axes, data. The light grey mesh
 /// lines plotters draws (≈ 204 and 230) stay below the count.
 const INK_BELOW: u8 = 180;
-
-/// Release-mode budget for a 10⁶-point scatter (measured ≈ 0.3 s; generous for shared CI cores).
-const MILLION_POINT_BUDGET: Duration = Duration::from_secs(10);
 
 fn out(dir: &tempfile::TempDir, name: &str) -> PathBuf {
     dir.path().join(name)
@@ -143,16 +139,24 @@ fn scatter_skips_non_finite_points_and_refuses_when_none_remain() {
     assert!(matches!(e, PlotError::EmptyData { .. }), "{e:?}");
 }
 
+/// A bifurcation diagram of 10⁶ points is drawn (how long it takes is what
+/// `cargo bench --bench plot` prints): as one-pixel dots, which fill the plot area of a
+/// well-spread cloud almost everywhere and nothing beyond it.
 #[test]
-fn a_million_point_bifurcation_diagram_draws_quickly() {
+fn a_million_point_bifurcation_diagram_is_drawn_in_one_pixel_dots() {
     let dir = tempfile::tempdir().unwrap();
     let path = out(&dir, "million.png");
     let points = square_cloud(1_000_000);
-    let start = Instant::now();
     scatter_png(&path, &scatter(&points)).unwrap();
-    let took = start.elapsed();
-    assert!(took < MILLION_POINT_BUDGET, "10⁶ points took {took:?}");
-    assert_eq!(decode(&path).dimensions(), SCATTER_SIZE_PX);
+    let img = decode(&path);
+    assert_eq!(img.dimensions(), SCATTER_SIZE_PX);
+    // The cloud covers about 510,000 of the plot area's pixels (≈ 1.3 points per pixel, so a
+    // few stay white); 2×2 px dots would colour the padding around it too.
+    let dots = coloured(&img);
+    assert!(
+        (450_000..=600_000).contains(&dots),
+        "{dots} coloured pixels"
+    );
 }
 
 #[test]

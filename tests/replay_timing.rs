@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use record_support::{sample_stream, Published};
-use replay_support::{expected, record, replay_and_receive, subscribe, Received};
+use replay_support::{clock_due, expected, record, replay_and_receive, subscribe, Received};
 use ros2_client::{NodeName, NodeOptions};
 use sh_cardio::interfaces::{BloodPressure, Heartbeat};
 use sh_cardio::replay::schedule::Schedule;
@@ -64,26 +64,6 @@ fn check_delivery(messages: &[Published], received: &Received, report: &PlayRepo
             });
         at += found + 1;
     }
-}
-
-/// The `/clock` stamps a replay of `messages` publishes: each message's stamp (its publish
-/// time, else its log time) when a clock period has passed since the last one published.
-fn clock_due(messages: &[Published], period: Duration) -> Vec<i64> {
-    let period_ns = period.as_nanos() as u64;
-    let mut due = Vec::new();
-    let mut last: Option<u64> = None;
-    for m in messages {
-        let stamp = if m.publish_time_ns > 0 {
-            m.publish_time_ns
-        } else {
-            m.log_time_ns
-        };
-        if last.is_none_or(|prev| stamp >= prev + period_ns) {
-            due.push(stamp as i64);
-            last = Some(stamp);
-        }
-    }
-    due
 }
 
 /// The recording read back holds the recorded messages in order, and the schedule the player

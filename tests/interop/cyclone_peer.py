@@ -19,7 +19,12 @@ in the same request format.
 With --subscribe-all it also takes rt/neural_activity (counted only), so every 100 Hz topic
 has a subscriber (for the CPU benchmark).
 
+With --min-pressure N and --min-beats N it listens on after SECONDS until that many samples and
+beats arrived (a test asserts on counts, not on what a loaded machine delivers in SECONDS);
+--patience-s S bounds every wait (discovery, those counts, a service reply; default 30).
+
 Usage: python cyclone_peer.py DOMAIN_ID SECONDS [--no-service] [--parameters] [--subscribe-all]
+       [--min-pressure N] [--min-beats N] [--patience-s S]
 CYCLONEDDS_URI must keep Cyclone on loopback (the Rust test sets it).
 """
 
@@ -232,9 +237,13 @@ def call_parameters(participant, node, timeout_s):
         [Parameter_("theta_cna_s", double_value(-1.0)), Parameter_("xi_cna_s", integer_value(1))],
     )
     out["refused"] = [{"successful": r.successful, "reason": r.reason} for r in reply.results] if reply else None
-    # The set action applies on the simulation thread; give it a moment, then read back.
-    time.sleep(0.5)
-    reply = getter.call(deadline, ["theta_cna_s", "no_such_parameter"])
+    # The set action applies on the simulation thread: read back until it shows (or the
+    # deadline passes; the test then sees the old value).
+    while True:
+        reply = getter.call(deadline, ["theta_cna_s", "no_such_parameter"])
+        if reply is None or reply.values[0].double_value == 2.5 or time.monotonic() >= deadline:
+            break
+        time.sleep(0.1)
     out["get"] = [{"type": v.type, "double_value": v.double_value} for v in reply.values] if reply else None
     reply = lister.call(deadline, [], 0)
     out["list"] = sorted(reply.result.names) if reply else None
@@ -332,6 +341,19 @@ def call_set_delays(participant, theta_cna_s, theta_vna_s, timeout_s):
     return {"success": reply.success, "message": reply.message, "sequence_number": client.seq}
 
 
+def option(name, default):
+    """The value after `name` on the command line, else `default` (of the same type)."""
+    if name in sys.argv:
+        return type(default)(sys.argv[sys.argv.index(name) + 1])
+    return default
+
+
+def wait_until(predicate, deadline):
+    """Polls `predicate` until it holds or `deadline` (time.monotonic()) passes."""
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
 def main():
     uri = os.environ.get("CYCLONEDDS_URI", "")
     if '<NetworkInterface address="127.0.0.1"' not in uri or "<AllowMulticast>false</AllowMulticast>" not in uri:
@@ -341,6 +363,9 @@ def main():
     with_service = "--no-service" not in sys.argv
     with_parameters = "--parameters" in sys.argv
     subscribe_all = "--subscribe-all" in sys.argv
+    min_pressure = option("--min-pressure", 0)
+    min_beats = option("--min-beats", 0)
+    patience_s = option("--patience-s", 30.0)
     participant = DomainParticipant(domain_id)
 
     result = {"blood_pressure": [], "heartbeat": []}
@@ -360,30 +385,28 @@ def main():
             DataReader(participant, Topic(participant, "rt/neural_activity", NeuralActivity_), qos(100), listener=na_listener)
         )
 
-    # Wait for the first blood-pressure sample (discovery), then listen for `seconds`. The
-    # samples arrive in the listeners, on Cyclone's receive thread; this one only sleeps.
-    start_deadline = time.monotonic() + 30.0
-    while not result["blood_pressure"] and time.monotonic() < start_deadline:
-        time.sleep(0.01)
+    # Wait for the first blood-pressure sample (discovery), then listen for `seconds` and on
+    # until the counts asked for arrived. The samples arrive in the listeners, on Cyclone's
+    # receive thread; this one only sleeps.
+    wait_until(lambda: result["blood_pressure"], time.monotonic() + patience_s)
     time.sleep(seconds)
+    wait_until(
+        lambda: len(result["blood_pressure"]) >= min_pressure and len(result["heartbeat"]) >= min_beats,
+        time.monotonic() + patience_s,
+    )
+
+    def new_delay_arrived():
+        return any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"]))
 
     if with_service:
-        result["set_delays"] = call_set_delays(participant, 2.5, 1.5, 20.0)
+        result["set_delays"] = call_set_delays(participant, 2.5, 1.5, patience_s)
         # Beats after the change report the new delays.
-        until = time.monotonic() + 15.0
-        while time.monotonic() < until:
-            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"])):
-                break
-            time.sleep(0.05)
+        wait_until(new_delay_arrived, time.monotonic() + patience_s)
 
     if with_parameters:
-        result["parameters"] = call_parameters(participant, "sh_cardio", 20.0)
+        result["parameters"] = call_parameters(participant, "sh_cardio", patience_s)
         # The model runs with the new θ_cNa: the next beats carry it.
-        until = time.monotonic() + 15.0
-        while time.monotonic() < until:
-            if any(abs(b.theta_cna_s - 2.5) < 1e-9 for b in list(result["heartbeat"])):
-                break
-            time.sleep(0.05)
+        wait_until(new_delay_arrived, time.monotonic() + patience_s)
 
     bp_listener.closed = hb_listener.closed = True
     del readers

@@ -188,6 +188,26 @@ pub fn expected<T: DeserializeOwned>(messages: &[Published], topic: &str) -> Vec
         .collect()
 }
 
+/// The `/clock` stamps a replay of `messages` publishes: each message's stamp (its publish
+/// time, else its log time) when a clock period has passed since the last one published.
+pub fn clock_due(messages: &[Published], period: Duration) -> Vec<i64> {
+    let period_ns = period.as_nanos() as u64;
+    let mut due = Vec::new();
+    let mut last: Option<u64> = None;
+    for m in messages {
+        let stamp = if m.publish_time_ns > 0 {
+            m.publish_time_ns
+        } else {
+            m.log_time_ns
+        };
+        if last.is_none_or(|prev| stamp >= prev + period_ns) {
+            due.push(stamp as i64);
+            last = Some(stamp);
+        }
+    }
+    due
+}
+
 /// Signed arrival offsets [ms]: (arrival − first arrival) − (recorded offset / rate).
 pub fn arrival_offsets_ms<T>(received: &[(T, Instant)], log_times: &[u64], rate: f64) -> Vec<f64> {
     let r0 = received[0].1;
