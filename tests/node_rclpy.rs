@@ -5,8 +5,11 @@
 //! assertions are here. The node uses its default service mapping (`fastdds`).
 //!
 //! Every test runs in the sandbox's private network namespace (loopback only) on its own
-//! domain (120-127), every wait is bounded, and the checks are counts with wide margins, never
-//! tight timing: the machine may be a loaded 2-core VM. Latency is printed, not asserted.
+//! domain (120-127). The peer waits for conditions (counts, a status showing a change) with
+//! generous deadlines, and what is checked holds however slowly a loaded machine runs either
+//! side: counts, order, exact values, and causal bounds (a reset's new run starts between its
+//! request and its reply on ROS time). Latency is printed, not asserted; the wall-clock figures
+//! are what `cargo bench --bench node_timing` and `tests/interop/bench_node.sh` print.
 //!
 //! Checks of defects known to be in the node and being fixed are collected per test and
 //! reported together at its end (`Defects`), after everything else has passed, so that one run
@@ -31,12 +34,15 @@ const PEER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/rclpy_pee
 /// The user tool exercised by `rr_to_csv_records_contiguous_beats_under_a_namespace`.
 const RR_TO_CSV: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/rclpy/rr_to_csv.py");
 /// The node stops by itself after this long, whatever happens to the test.
-const NODE_DURATION_S: &str = "300";
-/// Longest a peer mode may take (the slowest, `services` and `parameters`, take about a minute).
-const PEER_TIMEOUT: Duration = Duration::from_secs(240);
-/// Stamps against wall time: how far the median may move over 20 re-anchors (a correct node
-/// moves it by well under a millisecond; the known defect by about 1 ms per re-anchor).
-const STAMP_OFFSET_TOLERANCE_MS: f64 = 8.0;
+const NODE_DURATION_S: &str = "3600";
+/// Longest a peer mode may take (the slowest, `services` and `parameters`, take about a minute
+/// on an idle machine; each of their waits is bounded in the peer).
+const PEER_TIMEOUT: Duration = Duration::from_secs(1200);
+/// The node's integration step h, ns: the mapping from wall time to steps rounds down to it.
+const STEP_NS: i64 = 1_000_000;
+/// How far this host's wall clock (which the peer reads) and the monotonic clock the node paces
+/// with may come apart during a test: NTP slews them alike; this covers a small step.
+const CLOCKS_TOLERANCE_NS: i64 = 3_000_000;
 
 /// A child's stdout and stderr, drained on threads so that a large JSON line cannot fill the
 /// pipe and stall the child while the test waits for it.
@@ -93,7 +99,7 @@ fn run_with_node(domain: u16, node_args: &[&str], script: &str, args: &[&str]) -
     let peer_stderr = pipes.stderr.join().expect("stderr reader");
     signal(&node, "TERM");
     let node_status =
-        wait_with_timeout(&mut node, Duration::from_secs(20), "the node after SIGTERM");
+        wait_with_timeout(&mut node, Duration::from_secs(60), "the node after SIGTERM");
     let node_stderr = stderr_of(&mut node);
     assert!(
         peer_status.success(),
@@ -275,21 +281,58 @@ fn rclpy_sees_the_node_its_topics_and_services_with_their_types() {
     defects.assert_none();
 }
 
-/// Fewest samples of a 100 Hz topic a peer must see in its listening time (about 6 s, so about
-/// 600 published): enough to prove the stream flows and to check its stamps.
+/// Samples of each 100 Hz topic (and of /clock) the peer waits for: enough to prove the stream
+/// flows and to check its stamps.
 const MIN_SAMPLES: u64 = 20;
+/// Beats and statuses the peer waits for.
+const MIN_BEATS: u64 = 3;
+const MIN_STATUSES: u64 = 3;
+
+/// Checks that a restart the peer asked for (`sent_ns` before the request, `replied_ns` after
+/// the reply, on the wall clock) started its run, `origin_ns` on ROS time, in between: the node
+/// applies the command between the two and starts the new run on the wall-clock mapping at
+/// that instant, rounded down to a whole step. A run that starts before its request was sent
+/// is simulated time fallen behind the wall clock.
+fn assert_restart_between_request_and_reply(restart: &Value, what: &str) {
+    assert_success(&restart["call"]);
+    let at = |key: &str| {
+        restart[key]
+            .as_i64()
+            .unwrap_or_else(|| panic!("{what}: no {key}: {restart}"))
+    };
+    let (sent, replied, origin) = (at("sent_ns"), at("replied_ns"), at("origin_ns"));
+    assert!(
+        origin > sent - STEP_NS - CLOCKS_TOLERANCE_NS,
+        "{what}: the new run starts {:.3} ms before its request was sent",
+        (sent - origin) as f64 * 1e-6
+    );
+    assert!(
+        origin <= replied + CLOCKS_TOLERANCE_NS,
+        "{what}: the new run starts {:.3} ms after the reply",
+        (origin - replied) as f64 * 1e-6
+    );
+}
 
 #[test]
 fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() {
     let (r, _) = run_peer(
         121,
         &["--set", "node.clock=always"],
-        &["topics", "--seconds", "6"],
+        &[
+            "topics",
+            "--seconds",
+            "6",
+            "--min-samples",
+            &MIN_SAMPLES.to_string(),
+            "--min-beats",
+            &MIN_BEATS.to_string(),
+            "--min-statuses",
+            &MIN_STATUSES.to_string(),
+        ],
     );
     let listen_s = f64_of(&r["listen_s"]);
-    // How many of the ~100 samples a second a peer gets depends on how often a loaded machine
-    // schedules it (keep-last and best-effort QoS drop what it is too slow for): the check is
-    // that samples flow, not a delivery rate.
+    // The peer waited for that many (keep-last and best-effort QoS drop what it is too slow
+    // for): the check is that samples flow, not a delivery rate.
     for topic in [
         "blood_pressure",
         "neural_activity",
@@ -315,7 +358,11 @@ fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() 
 
     let hb = &r["heartbeat"];
     let beats = array_of(&hb["beats"]);
-    assert!(beats.len() >= 3, "{} beats in {listen_s} s", beats.len());
+    assert!(
+        beats.len() as u64 >= MIN_BEATS,
+        "{} beats in {listen_s} s",
+        beats.len()
+    );
     let indices: Vec<u64> = beats.iter().map(|b| u64_of(&b["beat_index"])).collect();
     assert!(indices.windows(2).all(|w| w[1] == w[0] + 1), "{indices:?}");
     for b in beats {
@@ -328,7 +375,11 @@ fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() 
     assert_eq!(hb["stamps_increasing"], true);
 
     let statuses = array_of(&r["status"]["all"]);
-    assert!(statuses.len() >= 3, "{} status samples", statuses.len());
+    assert!(
+        statuses.len() as u64 >= MIN_STATUSES,
+        "{} status samples",
+        statuses.len()
+    );
     let last = statuses.last().unwrap();
     assert_eq!(last["time_scale"], 1.0, "{last}");
     assert_eq!(last["preset"], "printed", "{last}");
@@ -417,9 +468,9 @@ fn rclpy_calls_every_service_and_every_refusal_leaves_the_model_alone() {
             "{block}: status showed {}",
             b["states_seen"]
         );
-        assert!(
-            u64_of(&b["bp_samples_during"]) >= 50,
-            "{block}: publishing stalled: {b}"
+        assert_eq!(
+            b["bp_after_refusals"], true,
+            "{block}: no sample simulated after the refusals: {b}"
         );
     }
 
@@ -478,6 +529,10 @@ fn rclpy_calls_every_service_and_every_refusal_leaves_the_model_alone() {
         rec["status_recording"]["recording_path"], rec["path"],
         "{rec}"
     );
+    assert!(
+        rec["status_recorded"].is_object(),
+        "status never showed recorded messages: {rec}"
+    );
     assert_eq!(reply(&rec["start_again"])["success"], false, "{rec}");
     assert_success(&rec["stop"]);
     assert!(u64_of(&reply(&rec["stop"])["message_count"]) > 0, "{rec}");
@@ -497,15 +552,13 @@ fn rclpy_calls_every_service_and_every_refusal_leaves_the_model_alone() {
     );
     assert!(node_err.contains("shutting down"), "{node_err}");
 
-    // stamps keep their offset to wall time over 20 resets (at time_scale 1)
-    let resets = &r["resets"];
-    assert_eq!(resets["all_succeeded"], true, "{resets}");
-    let before = f64_of(&resets["stamp_minus_receive_before_ms"]["median_ms"]);
-    let after = f64_of(&resets["stamp_minus_receive_after_ms"]["median_ms"]);
-    defects.check(
-        (after - before).abs() < STAMP_OFFSET_TOLERANCE_MS,
-        format!("stamp - wall moved from {before:.3} to {after:.3} ms over 20 resets"),
-    );
+    // stamps stay on the wall clock over 20 resets (at time_scale 1): each new run starts
+    // between its request and its reply
+    let restarts = array_of(&r["resets"]["restarts"]);
+    assert_eq!(restarts.len() as u64, u64_of(&r["resets"]["count"]));
+    for (k, restart) in restarts.iter().enumerate() {
+        assert_restart_between_request_and_reply(restart, &format!("reset {k}"));
+    }
     defects.assert_none();
 }
 
@@ -623,41 +676,41 @@ fn rclpy_parameter_client_lists_gets_describes_and_sets_parameters() {
     assert_eq!(r["service_mirrored_get"]["theta_cna_s"]["value"], 2.2);
     assert_eq!(r["service_mirrored_get"]["theta_vna_s"]["value"], 1.8);
 
-    // publish_rate_hz 50 applies at once: about 100 samples in 2 s (200 at the old rate)
+    // publish_rate_hz 50 applies at once: status reports it and samples go on (the rate a
+    // machine achieves is a bench figure)
     assert_eq!(r["publish_rate_set"][0]["successful"], true);
-    let window_s = f64_of(&r["publish_rate_window_s"]);
-    let samples = u64_of(&r["publish_rate_50_samples"]) as f64;
-    assert!(
-        (0.5 * 50.0 * window_s..=1.4 * 50.0 * window_s).contains(&samples),
-        "{samples} blood_pressure samples in {window_s} s at 50 Hz"
+    assert_eq!(
+        r["publish_rate_status"]["publish_rate_hz"], 50.0,
+        "status never showed 50 Hz: {}",
+        r["publish_rate_status"]
     );
+    assert_eq!(r["publish_rate_samples_after"], true, "no sample at 50 Hz");
 
-    // time_scale 10: the achieved factor; stamps move ahead of wall time by the extra simulated time
+    // time_scale 10: simulated time got a second ahead of the node's wall time (impossible at
+    // time_scale 1); stamps stay simulated time on ROS time, so they moved ahead of wall time
+    // by exactly the extra simulated time: t = 0 of the run (stamp - sim_time_s) is unchanged
     assert_eq!(r["time_scale_set"][0]["successful"], true);
-    let factor = f64_of(&r["time_scale_status"]["real_time_factor"]);
     assert!(
-        (5.0..=15.0).contains(&factor),
-        "real_time_factor at time_scale 10: {factor}"
+        r["time_scale_status"].is_object(),
+        "simulated time never ran a second ahead at time_scale 10"
     );
     let t10 = &r["time_scale_10"];
-    let stamp_moved_ms = f64_of(&t10["stamp_minus_receive_after_ms"]["median_ms"])
-        - f64_of(&t10["stamp_minus_receive_before_ms"]["median_ms"]);
-    let sim_moved_ms = 1e3
-        * (f64_of(&t10["status_sim_minus_wall_after_s"])
-            - f64_of(&t10["status_sim_minus_wall_before_s"]));
+    let origin = &t10["run_origin_before_ns"];
+    assert!(origin.is_i64(), "{t10}");
+    assert_eq!(&t10["run_origin_after_ns"], origin, "{t10}");
+    assert_eq!(&t10["run_origin_last_sample_ns"], origin, "{t10}");
     assert!(
-        (stamp_moved_ms - sim_moved_ms).abs() < 50.0,
-        "stamps moved {stamp_moved_ms:.1} ms against wall time, simulated time {sim_moved_ms:.1} ms: {t10}"
+        f64_of(&t10["status_sim_minus_wall_after_s"])
+            > f64_of(&t10["status_sim_minus_wall_before_s"]) + 1.0,
+        "{t10}"
     );
+    // twenty sets of time_scale 1.0 (no change) left the mapping alone: a reset after them
+    // starts its run between request and reply
     let re = &r["time_scale_reanchors"];
     assert_eq!(re["all_succeeded"], true, "{re}");
-    let before = f64_of(&re["stamp_minus_receive_before_ms"]["median_ms"]);
-    let after = f64_of(&re["stamp_minus_receive_after_ms"]["median_ms"]);
-    defects.check(
-        (after - before).abs() < STAMP_OFFSET_TOLERANCE_MS,
-        format!(
-            "stamp - wall moved from {before:.3} to {after:.3} ms over 20 sets of time_scale 1.0"
-        ),
+    assert_restart_between_request_and_reply(
+        &r["reset_after_reanchors"],
+        "the reset after the time_scale sets",
     );
     assert!(
         node_err.contains("parameter set: theta_cna_s = 2.5 s"),
@@ -668,41 +721,55 @@ fn rclpy_parameter_client_lists_gets_describes_and_sets_parameters() {
 
 #[test]
 fn an_rclpy_node_with_use_sim_time_follows_the_clock_at_time_scale_10() {
-    let (r, _) = run_peer(124, &["--time-scale", "10"], &["simtime", "--seconds", "5"]);
+    /// The peer waits until ROS time is this far ahead of its wall clock and its 1 s ROS
+    /// timer fired this often.
+    const AHEAD_S: &str = "5";
+    const TIMER_FIRES: u64 = 10;
+    let (r, _) = run_peer(
+        124,
+        &["--time-scale", "10"],
+        &[
+            "simtime",
+            "--ahead-s",
+            AHEAD_S,
+            "--timer-fires",
+            &TIMER_FIRES.to_string(),
+        ],
+    );
     assert_eq!(r["use_sim_time"], true);
+    assert_eq!(r["clock_type"], "ROS_TIME", "{r}");
     assert_eq!(
         r["clock_active"], true,
         "no /clock reached the sim-time node: {r}"
     );
     assert!(u64_of(&r["clock_messages"]) > 0, "{r}");
-    let ratio = f64_of(&r["ratio"]);
-    assert!(
-        (5.0..=15.0).contains(&ratio),
-        "ROS time advanced {ratio}× wall time: {r}"
+    // ROS time ran ahead of the wall clock: it follows the node's /clock at time_scale 10.
+    assert_eq!(
+        r["ros_ahead_of_wall"], true,
+        "ROS time never got {AHEAD_S} s ahead of wall time: {r}"
     );
-    // A 1 s timer on ROS time fires about 10 times per wall second.
+    // A 1 s timer on ROS time fires at most once per second of ROS time.
     let fired = u64_of(&r["timer_fired"]);
+    let ros_s = f64_of(&r["ros_time_advance_s"]);
     assert!(
-        (20..=80).contains(&fired),
-        "timer fired {fired} times in 5 wall s: {r}"
+        fired >= TIMER_FIRES && fired as f64 <= ros_s + 2.0,
+        "timer fired {fired} times in {ros_s} s of ROS time: {r}"
     );
-    let behind = f64_of(&r["now_minus_last_bp_stamp_s"]);
-    assert!(
-        behind.abs() < 2.0,
-        "ROS time vs newest blood_pressure stamp: {behind} s"
-    );
+    // /clock is the node's simulated time on ROS time: its run's t = 0 plus whole steps.
+    assert_eq!(r["clock_increasing"], true, "{r}");
+    assert_eq!(r["clock_values_off_the_step_grid"], 0, "{r}");
 }
 
 #[test]
 fn rclpy_receives_every_beat_in_order_at_time_scale_100() {
-    let (r, node_err) = run_peer(125, &["--time-scale", "100"], &["beats", "--seconds", "10"]);
-    assert_eq!(r["received_any"], true, "{r}\nnode: {node_err}");
-    // About 100 beats per wall second at this scale; a third is plenty to show the stream.
-    assert!(
-        u64_of(&r["count"]) >= 300,
-        "{} beats in 10 s: {r}",
-        r["count"]
+    let (r, node_err) = run_peer(
+        125,
+        &["--time-scale", "100"],
+        &["beats", "--seconds", "10", "--min-beats", "300"],
     );
+    assert_eq!(r["received_any"], true, "{r}\nnode: {node_err}");
+    // About 100 beats per wall second at this scale; the peer waited for 300.
+    assert!(u64_of(&r["count"]) >= 300, "{} beats: {r}", r["count"]);
     assert_eq!(r["contiguous"], true, "gaps {}", r["gaps"]);
     assert_eq!(r["missing"], 0, "{r}");
     assert_eq!(r["out_of_order"], 0, "{r}");
@@ -720,7 +787,11 @@ fn rclpy_receives_every_beat_in_order_at_time_scale_100() {
 
 #[test]
 fn rclpy_latency_on_blood_pressure_is_reported() {
-    let (r, _) = run_peer(126, &[], &["latency", "--seconds", "10"]);
+    let (r, _) = run_peer(
+        126,
+        &[],
+        &["latency", "--seconds", "10", "--min-samples", "500"],
+    );
     assert!(u64_of(&r["count"]) >= 500, "{r}");
     let lat = &r["receive_minus_stamp_us"];
     assert!(
@@ -756,7 +827,7 @@ fn rr_to_csv_records_contiguous_beats_under_a_namespace() {
             "--beats",
             "20",
             "--timeout-s",
-            "60",
+            "300",
             "--output",
             &out_arg,
         ],

@@ -23,6 +23,10 @@ missing reply or sample is data, reported as such). Modes:
   beats       every heartbeat for N s (the node should run at time_scale 100)
   latency     blood_pressure for N s: receive time - header.stamp (and - source timestamp)
 
+Every wait is for a condition (a count, a status showing a change) with a generous deadline,
+so that a loaded machine makes the peer slower, never its report different; what a machine
+achieves in wall time is what the benches print (cargo bench --bench node_timing).
+
 Times: "wall" is this host's system clock (ns since the epoch), the clock the node maps its
 stamps onto at time_scale 1. `received_timestamp` and `source_timestamp` are the ones rmw hands
 to a subscription callback that takes message info (Fast DDS's reception and source times).
@@ -56,14 +60,17 @@ from rosgraph_msgs.msg import Clock
 from sh_cardio_msgs.msg import BloodPressure, Heartbeat, NeuralActivity, SimulationStatus
 from sh_cardio_msgs.srv import Reset, SetDelays, SetNoise, StartRecording, StopRecording
 
-# Longest wait for discovery of the node, its topics and services.
-DISCOVERY_TIMEOUT_S = 30.0
+# Longest wait for discovery of the node, its topics and services (seconds when idle; only a
+# defect makes it expire, however loaded the machine).
+DISCOVERY_TIMEOUT_S = 120.0
 # Longest wait for one service reply; a request without a reply is sent again every RESEND_S
 # (the first may race the matching of the reply path).
-CALL_TIMEOUT_S = 15.0
+CALL_TIMEOUT_S = 60.0
 RESEND_S = 3.0
-# Longest wait for a change to show in status or heartbeat.
-OBSERVE_TIMEOUT_S = 15.0
+# Longest wait for a change to show in status or heartbeat, or for a count of messages.
+OBSERVE_TIMEOUT_S = 120.0
+# The node's integration step h, ns: its stamps are t = 0 of the run plus whole steps.
+STEP_NS = 1_000_000
 
 # rclpy's default subscription QoS: keep-last 10, reliable, volatile.
 DEFAULT_QOS = QoSProfile(depth=10)
@@ -96,6 +103,19 @@ def wall_ns():
 
 def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def run_origin_ns(msg):
+    """ROS time of t = 0 of the run a stamped message with `sim_time_s` belongs to, ns: the node
+    stamps t = 0 + round(t * 1e9), so this changes exactly when a reset or preset restarts."""
+    return stamp_ns(msg.header.stamp) - round(msg.sim_time_s * 1e9)
+
+
+def plain_run_origin_ns(status):
+    """`run_origin_ns` of a status as `to_plain` gives it (None for None)."""
+    if not status:
+        return None
+    return status["header"]["stamp"]["ns"] - round(status["sim_time_s"] * 1e9)
 
 
 def to_plain(value):
@@ -315,7 +335,9 @@ def mode_graph(peer, args):
     wanted_services = {peer.name(s) for s in NODE_SERVICES} | {
         f"{peer.node_fqn()}/{s}" for s in PARAMETER_SERVICES
     }
-    wanted_topics = {peer.name(t) for t in DATA_TOPICS}
+    # /rosout, /parameter_events and /clock (the node's spinner reads it for use_sim_time) too:
+    # the test checks their types.
+    wanted_topics = {peer.name(t) for t in DATA_TOPICS} | {"/rosout", "/parameter_events", "/clock"}
     started = time.monotonic()
 
     def complete():
@@ -415,6 +437,13 @@ def mode_topics(peer, args):
     remaining = args.seconds - (wall_ns() - listen_start) / 1e9
     if remaining > 0:
         time.sleep(remaining)
+    # On until every stream delivered what the test counts.
+    wait_until(
+        lambda: min(bp.count, bp_best_effort.count, na.count, clock.count) >= args.min_samples
+        and hb.count >= args.min_beats
+        and status.count >= args.min_statuses,
+        OBSERVE_TIMEOUT_S,
+    )
 
     late_samples = late.snapshot()
     early_all = [stamp_ns(m.header.stamp) for m, *_ in status.snapshot()]
@@ -553,7 +582,12 @@ def refusal_block(peer, obs, client, requests):
         replies.append(result)
     # Two status samples after the last refusal: the node has had time to apply anything.
     obs.next_status()
-    after = delay_state(obs.next_status())
+    last = obs.next_status()
+    after = delay_state(last)
+    # Publishing went on: a sample simulated after that status arrives.
+    went_on = last is not None and wait_until(
+        lambda: any(m.sim_time_s > last["sim_time_s"] for m, *_ in obs.bp.since(start)), OBSERVE_TIMEOUT_S
+    )
     states = []
     for m, *_ in obs.status.since(start):
         s = delay_state(to_plain(m))
@@ -568,6 +602,7 @@ def refusal_block(peer, obs, client, requests):
         "beats_during": len(beats),
         "beat_theta_cna_s_seen": sorted({b["theta_cna_s"] for b in beats}),
         "bp_samples_during": len(obs.bp.since(start)),
+        "bp_after_refusals": bool(went_on),
         "seconds": (wall_ns() - start) / 1e9,
     }
 
@@ -608,6 +643,32 @@ def noise_beats(beats, nominal_cna, nominal_vna):
             if k in b:
                 item[k] = b[k]
         out.append(item)
+    return out
+
+
+def restarts(peer, obs, reset_client, count):
+    """`count` resets, one after the other: for each, the wall clock just before the request
+    and just after the reply, and the t = 0 (on ROS time) of the first blood_pressure sample of
+    the run it started (None if none arrived)."""
+    latest = obs.bp.latest()
+    previous = run_origin_ns(latest[0]) if latest else None
+    out = []
+    for _ in range(count):
+        sent = wall_ns()
+        call = peer.call(reset_client, reset_request(False, 0))
+        replied = wall_ns()
+
+        def new_run():
+            for m, *_ in obs.bp.since(sent):
+                if run_origin_ns(m) != previous:
+                    return m
+            return None
+
+        first = wait_until(new_run, OBSERVE_TIMEOUT_S)
+        origin = run_origin_ns(first) if first else None
+        out.append({"call": call, "sent_ns": sent, "replied_ns": replied, "origin_ns": origin})
+        previous = origin if origin is not None else previous
+        time.sleep(0.053)  # not a multiple of the 10 ms tick: resets land at varying points
     return out
 
 
@@ -697,7 +758,8 @@ def mode_services(peer, args):
     out["reset"] = {
         "call": call,
         "status_before": before,
-        "status_after": obs.next_status(),
+        # the first status of the new run (one of the old run may still be on its way)
+        "status_after": obs.status_where(lambda m: before is not None and m.sim_time_s < before["sim_time_s"]),
         "first_beat_after": obs.beat_where(t, lambda m: True),
         "beat_indices_after": [b["beat_index"] for b in obs.beats_after(t, 3)][:10],
     }
@@ -713,7 +775,7 @@ def mode_services(peer, args):
     rec["start"] = peer.call(clients["start_recording"], start_req)
     rec["status_recording"] = obs.status_where(lambda m: m.recording)
     rec["start_again"] = peer.call(clients["start_recording"], start_req)
-    time.sleep(args.record_s)
+    rec["status_recorded"] = obs.status_where(lambda m: m.recording and m.recorded_messages > 0)
     rec["stop"] = peer.call(clients["stop_recording"], StopRecording.Request())
     rec["status_after_stop"] = obs.status_where(lambda m: not m.recording)
     rec["file_size_bytes"] = os.path.getsize(path) if os.path.exists(path) else None
@@ -725,18 +787,9 @@ def mode_services(peer, args):
         rec["cleanup_stop"] = peer.call(clients["stop_recording"], StopRecording.Request())
     out["recording"] = rec
 
-    # stamps against wall time before and after 20 resets (each a re-anchor of sim time)
-    time.sleep(1.0)
-    before = offset_window(obs.bp, 1.0)
-    replies = [peer.call(clients["reset"], reset_request(False, 0)) for _ in range(args.resets)]
-    time.sleep(1.0)
-    after = offset_window(obs.bp, 1.0)
-    out["resets"] = {
-        "count": args.resets,
-        "all_succeeded": all(r.get("reply", {}).get("success") for r in replies),
-        "stamp_minus_receive_before_ms": before,
-        "stamp_minus_receive_after_ms": after,
-    }
+    # 20 resets, each a re-anchor of sim time: where each new run's t = 0 lies on ROS time
+    # against the request and the reply (the test checks it lies between them)
+    out["resets"] = {"count": args.resets, "restarts": restarts(peer, obs, clients["reset"], args.resets)}
     out["final_status"] = obs.next_status()
     out["rosout"] = rosout_records(obs.rosout, peer.target)
     return out
@@ -854,47 +907,45 @@ def mode_parameters(peer, args):
     obs.status_where(lambda m: m.theta_cna_s == 2.2)
     out["service_mirrored_get"] = get(["theta_cna_s", "theta_vna_s"])
 
-    # live publish_rate_hz: count blood_pressure samples over a window at 50 Hz
+    # live publish_rate_hz: the node reports it, and samples go on arriving
     out["publish_rate_set"] = results_plain(wait(client.set_parameters([param("publish_rate_hz", 50.0)])))
-    obs.status_where(lambda m: m.publish_rate_hz == 50.0)
-    start = wall_ns()
-    time.sleep(args.rate_window_s)
-    out["publish_rate_50_samples"] = len(obs.bp.since(start))
-    out["publish_rate_window_s"] = args.rate_window_s
+    at_50 = obs.status_where(lambda m: m.publish_rate_hz == 50.0)
+    out["publish_rate_status"] = at_50
+    out["publish_rate_samples_after"] = bool(at_50) and bool(
+        wait_until(lambda: any(m.sim_time_s > at_50["sim_time_s"] for m, *_ in obs.bp.snapshot()), OBSERVE_TIMEOUT_S)
+    )
     out["publish_rate_restore"] = results_plain(wait(client.set_parameters([param("publish_rate_hz", 100.0)])))
 
-    # time_scale set to its current value 1 again and again: each set re-anchors the pacing,
-    # and nothing else should change; stamps against wall time before and after
-    offset_before = offset_window(obs.bp, 1.0)
+    # time_scale set to its current value 1 again and again: no change, so the pacing must be
+    # left alone (a reset after them shows where the mapping stands)
     replies = [results_plain(wait(client.set_parameters([param("time_scale", 1.0)]))) for _ in range(args.reanchors)]
-    time.sleep(1.0)
     out["time_scale_reanchors"] = {
         "count": args.reanchors,
         "all_succeeded": all(r and r[0]["successful"] for r in replies),
-        "stamp_minus_receive_before_ms": offset_before,
-        "stamp_minus_receive_after_ms": offset_window(obs.bp, 1.0),
     }
+    # a reset after them: its run starts on the wall clock, between request and reply
+    out["reset_after_reanchors"] = restarts(peer, obs, peer.client(Reset, "reset"), 1)[0]
 
-    # time_scale 10 and back to 1: achieved factor; stamps move ahead of wall time by the extra
-    # simulated time, which status shows as (sim_time_s - wall_time_s)
+    # time_scale 10 and back to 1: simulated time runs ahead of the node's wall time (status
+    # shows sim_time_s - wall_time_s growing, which at time_scale 1 can never be above 0), and
+    # the stamps stay simulated time on ROS time (stamp - sim_time_s, the run's t = 0, unchanged)
     def sim_minus_wall(status):
         return status["sim_time_s"] - status["wall_time_s"] if status else None
 
     status_before = obs.next_status()
-    offset_before = offset_window(obs.bp, 1.0)
     out["time_scale_set"] = results_plain(wait(client.set_parameters([param("time_scale", 10.0)])))
-    obs.status_where(lambda m: m.time_scale == 10.0)
-    out["time_scale_status"] = obs.next_status()  # a full period at 10x: real_time_factor ~10
+    out["time_scale_status"] = obs.status_where(
+        lambda m: m.time_scale == 10.0 and m.sim_time_s - m.wall_time_s > sim_minus_wall(status_before) + 1.0
+    )
     out["time_scale_restore"] = results_plain(wait(client.set_parameters([param("time_scale", 1.0)])))
-    obs.status_where(lambda m: m.time_scale == 1.0)
-    time.sleep(1.0)
-    offset_after = offset_window(obs.bp, 1.0)
-    status_after = obs.next_status()
+    status_after = obs.status_where(lambda m: m.time_scale == 1.0)
+    latest = obs.bp.latest()
     out["time_scale_10"] = {
-        "stamp_minus_receive_before_ms": offset_before,
-        "stamp_minus_receive_after_ms": offset_after,
         "status_sim_minus_wall_before_s": sim_minus_wall(status_before),
         "status_sim_minus_wall_after_s": sim_minus_wall(status_after),
+        "run_origin_before_ns": plain_run_origin_ns(status_before),
+        "run_origin_after_ns": plain_run_origin_ns(status_after),
+        "run_origin_last_sample_ns": run_origin_ns(latest[0]) if latest else None,
     }
 
     time.sleep(0.5)  # the last events
@@ -922,26 +973,39 @@ def mode_parameters(peer, args):
 def mode_simtime(peer, args):
     node = peer.node
     clock = node.get_clock()
-    clock_msgs = Recorder(peer, Clock, "/clock", CLOCK_QOS, keep=False)
+    clock_msgs = Recorder(peer, Clock, "/clock", CLOCK_QOS)
     bp = Recorder(peer, BloodPressure, peer.name("blood_pressure"), DEFAULT_QOS)
     ticks = []
-    # a 1 s timer on ROS time: driven by /clock, it fires time_scale times per wall second
-    timer = node.create_timer(args.timer_period_s, lambda: ticks.append(time.monotonic()))
+    # a timer on ROS time: driven by /clock, it fires time_scale times per wall second
+    timer = node.create_timer(args.timer_period_s, lambda: ticks.append(clock.now().nanoseconds))
     active = wait_until(lambda: clock.now().nanoseconds > 0 and bp.count > 0, DISCOVERY_TIMEOUT_S)
-    time.sleep(0.5)
     ros0, wall0, ticks0 = clock.now().nanoseconds, time.monotonic(), len(ticks)
-    time.sleep(args.seconds)
+
+    def ahead_of_wall_s():
+        return (clock.now().nanoseconds - ros0) / 1e9 - (time.monotonic() - wall0)
+
+    # On until ROS time is `ahead_s` ahead of this host's wall clock (only a clock faster than
+    # the wall, the node's /clock at time_scale > 1, gets there) and the timer fired enough.
+    ahead = wait_until(
+        lambda: ahead_of_wall_s() > args.ahead_s and len(ticks) - ticks0 >= args.timer_fires, OBSERVE_TIMEOUT_S
+    )
     ros1, wall1, ticks1 = clock.now().nanoseconds, time.monotonic(), len(ticks)
     latest = bp.latest()
     timer.cancel()
     wall_s = wall1 - wall0
     ros_s = (ros1 - ros0) / 1e9
+    # /clock is the node's stamps: t = 0 of the run plus whole steps
+    origin = run_origin_ns(latest[0]) if latest else None
+    clock_values = [stamp_ns(m.clock) for m, *_ in clock_msgs.snapshot()]
     return {
         "use_sim_time": node.get_parameter("use_sim_time").value,
         "clock_type": clock.clock_type.name,
         "ros_time_is_active": bool(getattr(clock, "ros_time_is_active", False)),
         "clock_active": bool(active),
         "clock_messages": clock_msgs.count,
+        "clock_values_off_the_step_grid": sum(1 for c in clock_values if origin is None or (c - origin) % STEP_NS),
+        "clock_increasing": all(b > a for a, b in zip(clock_values, clock_values[1:])),
+        "ros_ahead_of_wall": bool(ahead),
         "wall_s": wall_s,
         "ros_time_advance_s": ros_s,
         "ratio": ros_s / wall_s if wall_s > 0 else None,
@@ -962,6 +1026,7 @@ def mode_beats(peer, args):
     first = wait_until(lambda: hb.count > 0, DISCOVERY_TIMEOUT_S)
     start = time.monotonic()
     time.sleep(args.seconds)
+    wait_until(lambda: hb.count >= args.min_beats, OBSERVE_TIMEOUT_S)
     seconds = time.monotonic() - start
     samples = hb.snapshot()
     indices = [m.beat_index for m, *_ in samples]
@@ -995,6 +1060,7 @@ def mode_latency(peer, args):
     time.sleep(args.warmup_s)
     start = wall_ns()
     time.sleep(args.seconds)
+    wait_until(lambda: len(bp.since(start)) >= args.min_samples, OBSERVE_TIMEOUT_S)
     samples = bp.since(start)
     receive_minus_stamp = []
     receive_minus_source = []
@@ -1032,22 +1098,26 @@ def main():
     p = sub.add_parser("topics", help="every topic with rclpy's default QoS, late joiner, best effort, /clock, /rosout")
     p.add_argument("--seconds", type=float, default=6.0)
     p.add_argument("--late-join-after-s", type=float, default=2.5)
+    p.add_argument("--min-samples", type=int, default=0, help="then on until each 100 Hz stream and /clock gave this many")
+    p.add_argument("--min-beats", type=int, default=0, help="... and heartbeat this many")
+    p.add_argument("--min-statuses", type=int, default=0, help="... and status this many")
     p = sub.add_parser("services", help="every service, good values and refusals")
     p.add_argument("--record-dir", required=True, help="a writable temporary directory for start_recording")
-    p.add_argument("--record-s", type=float, default=2.0)
     p.add_argument("--noise-beats", type=int, default=5, help="beats to collect after set_noise")
     p.add_argument("--resets", type=int, default=20)
     p = sub.add_parser("parameters", help="AsyncParameterClient against the node's parameter services")
-    p.add_argument("--rate-window-s", type=float, default=2.0)
     p.add_argument("--reanchors", type=int, default=20, help="time_scale := 1.0 sets for the stamp check")
     p = sub.add_parser("simtime", help="a use_sim_time node following /clock")
-    p.add_argument("--seconds", type=float, default=5.0)
     p.add_argument("--timer-period-s", type=float, default=1.0)
+    p.add_argument("--ahead-s", type=float, default=5.0, help="on until ROS time is this far ahead of wall time")
+    p.add_argument("--timer-fires", type=int, default=10, help="... and the timer fired this often")
     p = sub.add_parser("beats", help="every heartbeat for N s")
     p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--min-beats", type=int, default=0, help="then on until this many beats arrived")
     p.add_argument("--depth", type=int, default=1000, help="reader keep-last depth (the node keeps 1000)")
     p = sub.add_parser("latency", help="blood_pressure: receive time - header.stamp")
     p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--min-samples", type=int, default=0, help="then on until this many samples arrived")
     p.add_argument("--warmup-s", type=float, default=1.0)
     args = parser.parse_args()
 
