@@ -5,13 +5,17 @@
 //!
 //! Every process runs in the sandbox's private network namespace on its own domain (200-219).
 //! The source runs at time_scale 20-100 so that minutes of heartbeats take seconds; the hrv
-//! node updates every `update_period_s` of the source's time. Waits are bounded and generous;
-//! the checks are counts and values, never durations.
+//! node updates every `update_period_s` of the source's time. A peer that counts `hrv`
+//! messages is ready (matched to the hrv node) before the source starts, and listens until the
+//! counts the test asserts have arrived; every wait is bounded and generous, and the checks are
+//! counts and values, never durations.
 
 #[path = "node_support/process.rs"]
 mod process;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
+#[path = "node_support/support.rs"]
+mod support;
 
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -28,9 +32,13 @@ const RCLPY_PEER: &str = concat!(
     "/tests/interop/rclpy_hrv_peer.py"
 );
 /// Both nodes stop by themselves after this long, whatever happens to the test.
-const NODE_DURATION_S: &str = "300";
-/// Longest a peer may take.
-const PEER_TIMEOUT: Duration = Duration::from_secs(240);
+const NODE_DURATION_S: &str = "3600";
+/// Longest a peer may take (its own waits are bounded by [`LISTEN_AT_MOST_S`]).
+const PEER_TIMEOUT: Duration = Duration::from_secs(900);
+/// The Cyclone peer's bound on listening for the counts it is asked for.
+const LISTEN_AT_MOST_S: &str = "600";
+/// Longest wait for a node to exit after SIGTERM.
+const EXIT_TIMEOUT: Duration = Duration::from_secs(60);
 
 /// Every metric of the panel, by name (the one table the CSV, the message and the docs use).
 fn metrics() -> impl Iterator<Item = &'static str> {
@@ -55,7 +63,7 @@ fn spawn_source(domain_id: u16, time_scale: &str, extra: &[&str]) -> Child {
 /// Stops `child` with SIGTERM and returns its stderr; fails when it did not exit cleanly.
 fn stop(mut child: Child, what: &str) -> String {
     signal(&child, "TERM");
-    let status = wait_with_timeout(&mut child, Duration::from_secs(20), what);
+    let status = wait_with_timeout(&mut child, EXIT_TIMEOUT, what);
     let stderr = stderr_of(&mut child);
     assert!(status.success(), "{what} exit {status}: {stderr}");
     stderr
@@ -63,10 +71,31 @@ fn stop(mut child: Child, what: &str) -> String {
 
 /// Runs `command` (a peer) to its end; returns its JSON.
 fn run_peer(mut command: Command, domain_id: u16) -> Value {
+    let child = peer_on_domain(&mut command, domain_id)
+        .spawn()
+        .expect("start the peer");
+    peer_json(child)
+}
+
+/// The Cyclone peer in `listen` mode with `args`, once it has matched every hrv writer it
+/// listens to (so that a source started afterwards can send nothing it misses).
+fn ready_listener(domain_id: u16, args: &[&str]) -> Child {
+    use std::io::BufRead;
+    let mut command = cyclone(&["listen", &domain_id.to_string(), LISTEN_AT_MOST_S]);
+    command.args(args).arg("--ready");
+    let mut child = peer_on_domain(&mut command, domain_id)
+        .spawn()
+        .expect("start the peer");
+    let mut line = String::new();
+    let mut out = std::io::BufReader::new(child.stdout.as_mut().expect("piped stdout"));
+    out.read_line(&mut line).expect("the peer's first line");
+    assert_eq!(line.trim(), "ready", "peer: {}", stderr_of(&mut child));
+    child
+}
+
+/// Waits for the peer `child` to end; returns its JSON (the last line of its stdout).
+fn peer_json(child: Child) -> Value {
     let output = {
-        let child = peer_on_domain(&mut command, domain_id)
-            .spawn()
-            .expect("start the peer");
         let pid = child.id();
         let waiter = std::thread::spawn(move || child.wait_with_output());
         let deadline = std::time::Instant::now() + PEER_TIMEOUT;
@@ -81,12 +110,9 @@ fn run_peer(mut command: Command, domain_id: u16) -> Value {
     };
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "peer failed: {stderr}");
-    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "peer JSON: {e}\n{}",
-            String::from_utf8_lossy(&output.stdout)
-        )
-    })
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let json = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(json).unwrap_or_else(|e| panic!("peer JSON: {e}\n{stdout}"))
 }
 
 fn cyclone(args: &[&str]) -> Command {
@@ -105,6 +131,16 @@ fn u64_of(v: &Value) -> u64 {
 
 fn array_of(v: &Value) -> &Vec<Value> {
     v.as_array().unwrap_or_else(|| panic!("not an array: {v}"))
+}
+
+/// Updates the hrv node could not send, from its run summary ("… N updates (M not sent) …").
+fn not_sent(hrv_log: &str) -> u64 {
+    hrv_log
+        .split(" not sent)")
+        .next()
+        .and_then(|head| head.rsplit('(').next())
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no update count in the hrv node's summary: {hrv_log}"))
 }
 
 /// The names `not_computed` lists.
@@ -189,19 +225,23 @@ fn cyclone_sees_hrv_that_agrees_with_the_heartbeats_it_saw() {
     let domain = 200;
     let _net = sandbox::confine();
     let hrv = spawn_hrv(domain, &[]);
-    let sim = spawn_source(domain, "25", &[]);
-    let r = run_peer(
-        cyclone(&[
-            "listen",
-            &domain.to_string(),
-            "16",
+    // 450 beats (six minutes of the source's time or more): the windows of the last minute
+    // and more lie wholly inside what the peer saw.
+    let peer = ready_listener(
+        domain,
+        &[
             "--heartbeat",
             "/heartbeat",
             "--hrv",
             "/hrv",
-        ]),
-        domain,
+            "--count",
+            "20",
+            "--heartbeats",
+            "450",
+        ],
     );
+    let sim = spawn_source(domain, "25", &[]);
+    let r = peer_json(peer);
     stop(sim, "the sim node");
     let hrv_log = stop(hrv, "the hrv node");
     let messages = array_of(&r["hrv"]["/hrv"]);
@@ -211,7 +251,7 @@ fn cyclone_sees_hrv_that_agrees_with_the_heartbeats_it_saw() {
         "{} hrv messages\n{hrv_log}",
         messages.len()
     );
-    assert!(beats.len() >= 200, "{} heartbeats", beats.len());
+    assert!(beats.len() >= 450, "{} heartbeats", beats.len());
     let first_seen = beats[0].0;
     let mut checked = 0;
     let mut short_windows = 0;
@@ -262,14 +302,19 @@ fn cyclone_sees_hrv_that_agrees_with_the_heartbeats_it_saw() {
     let last = messages.last().unwrap();
     assert!(f64_of(&last["window_covered_s"]) > 240.0, "{last}");
     assert_physiological(last);
-    // Updates every 5 s of the source's time: window ends about 5 s apart.
+    // Updates every 5 s of the source's time: window ends about 5 s apart (an update the hrv
+    // node could not send, which it counts, leaves a longer gap).
     let ends: Vec<i64> = messages
         .iter()
         .map(|m| m["window_end"].as_i64().unwrap())
         .collect();
+    let unsent = not_sent(&hrv_log);
     for pair in ends.windows(2) {
         let gap_s = (pair[1] - pair[0]) as f64 * 1e-9;
-        assert!((4.0..=7.5).contains(&gap_s), "updates {gap_s} s apart");
+        assert!(
+            gap_s >= 4.0 && (gap_s <= 7.5 || unsent > 0),
+            "updates {gap_s} s apart\n{hrv_log}"
+        );
     }
 }
 
@@ -278,15 +323,19 @@ fn bad_heartbeats_are_counted_and_never_become_numbers() {
     let domain = 201;
     let _net = sandbox::confine();
     let hrv = spawn_hrv(domain, &[]);
+    // The stream is written at once; the peer listens until 40 updates arrived.
     let r = run_peer(
         cyclone(&[
             "inject",
             &domain.to_string(),
-            "6",
+            LISTEN_AT_MOST_S,
             "--heartbeat-out",
             "/heartbeat",
             "--hrv",
             "/hrv",
+            "--ready",
+            "--count",
+            "40",
         ]),
         domain,
     );
@@ -318,19 +367,21 @@ fn a_burst_at_time_scale_100_loses_no_beat() {
     let domain = 202;
     let _net = sandbox::confine();
     let hrv = spawn_hrv(domain, &["--report", "/dev/stderr"]);
-    let sim = spawn_source(domain, "100", &[]);
-    let r = run_peer(
-        cyclone(&[
-            "listen",
-            &domain.to_string(),
-            "12",
+    let peer = ready_listener(
+        domain,
+        &[
             "--heartbeat",
             "/heartbeat",
             "--hrv",
             "/hrv",
-        ]),
-        domain,
+            "--count",
+            "50",
+            "--heartbeats",
+            "500",
+        ],
     );
+    let sim = spawn_source(domain, "100", &[]);
+    let r = peer_json(peer);
     stop(sim, "the sim node");
     stop(hrv, "the hrv node");
     let messages = array_of(&r["hrv"]["/hrv"]);
@@ -342,15 +393,22 @@ fn a_burst_at_time_scale_100_loses_no_beat() {
         assert_eq!(u64_of(&m["beats_refused"]), 0);
         assert_values_or_listed(m);
     }
-    // Between two updates the hrv node received exactly the beats the peer saw between them.
+    // Between two updates the hrv node received exactly the beats the peer saw between them
+    // (the first and last updates whose window ends the peer saw: its heartbeat reader may
+    // have matched the source after the hrv node's).
     let index_at = |m: &Value| {
         let end = m["window_end"].as_i64().unwrap();
         beats.iter().find(|(s, _)| *s == end).map(|(_, i)| *i)
     };
-    let (first, last) = (&messages[0], messages.last().unwrap());
-    let (Some(i0), Some(i1)) = (index_at(first), index_at(last)) else {
-        panic!("window ends are not heartbeats the peer saw");
-    };
+    let seen: Vec<(&Value, u64)> = messages
+        .iter()
+        .filter_map(|m| index_at(m).map(|i| (m, i)))
+        .collect();
+    assert!(
+        seen.len() >= 2,
+        "window ends are not heartbeats the peer saw"
+    );
+    let ((first, i0), (last, i1)) = (seen[0], seen[seen.len() - 1]);
     assert_eq!(
         u64_of(&last["beats_received"]) - u64_of(&first["beats_received"]),
         i1 - i0
@@ -373,6 +431,21 @@ fn the_namespace_selects_the_patient() {
             "update_period_s:=10",
         ],
     );
+    let peer = ready_listener(
+        domain,
+        &[
+            "--heartbeat",
+            "/patient_a/heartbeat",
+            "/patient_b/heartbeat",
+            "--hrv",
+            "/patient_b/hrv",
+            "/hrv",
+            "--count",
+            "5",
+            "--heartbeats",
+            "10",
+        ],
+    );
     let sim_a = spawn_source(domain, "25", &["--namespace", "patient_a"]);
     let sim_b = spawn_source(
         domain,
@@ -387,20 +460,7 @@ fn the_namespace_selects_the_patient() {
             "theta_cna_s:=2.5",
         ],
     );
-    let r = run_peer(
-        cyclone(&[
-            "listen",
-            &domain.to_string(),
-            "10",
-            "--heartbeat",
-            "/patient_a/heartbeat",
-            "/patient_b/heartbeat",
-            "--hrv",
-            "/patient_b/hrv",
-            "/hrv",
-        ]),
-        domain,
-    );
+    let r = peer_json(peer);
     for (child, what) in [
         (sim_a, "sim a"),
         (sim_b, "sim b"),
@@ -424,10 +484,14 @@ fn the_namespace_selects_the_patient() {
         assert!(messages.len() >= 5, "{topic}: {} messages", messages.len());
         for m in messages {
             let end = m["window_end"].as_i64().unwrap();
-            assert!(
-                own.contains(&end),
-                "{topic} window end {end} is not its patient's beat"
-            );
+            // From the first beat of its patient the peer saw (its heartbeat reader may have
+            // matched that source after the hrv node's).
+            if end >= own[0] {
+                assert!(
+                    own.contains(&end),
+                    "{topic} window end {end} is not its patient's beat"
+                );
+            }
             assert!(!other.contains(&end));
         }
         let ends: Vec<i64> = messages
@@ -561,7 +625,7 @@ fn the_launch_file_starts_the_hrv_node_beside_the_simulator_when_asked() {
     .stderr(Stdio::piped())
     .spawn()
     .expect("start the launch file's hrv command");
-    let status = wait_with_timeout(&mut child, Duration::from_secs(30), "launch hrv command");
+    let status = wait_with_timeout(&mut child, EXIT_TIMEOUT, "launch hrv command");
     let stderr = stderr_of(&mut child);
     assert!(status.success(), "{command:?}: {stderr}");
     assert!(stderr.contains("/lf/hrv on domain 205"), "{stderr}");
@@ -573,13 +637,15 @@ fn the_launch_file_starts_the_hrv_node_beside_the_simulator_when_asked() {
 
 #[test]
 fn with_hrv_sh_runs_both_nodes_and_the_hrv_node_reads_the_beats() {
+    /// Beats the hrv node must have received before the simulator is stopped.
+    const BEATS: u64 = 20;
     let domain = 206;
     let _net = sandbox::confine();
     let mut child = Command::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/launch_scripts/with_hrv.sh"
     ))
-    .args(["--time-scale", "20", "--duration-s", "6"])
+    .args(["--time-scale", "20", "--duration-s", NODE_DURATION_S])
     .env("SH_CARDIO", env!("CARGO_BIN_EXE_sh_cardio"))
     .env("NAMESPACE", "ward")
     .env("HRV_ARGS", "--ros-args -p update_period_s:=2 --")
@@ -591,7 +657,29 @@ fn with_hrv_sh_runs_both_nodes_and_the_hrv_node_reads_the_beats() {
     .stderr(Stdio::piped())
     .spawn()
     .expect("start with_hrv.sh");
-    let status = wait_with_timeout(&mut child, Duration::from_secs(60), "with_hrv.sh");
+    // Until the hrv node says it has the beats, then the simulator ends (as when its
+    // --duration-s runs out): the script stops the hrv node too and exits with the
+    // simulator's status.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let mut peer = support::Peer::new(&runtime, domain, "with_hrv_checker");
+    let hrv = peer.subscribe::<sh_cardio::interfaces::HrvMetrics>("/ward/hrv", 100);
+    support::wait_for(
+        &runtime,
+        &hrv,
+        support::DATA_TIMEOUT,
+        "an hrv update of 20 beats",
+        |m| m.beats_received >= BEATS,
+    );
+    let sim = child_running(child.id(), "node")
+        .unwrap_or_else(|| panic!("no `sh_cardio node` under with_hrv.sh"));
+    let _ = Command::new("kill")
+        .args(["-TERM", &sim.to_string()])
+        .status();
+    let status = wait_with_timeout(&mut child, EXIT_TIMEOUT, "with_hrv.sh");
     let stderr = stderr_of(&mut child);
     assert!(status.success(), "{stderr}");
     assert!(stderr.contains("/ward/heartbeat → /ward/hrv"), "{stderr}");
@@ -604,6 +692,23 @@ fn with_hrv_sh_runs_both_nodes_and_the_hrv_node_reads_the_beats() {
         .next()
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("{summary}"));
-    assert!(received >= 20, "{summary}");
+    assert!(received >= BEATS, "{summary}");
     assert!(!summary.contains(" 0 updates"), "{summary}");
+}
+
+/// The pid of a child of `parent` running `sh_cardio SUBCOMMAND` (from /proc).
+fn child_running(parent: u32, subcommand: &str) -> Option<u32> {
+    let children =
+        std::fs::read_to_string(format!("/proc/{parent}/task/{parent}/children")).ok()?;
+    children
+        .split_whitespace()
+        .filter_map(|pid| pid.parse::<u32>().ok())
+        .find(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|cmdline| {
+                cmdline
+                    .split(|b| *b == 0)
+                    .nth(1)
+                    .is_some_and(|arg| arg == subcommand.as_bytes())
+            })
+        })
 }

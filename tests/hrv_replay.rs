@@ -9,7 +9,8 @@
 //! same f64), and the set of not-computed metrics must be the same.
 //!
 //! Every process runs in the sandbox's private network namespace on this binary's domains
-//! (220-229). Waits are bounded; the checks are counts and values, never durations.
+//! (220-229). Every wait is for a count (heartbeats in the recording, hrv messages at the
+//! peer) or an exit, bounded generously; the checks are counts and values, never durations.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -39,17 +40,41 @@ fn finish(mut child: Child, timeout: Duration, what: &str) -> String {
     stderr
 }
 
-/// Records `sim_s` seconds of model time at time_scale 100 into `path`.
-fn record(domain_id: u16, path: &Path, sim_s: f64) {
-    let wall_s = format!("{}", sim_s / 100.0);
+/// Longest wait for a count to arrive or a process to end.
+const PATIENCE: Duration = Duration::from_secs(600);
+
+/// Records at time_scale 100 into `path` until it holds `beats` heartbeats (read from the file
+/// as it is written), then stops the node with SIGTERM.
+fn record(domain_id: u16, path: &Path, beats: u64) {
     let mut args = VARYING_SOURCE.to_vec();
-    args.extend(["--time-scale", "100", "--duration-s", &wall_s]);
+    args.extend(["--time-scale", "100", "--duration-s", "3600"]);
     args.extend(["--record", path.to_str().unwrap()]);
     let mut node = spawn_node(domain_id, &args);
     // Read stdout on the side so that the node never blocks on a full pipe.
     let mut out = node.stdout.take().unwrap();
     let drain = std::thread::spawn(move || std::io::copy(&mut out, &mut std::io::sink()));
-    finish(node, Duration::from_secs(120), "the recording node");
+    let recorded = || {
+        sh_cardio::record::info::info_file(path)
+            .map(|info| {
+                info.topics
+                    .values()
+                    .filter(|t| t.topic == "/heartbeat")
+                    .map(|t| t.messages)
+                    .sum::<u64>()
+            })
+            .unwrap_or(0)
+    };
+    let deadline = std::time::Instant::now() + PATIENCE;
+    while recorded() < beats {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{} heartbeats recorded after {PATIENCE:?}",
+            recorded()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    signal(&node, "TERM");
+    finish(node, PATIENCE, "the recording node");
     drain.join().unwrap().unwrap();
 }
 
@@ -89,17 +114,17 @@ fn offline_rows(recording: &Path, csv: &Path) -> Vec<Row> {
 }
 
 /// The Cyclone peer listening on `/hrv`, once it has matched the hrv node's writer; it ends
-/// 1 s after the `expected`-th message (or 20 s after the last one, when some never come).
+/// 1 s after the `expected`-th message (or 120 s after the last one, when some never come).
 /// Returns the child and a reader of the rest of its stdout.
 fn start_peer(domain_id: u16, expected: usize) -> (Child, BufReader<std::process::ChildStdout>) {
     let mut command = Command::new(process::python());
     let mut peer = peer_on_domain(&mut command, domain_id)
         .arg(CYCLONE_PEER)
-        .args(["listen", &domain_id.to_string(), "200", "--hrv", "/hrv"])
+        .args(["listen", &domain_id.to_string(), "600", "--hrv", "/hrv"])
         .args([
             "--ready",
             "--until-idle",
-            "20",
+            "120",
             "--count",
             &expected.to_string(),
         ])
@@ -116,7 +141,7 @@ fn start_peer(domain_id: u16, expected: usize) -> (Child, BufReader<std::process
 fn peer_result(peer: Child, mut out: BufReader<std::process::ChildStdout>) -> Value {
     let mut text = String::new();
     let reader = std::thread::spawn(move || out.read_to_string(&mut text).map(|_| text));
-    let stderr = finish(peer, Duration::from_secs(240), "the Cyclone peer");
+    let stderr = finish(peer, PATIENCE, "the Cyclone peer");
     let text = reader.join().unwrap().expect("peer stdout");
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("peer JSON: {e}\n{text}\n{stderr}"))
 }
@@ -167,13 +192,14 @@ fn replaying_a_recording_through_the_hrv_node_gives_the_offline_commands_windows
     let _net = sandbox::confine();
     let dir = tempfile::tempdir().unwrap();
     let recording = dir.path().join("run.mcap");
-    // 15 min of model time (9 s of wall time at 100×): 120 full 5-min windows at 5-s steps.
-    record(domain, &recording, 900.0);
+    // 1100 beats, over 15 min of model time (about 9 s of wall time at 100×): more than 120
+    // full 5-min windows at 5-s steps.
+    record(domain, &recording, 1100);
     let rows = offline_rows(&recording, &dir.path().join("hrv_windows.csv"));
     assert!(rows.len() >= 150, "{} offline windows", rows.len());
 
     let live_domain = domain + 1;
-    let hrv = spawn_sh_cardio(live_domain, "hrv", &["--duration-s", "300"]);
+    let hrv = spawn_sh_cardio(live_domain, "hrv", &["--duration-s", "3600"]);
     let (peer, peer_out) = start_peer(live_domain, rows.len());
     let replay = spawn_sh_cardio(
         live_domain,
@@ -186,16 +212,16 @@ fn replaying_a_recording_through_the_hrv_node_gives_the_offline_commands_windows
             "--rate",
             "50",
             "--wait-for-subscribers",
-            "60",
+            "300",
             // Once matched, a moment for the hrv node's reader to know the replay's writer too.
             "--delay",
             "1",
         ],
     );
-    let replay_log = finish(replay, Duration::from_secs(120), "the replay");
+    let replay_log = finish(replay, PATIENCE, "the replay");
     let result = peer_result(peer, peer_out);
     signal(&hrv, "TERM");
-    let hrv_log = finish(hrv, Duration::from_secs(20), "the hrv node");
+    let hrv_log = finish(hrv, Duration::from_secs(60), "the hrv node");
 
     let messages = result["hrv"]["/hrv"].as_array().unwrap();
     assert_eq!(

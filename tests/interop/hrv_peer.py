@@ -6,10 +6,11 @@ rt/<ns>/heartbeat (sh_cardio_msgs::msg::dds_::Heartbeat_) and rt/<ns>/hrv
 Modes:
   listen DOMAIN SECONDS --heartbeat TOPIC... --hrv TOPIC... [--ready] [--until-idle S]
       records every heartbeat and hrv sample on the given ROS topic names for SECONDS;
-      --ready: first waits (up to 60 s) until every hrv reader has matched a writer, then
+      --ready: first waits (up to 120 s) until every hrv reader has matched a writer, then
       prints the line "ready" (so a test starts its source only once nothing can be missed);
       --until-idle S: ends earlier, S seconds after the last hrv sample once one arrived;
-      --count N: ends earlier, 1 s after the N-th hrv sample (to catch any beyond N);
+      --count N: ends earlier, 1 s after every hrv topic has N samples (to catch any beyond N)
+      and, with --heartbeats M, every heartbeat topic M (a test counts, SECONDS only bounds);
   inject DOMAIN SECONDS --heartbeat-out TOPIC --hrv TOPIC
       is the source itself: publishes a crafted heartbeat stream (good beats with bad ones
       mixed in: NaN, zero and negative RR, RR of 5 s, a duplicate and an out-of-order index, a
@@ -198,15 +199,20 @@ def injected_stream(count):
     return beats, {"refused": sum(bad.values()), "per_reason": bad, "missing": missing}
 
 
-def wait_for(seconds, idle_s, expected, hrv):
+def wait_for(seconds, idle_s, expected, hrv, beats_expected=0, heartbeats=None):
     """Sleeps `seconds`, or less: with `idle_s`, until `idle_s` passed without a new hrv sample
-    after the first; with `expected`, until 1 s after that many hrv samples arrived."""
+    after the first; with `expected`, until 1 s after every hrv topic has that many samples
+    (and every heartbeat topic `beats_expected`)."""
     end = time.monotonic() + seconds
     last_count, last_change = 0, time.monotonic()
     while time.monotonic() < end:
         time.sleep(0.05)
         count = sum(len(samples) for samples in hrv.values())
-        if expected is not None and count >= expected:
+        if (
+            expected is not None
+            and all(len(samples) >= expected for samples in hrv.values())
+            and all(len(samples) >= beats_expected for samples in (heartbeats or {}).values())
+        ):
             time.sleep(1.0)
             return
         if count != last_count:
@@ -241,7 +247,7 @@ def main():
         topic = Topic(participant, dds_topic(name), HrvMetrics_, qos=qos(10_000))
         readers.append(DataReader(participant, topic, qos=qos(10_000), listener=Collect(hrv[name])))
     if "--ready" in args:
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + 120.0
         while time.monotonic() < deadline and not all(
                 r.get_matched_publications() for r in readers[len(heartbeats):]):
             time.sleep(0.05)
@@ -251,7 +257,7 @@ def main():
         out = names("--heartbeat-out")[0]
         topic = Topic(participant, dds_topic(out), Heartbeat_, qos=qos(100_000))
         writer = DataWriter(participant, topic, qos=qos(100_000))
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + 120.0
         while not writer.get_matched_subscriptions() and time.monotonic() < deadline:
             time.sleep(0.05)
         time.sleep(1.0)  # the hrv node's reader and ours see the same stream from here
@@ -267,7 +273,8 @@ def main():
         injected["good"] = len(beats) - injected["refused"]
     idle_s = float(names("--until-idle")[0]) if names("--until-idle") else None
     count = int(names("--count")[0]) if names("--count") else None
-    wait_for(seconds, idle_s, count, hrv)
+    beats_expected = int(names("--heartbeats")[0]) if names("--heartbeats") else 0
+    wait_for(seconds, idle_s, count, hrv, beats_expected, heartbeats)
     result = {
         "heartbeats": {
             name: [[s.beat_index, s.beat_time_s if math.isfinite(s.beat_time_s) else None,

@@ -30,7 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sh_cardio_msgs.msg import HrvMetrics
 from sh_cardio_msgs.srv import ComputeHrv, Reset
 
-TIMEOUT_S = 60.0
+TIMEOUT_S = 120.0
 
 
 def plain(msg):
