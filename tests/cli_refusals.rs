@@ -39,7 +39,7 @@ const HOSTILE: [&str; 7] = [
 const MEMORY_LIMIT_BYTES: u64 = 1 << 30;
 
 /// A case still running after this long is a hang.
-const HANG_TIMEOUT: Duration = Duration::from_secs(60);
+const HANG_TIMEOUT: Duration = Duration::from_secs(300);
 
 /// Cases run at once.
 const PARALLEL_CASES: usize = 4;

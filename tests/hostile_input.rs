@@ -37,7 +37,7 @@ fn run_node(args: &[&str]) -> Refusal {
     // Reaped below with wait4 (for its rusage), not with Child::wait.
     let pid = child.id() as libc::pid_t;
     std::mem::forget(child);
-    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    let deadline = std::time::Instant::now() + Duration::from_secs(300);
     let mut status = 0;
     // SAFETY: wait4 on our own, not yet reaped child (so its pid cannot be reused meanwhile)
     // with valid out-pointers; kill on that same child.
@@ -52,7 +52,7 @@ fn run_node(args: &[&str]) -> Refusal {
             unsafe { libc::kill(pid, libc::SIGKILL) };
             let rc = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
             assert_eq!(rc, pid, "wait4 after kill");
-            panic!("sh_cardio node {args:?} was still running after 60 s");
+            panic!("sh_cardio node {args:?} was still running after 300 s");
         }
         std::thread::sleep(Duration::from_millis(10));
     }

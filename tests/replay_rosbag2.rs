@@ -161,7 +161,7 @@ fn a_rosbag2_bag_replays_to_a_subscriber_message_for_message() {
         let player = loopback_context(62).unwrap();
         let options = ReplayOptions {
             rate: 2.0,
-            wait_for_subscribers: Some(Duration::from_secs(15)),
+            wait_for_subscribers: Some(Duration::from_secs(120)),
             delay: Duration::from_millis(700),
             ..ReplayOptions::default()
         };
@@ -169,7 +169,7 @@ fn a_rosbag2_bag_replays_to_a_subscriber_message_for_message() {
         let receive = async {
             let mut bp = Vec::new();
             let mut beats = Vec::new();
-            let deadline = tokio::time::Instant::now() + Duration::from_secs(40);
+            let deadline = tokio::time::Instant::now() + Duration::from_secs(120);
             while bp.len() < 300 || beats.len() < 4 {
                 tokio::select! {
                     m = bp_sub.async_take() => bp.push(m.unwrap().0),

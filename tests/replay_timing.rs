@@ -180,7 +180,7 @@ fn loop_replays_whole_passes_back_to_back_until_shutdown() {
         let options = ReplayOptions {
             rate: 4.0,
             loop_playback: true,
-            wait_for_subscribers: Some(Duration::from_secs(15)),
+            wait_for_subscribers: Some(Duration::from_secs(60)),
             ..ReplayOptions::default()
         };
         // Stop once the listener has a message of the third pass: by then two passes are

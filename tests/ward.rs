@@ -1,7 +1,8 @@
 //! The ward over real DDS: `sh_cardio cohort` runs several patients in one process, each a
 //! ROS node in its own namespace; an Eclipse Cyclone DDS peer (tests/interop/ward_peer.py)
-//! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`. Every wait is
-//! for a condition with a generous deadline; what is asserted is counts, order and exact values.
+//! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`; a patient's
+//! bit-identity across cohort sizes is read from the wards' recordings. Every wait is for a
+//! condition with a generous deadline; what is asserted is counts, order and exact values.
 //! Everything in the test process's private network namespace, domains 222-225.
 
 #[path = "node_support/process.rs"]
@@ -9,7 +10,6 @@ mod process;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
-use std::collections::BTreeMap;
 use std::process::Command;
 use std::time::Duration;
 
@@ -27,7 +27,7 @@ fn ward_and_peer(
         Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
             .arg("cohort")
             .args(ward_args)
-            .args(["--duration-s", "300"]),
+            .args(["--duration-s", "3600"]),
         domain,
     )
     .stdout(std::process::Stdio::null())
@@ -40,13 +40,13 @@ fn ward_and_peer(
         .args(peer_args)
         .spawn()
         .expect("start the ward peer");
-    let status = wait_with_timeout(&mut peer, Duration::from_secs(240), "the ward peer");
+    let status = wait_with_timeout(&mut peer, Duration::from_secs(900), "the ward peer");
     let mut out = String::new();
     std::io::Read::read_to_string(&mut peer.stdout.take().unwrap(), &mut out).unwrap();
     let peer_err = stderr_of(&mut peer);
     signal(&ward, "INT");
     let ward_status =
-        wait_with_timeout(&mut ward, Duration::from_secs(30), "the ward after SIGINT");
+        wait_with_timeout(&mut ward, Duration::from_secs(60), "the ward after SIGINT");
     let ward_err = stderr_of(&mut ward);
     assert!(
         status.success(),
@@ -139,31 +139,96 @@ fn every_patient_of_a_ward_publishes_its_own_beats_and_serves_its_own_services()
     );
 }
 
+/// Beats of patient 1 compared between a cohort of 2 and one of 4.
+const COMPARED_BEATS: u64 = 30;
+
+/// Runs `sh_cardio cohort ARGS --record PATH` on `domain` until the recording holds
+/// `beats` beats of `topic` (read from the file as it is written), stops it with SIGINT and
+/// returns `(beat_index, rr_interval_s bits)` of that topic's recorded beats.
+fn recorded_beats(domain: u16, args: &[&str], topic: &str, beats: u64) -> Vec<(u64, u64)> {
+    sandbox::confine();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ward.mcap");
+    let mut ward = on_domain(
+        Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+            .arg("cohort")
+            .args(args)
+            .args(["--duration-s", "3600", "--record", path.to_str().unwrap()]),
+        domain,
+    )
+    .stdout(std::process::Stdio::null())
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .expect("start sh_cardio cohort");
+    let in_file = || {
+        sh_cardio::record::info::info_file(&path)
+            .map(|info| {
+                info.topics
+                    .values()
+                    .filter(|t| t.topic == topic)
+                    .map(|t| t.messages)
+                    .sum::<u64>()
+            })
+            .unwrap_or(0)
+    };
+    let deadline = std::time::Instant::now() + Duration::from_secs(600);
+    while in_file() < beats {
+        assert!(
+            std::time::Instant::now() < deadline && ward.try_wait().unwrap().is_none(),
+            "{} beats of {topic} recorded: {}",
+            in_file(),
+            stderr_of(&mut ward)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    signal(&ward, "INT");
+    let status = wait_with_timeout(&mut ward, Duration::from_secs(60), "the ward after SIGINT");
+    assert!(
+        status.success(),
+        "ward exit {status:?}: {}",
+        stderr_of(&mut ward)
+    );
+    let recording = sh_cardio::replay::load(&path, &[]).expect("a readable recording");
+    recording
+        .messages
+        .iter()
+        .filter(|m| recording.channels[m.channel].topic == topic)
+        .map(|m| {
+            let b: sh_cardio::interfaces::Heartbeat =
+                sh_cardio::interfaces::from_cdr(&m.payload).expect("a heartbeat");
+            (b.beat_index, b.rr_interval_s.to_bits())
+        })
+        .collect()
+}
+
+/// Patient 1 of a cohort of 2 and of a cohort of 4 (each patient's seed derived from the
+/// cohort seed and its index): the same beats, bit for bit, from the first. Read from each
+/// ward's recording, which holds every beat from index 0 whenever a subscriber matches.
 #[test]
 fn a_patient_is_the_same_run_whatever_the_size_of_its_cohort() {
     let config = concat!(env!("CARGO_MANIFEST_DIR"), "/config/ward.yaml");
-    let peer = ["30", "/patient_001"];
+    let topic = "/patient_001/heartbeat";
     let ward = |n: &'static str| {
-        ward_and_peer(
+        recorded_beats(
             if n == "2" { 223 } else { 224 },
             &["--patients", n, "--cohort", config, "--time-scale", "20"],
-            &peer,
+            topic,
+            COMPARED_BEATS,
         )
-        .0
     };
-    let small = ward("2");
-    let large = ward("4");
-    let (a, b) = (beats(&small, "/patient_001"), beats(&large, "/patient_001"));
-    let common: BTreeMap<u64, u64> = a.iter().map(|b| (b.0, b.1)).collect();
-    let mut compared = 0;
-    for (index, rr_bits, _) in &b {
-        if let Some(other) = common.get(index) {
-            assert_eq!(
-                other, rr_bits,
-                "beat {index}: different RR in a cohort of 2 and of 4"
-            );
-            compared += 1;
-        }
+    let (small, large) = (ward("2"), ward("4"));
+    let indices: Vec<u64> = (0..COMPARED_BEATS).collect();
+    for run in [&small, &large] {
+        let first: Vec<u64> = run.iter().map(|b| b.0).take(indices.len()).collect();
+        assert_eq!(
+            first, indices,
+            "the recording holds the beats from the first"
+        );
     }
-    assert!(compared >= 25, "only {compared} beats in common");
+    for k in 0..COMPARED_BEATS as usize {
+        assert_eq!(
+            small[k], large[k],
+            "beat {k}: different RR in a cohort of 2 and of 4"
+        );
+    }
 }

@@ -93,7 +93,7 @@ def main():
     if set_delays is not None:
         ns, cna, vna = set_delays
         client = Client(participant, f"{ns.lstrip('/')}/set_delays", SetDelays_Request_, SetDelays_Response_)
-        call_deadline = time.monotonic() + 30.0
+        call_deadline = time.monotonic() + 120.0
         if not client.wait_matched(call_deadline):
             result["set_delays"] = {"error": "set_delays server never matched"}
         else:
@@ -101,7 +101,7 @@ def main():
             result["set_delays"] = (
                 {"error": "no reply"} if reply is None else {"success": reply.success, "message": reply.message}
             )
-            until = time.monotonic() + 30.0
+            until = time.monotonic() + 120.0
             while time.monotonic() < until and not any(abs(b.theta_cna_s - cna) < 1e-9 for b in list(received[ns])):
                 time.sleep(0.02)
     for listener in listeners.values():

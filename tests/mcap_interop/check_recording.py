@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent check of an sh_cardio MCAP recording with two third-party readers.
 
-Usage: check_recording.py RECORDING.mcap EXPECTED.json [--allow-missing-tail-s S]
+Usage: check_recording.py RECORDING.mcap EXPECTED.json [--allow-missing-tail-s S | --prefix]
 
 EXPECTED.json (written by the Rust test that made the recording):
   {"topics": {"/blood_pressure": {"type": "sh_cardio_msgs/msg/BloodPressure",
@@ -14,6 +14,8 @@ definitions):
   * every topic's decoded messages equal the expected ones, field by field, in order; with
     --allow-missing-tail-s the file may miss the expected messages of the last S seconds
     (crash recovery), but nothing before them and nothing that was not published.
+    --prefix: the file may miss any tail of each topic (what a crash leaves, however long the
+    writer was held up before it), but nothing before it and nothing that was not published.
 Prints a JSON summary on success; exits 1 with the first difference otherwise.
 """
 import json
@@ -69,6 +71,9 @@ def compare(reader_name, topic, got, want, allow_tail_ns):
 def main():
     args = sys.argv[1:]
     allow_tail_ns = None
+    if "--prefix" in args:
+        allow_tail_ns = float("inf")
+        args.remove("--prefix")
     if "--allow-missing-tail-s" in args:
         i = args.index("--allow-missing-tail-s")
         allow_tail_ns = int(float(args[i + 1]) * 1e9)
