@@ -7,9 +7,10 @@
 //! causality rather than on measured delays: a stamp is the sample's simulated instant on ROS
 //! time, so `stamp − sim_time_s` is the ROS time at which that run's t = 0 lies. A restart
 //! places the new run's t = 0 on the wall-clock mapping at the instant the command is applied,
-//! which lies between the moment the test sent the request and the moment it got the reply:
-//! the new run's t = 0 must lie in that interval (less one integration step, since the mapping
-//! counts whole steps). A lost tick puts it before the request was sent, and twenty commands
+//! which lies after the moment the test sent the request and before the reply (`reset`, which
+//! the simulation answers once applied) or before the new run's first sample arrived (a
+//! `preset` parameter, answered once accepted): the new run's t = 0 must lie in that interval
+//! (less one integration step, since the mapping counts whole steps). A lost tick puts it before the request was sent, and twenty commands
 //! add their losses up. Every heartbeat lies on the same time line, and no stamp is ever ahead
 //! of the wall clock. How far behind the wall clock a subscriber finds the stamps on a given
 //! machine is what `cargo bench --bench node_timing` prints. Domain 150.
@@ -125,19 +126,22 @@ fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_set
     let mut runs = vec![origin_of(&first)];
     for (k, command) in commands.enumerate() {
         let sent_ns = wall_now_ns();
-        let restarts = match command {
+        // Whether the command restarts the run, and whether it is applied before its reply:
+        // `reset` is answered by the simulation once applied; a parameter is answered once
+        // accepted, and applied by the simulation after.
+        let (restarts, applied_before_reply) = match command {
             Command::Reset => {
                 let response = call(&node.runtime, &peer, &reset, ResetRequest::default());
                 assert!(response.success, "{}", response.message);
-                true
+                (true, true)
             }
             Command::TimeScaleOne => {
                 set("time_scale", ParameterValue::Double(1.0));
-                false
+                (false, false)
             }
             Command::Preset(name) => {
                 set("preset", ParameterValue::String(name.into()));
-                true
+                (true, false)
             }
         };
         let replied_ns = wall_now_ns();
@@ -149,8 +153,15 @@ fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_set
                 previous,
                 &format!("the first sample after restart {k}"),
             );
-            // The command was applied between the request and the reply, and the new run
-            // starts on the mapping at that instant (rounded down to a whole step).
+            // Applied at the latest before the reply (reset), or before the new run's first
+            // sample was published, so before it was taken here (preset).
+            let applied_by_ns = if applied_before_reply {
+                replied_ns
+            } else {
+                wall_now_ns()
+            };
+            // The command was applied after the request and by then, and the new run starts
+            // on the mapping at that instant (rounded down to a whole step).
             let early_ms = (sent_ns - STEP_NS - CLOCKS_TOLERANCE_NS - origin) as f64 * 1e-6;
             assert!(
                 early_ms < 0.0,
@@ -159,9 +170,10 @@ fn stamps_stay_on_the_wall_clock_through_twenty_resets_time_scale_and_preset_set
                  clock"
             );
             assert!(
-                origin <= replied_ns + CLOCKS_TOLERANCE_NS,
-                "command {k}: the new run starts {:.3} ms after the reply",
-                (origin - replied_ns) as f64 * 1e-6
+                origin <= applied_by_ns + CLOCKS_TOLERANCE_NS,
+                "command {k}: the new run starts {:.3} ms after the command was applied at the \
+                 latest",
+                (origin - applied_by_ns) as f64 * 1e-6
             );
             runs.push(origin);
         }

@@ -30,6 +30,8 @@ pub const CALL_TIMEOUT: Duration = Duration::from_secs(60);
 /// Longest wait for a stream to deliver what a test waits for (a number of samples, a status
 /// showing a change).
 pub const DATA_TIMEOUT: Duration = Duration::from_secs(120);
+/// How long one round of waiting for a service's match lasts (see [`call`]).
+const SERVICE_WAIT_ROUND: Duration = Duration::from_secs(1);
 /// A subscriber history deep enough that a test taking samples late loses none (100 s of a
 /// 100 Hz topic).
 pub const DEEP: usize = 10_000;
@@ -269,7 +271,14 @@ where
     Resp: ros2_client::Message + 'static,
 {
     within(runtime, MATCH_TIMEOUT, "the service to be matched", async {
-        client.wait_for_service(&peer.node).await
+        // ros2-client's wait looks at the match state when it starts and then only when a
+        // discovery event reaches it, through a queue of 8 that drops what does not fit: on a
+        // loaded machine the one event that matters can be dropped, and the wait never ends.
+        // A fresh wait starts from the match state, so wait in rounds.
+        while tokio::time::timeout(SERVICE_WAIT_ROUND, client.wait_for_service(&peer.node))
+            .await
+            .is_err()
+        {}
     });
     within(runtime, CALL_TIMEOUT, "the service reply", async {
         client
