@@ -19,21 +19,12 @@ import json
 import sys
 import time
 
-from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
 from cyclone_peer import BloodPressure_, Heartbeat_, NeuralActivity_
-
-
-def qos(depth):
-    return Qos(
-        Policy.Reliability.Reliable(max_blocking_time=100_000_000),
-        Policy.Durability.Volatile,
-        Policy.History.KeepLast(depth),
-        Policy.DataRepresentation(use_cdrv0_representation=True),
-    )
+from hrv_peer import qos
 
 
 def main():

@@ -26,7 +26,6 @@ import sys
 import time
 from dataclasses import dataclass, fields
 
-from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.annotations import final
@@ -36,6 +35,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
 from hrv_peer import Collect, Header_, Heartbeat_, HrvMetrics_, Time_, as_json, qos
+from ward_peer import latched  # reliable, transient-local, depth 1: as /cohort, so /hrv_summary
 
 MSG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "msg", "msg")
 DEADLINE_S = 180.0
@@ -74,16 +74,6 @@ def check_against_msg_file():
     ours = [f.name for f in fields(HrvSummary_)]
     if names != ours:
         raise SystemExit(f"HrvSummary_ drifted from HrvSummary.msg: {ours} != {names}")
-
-
-def latched():
-    """A late joiner's QoS for /hrv_summary: reliable, transient-local, depth 1, plain CDR."""
-    return Qos(
-        Policy.Reliability.Reliable(max_blocking_time=100_000_000),
-        Policy.Durability.TransientLocal,
-        Policy.History.KeepLast(1),
-        Policy.DataRepresentation(use_cdrv0_representation=True),
-    )
 
 
 def summary_json(s):
