@@ -17,8 +17,8 @@ use std::time::Duration;
 use sh_cardio::interfaces::{BloodPressure, Heartbeat, NeuralActivity, SimulationStatus};
 use sh_cardio::ports::Outgoing;
 use support::{
-    assert_in_order_with_at_most, collect_n, collect_until, first_message, published, setup,
-    stamp_ns, wait_for, Peer, TestNode, DATA_TIMEOUT, DEEP,
+    assert_in_order_with_at_most, collect_n, collect_until, first_message, published,
+    run_origin_ns, setup, wait_for, Peer, TestNode, DATA_TIMEOUT, DEEP,
 };
 
 /// Samples of each sensor topic the check takes: 4 s at the default 100 Hz.
@@ -67,7 +67,7 @@ fn every_topic_arrives_in_order_with_physiological_values_and_stamps_on_simulate
     // constant (the ROS time of t = 0); simulated time is a whole number of steps and grows.
     let origins: Vec<i64> = pressures
         .iter()
-        .map(|m| stamp_ns(&m.header.stamp) - (m.sim_time_s * 1e9).round() as i64)
+        .map(|m| run_origin_ns(&m.header.stamp, m.sim_time_s))
         .collect();
     assert!(
         origins.iter().all(|o| *o == origins[0]),

@@ -20,8 +20,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use node_support::{
-    call, collect_n, collect_until, first_message, setup, wait_for, Peer, DATA_TIMEOUT, DEEP,
-    MATCH_TIMEOUT,
+    assert_in_order_with_at_most, call, collect_n, collect_until, first_message, setup, wait_for,
+    Peer, DATA_TIMEOUT, DEEP, MATCH_TIMEOUT,
 };
 use sh_cardio::interfaces::{
     from_cdr, BloodPressure, Clock, Heartbeat, NeuralActivity, RosInterface, SimulationStatus,
@@ -187,16 +187,14 @@ impl RecordingNode {
         }
     }
 
-    fn stop(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(());
-        }
-        if let Some(task) = self.task.take() {
-            self.runtime
-                .block_on(task)
-                .unwrap()
-                .expect("node ran without error");
-        }
+    /// Stops the node (as SIGINT would) and returns its report.
+    fn stop(&mut self) -> sh_cardio::ros::RunReport {
+        let _ = self.stop.take().expect("not stopped").send(());
+        let task = self.task.take().expect("not stopped");
+        self.runtime
+            .block_on(task)
+            .unwrap()
+            .expect("node ran without error")
     }
 }
 
@@ -235,7 +233,7 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
         "{}",
         status.recording_error
     );
-    node.stop();
+    let report = node.stop();
 
     // The file is finished (summary present) and holds a contiguous run of beats from index 0.
     let bytes = std::fs::read(&path).unwrap();
@@ -271,20 +269,19 @@ fn the_recording_holds_exactly_what_a_subscriber_received_at_time_scale_five() {
     for beat in &beats {
         assert_eq!(&recorded_beats[beat.beat_index as usize], beat);
     }
-    // The blood pressure the subscriber received is a contiguous, equal run of the recording.
+    // The blood pressure the subscriber received is an equal run of the recording, in order,
+    // missing at most the publications DDS refused (the recorder takes those too).
     let recorded_bp: Vec<BloodPressure> = decoded
         .iter()
         .filter(|(t, _, _)| t == "/blood_pressure")
         .map(|(_, _, v)| serde_json::from_value(v.clone()).unwrap())
         .collect();
-    let start = recorded_bp
-        .iter()
-        .position(|m| *m == first_bp)
-        .expect("first received sample recorded");
-    assert_eq!(
-        &recorded_bp[start + 1..start + 1 + bp.len()],
-        &bp[..],
-        "received ≠ recorded"
+    let received_bp: Vec<BloodPressure> = std::iter::once(first_bp).chain(bp).collect();
+    assert_in_order_with_at_most(
+        &received_bp,
+        &recorded_bp,
+        report.dropped_publications,
+        "received blood_pressure in the recording",
     );
 
     // Round trip: the file holds exactly what the node published while recording — same count
