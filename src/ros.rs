@@ -14,6 +14,7 @@
 //! | [`host`] | the process's participant, the DDS-thread watch, shutdown, the parts it runs and their reports |
 //! | [`dds_threads`] | the participant's RustDDS threads, and the watch that stops a deaf node |
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
+//! | [`open_files`] | the file descriptors a ward's nodes need, and the soft limit raised to them |
 //! | [`qos`] | each topic's QoS and why |
 //! | [`parameters`] | the one table of the node's ROS 2 parameters: declaration, descriptors, checks, set action |
 //! | [`parameter_overrides`] | `-p` and `--params-file` assignments as configuration overrides |
@@ -46,6 +47,7 @@ pub mod graph;
 pub mod host;
 pub mod hrv_node;
 pub mod network;
+pub mod open_files;
 pub mod pacer;
 pub mod parameter_overrides;
 pub mod parameter_services;

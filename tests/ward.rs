@@ -3,7 +3,7 @@
 //! subscribes to every patient's `heartbeat` and calls one patient's `set_delays`; a patient's
 //! bit-identity across cohort sizes is read from the wards' recordings. Every wait is for a
 //! condition with a generous deadline; what is asserted is counts, order and exact values.
-//! Everything in the test process's private network namespace, domains 222-225, 47, 49 and 50.
+//! Everything in the test process's private network namespace, domains 222-225, 47, 49, 50 and 92.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -244,18 +244,38 @@ struct Running {
 
 impl Running {
     fn start(domain: u16, args: &[&str]) -> Running {
+        Running::start_with_file_limit(domain, args, None)
+    }
+
+    /// [`Running::start`] with the child's RLIMIT_NOFILE set to `(soft, hard)`.
+    fn start_with_file_limit(domain: u16, args: &[&str], nofile: Option<(u64, u64)>) -> Running {
         sandbox::confine();
-        let mut child = on_domain(
-            Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-                .arg("cohort")
-                .args(args)
-                .args(["--duration-s", "300"]),
-            domain,
-        )
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start sh_cardio cohort");
+        let mut command = Command::new(env!("CARGO_BIN_EXE_sh_cardio"));
+        command
+            .arg("cohort")
+            .args(args)
+            .args(["--duration-s", "300"]);
+        if let Some((soft, hard)) = nofile {
+            use std::os::unix::process::CommandExt;
+            // SAFETY: only setrlimit, async-signal-safe, between fork and exec.
+            unsafe {
+                command.pre_exec(move || {
+                    let limit = libc::rlimit {
+                        rlim_cur: soft,
+                        rlim_max: hard,
+                    };
+                    if libc::setrlimit(libc::RLIMIT_NOFILE, &limit) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+        }
+        let mut child = on_domain(&mut command, domain)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("start sh_cardio cohort");
         let stderr = child.stderr.take().unwrap();
         let (tx, lines) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
@@ -349,6 +369,43 @@ fn a_second_process_with_an_overlapping_range_sees_the_first_and_refuses() {
     assert!(status.success(), "the disjoint ward: {err}");
     let (status, err) = first.finish();
     assert!(status.success(), "the first ward: {err}");
+}
+
+/// A ward needs about 90 file descriptors per patient (RustDDS's socket pairs). With the common
+/// soft limit of 1024 a 30-patient ward used to die in start-up with `Too many open files`; it
+/// now raises its soft limit to what it needs, and refuses at once, with the figures, when
+/// the hard limit is too low. Domain 92.
+#[test]
+fn a_ward_raises_a_low_soft_file_limit_and_refuses_a_low_hard_one() {
+    let domain = 92;
+    let args = ["--patients", "30", "--graph-wait-s", "0"];
+    let mut refused = Running::start_with_file_limit(domain, &args, Some((1024, 1024)));
+    let status = wait_with_timeout(&mut refused.child, Duration::from_secs(120), "the ward");
+    refused.seen.extend(refused.lines.iter());
+    let err = refused.seen.join("\n");
+    assert_eq!(status.code(), Some(1), "a hard limit of 1024: {err}");
+    assert!(
+        err.contains("30 patients need about 3136 open files (96 per patient")
+            && err.contains("this process may open at most 1024"),
+        "the refusal gives the figures: {err}"
+    );
+    assert!(!err.contains("[/patient_000]"), "nothing started: {err}");
+
+    let hard = 4096;
+    let mut ward = Running::start_with_file_limit(domain, &args, Some((1024, hard)));
+    assert!(
+        ward.wait_for("open-file limit raised from 1024 to 3136 for 30 patients"),
+        "the soft limit is raised: {:?}",
+        ward.seen
+    );
+    assert!(
+        ward.wait_for_within("[/patient_029] ", Duration::from_secs(300)),
+        "the last patient starts: {:?}",
+        ward.seen
+    );
+    let (status, err) = ward.finish();
+    assert!(status.success(), "the ward: {err}");
+    assert!(!err.contains("Too many open files"), "{err}");
 }
 
 #[test]

@@ -72,6 +72,10 @@ pub enum NodeError {
     /// simulation thread could not be started.
     #[error(transparent)]
     Create(#[from] CreateError),
+    /// The process may not open the files its patients' DDS endpoints need. Nothing was
+    /// started.
+    #[error(transparent)]
+    OpenFiles(#[from] super::open_files::OpenFilesError),
     /// Another process already serves some of the ward's patients: the ROS graph holds nodes
     /// with their names. Nothing was started.
     #[error(

@@ -18,6 +18,7 @@ use crate::ports::{FanIn, MessageSink, TopicQos};
 use super::entities::wall_now_ns;
 use super::graph::{self, GraphNode};
 use super::host::{create_err, CreateError, Ending, Host};
+use super::open_files;
 use super::realtime::WaitPolicy;
 use super::sim_node::{
     network_of, patient_report, start_patient, NodeError, PatientSpec, TimeOrigin,
@@ -192,6 +193,7 @@ pub async fn run_ward(
     let first = plan.patients.first().ok_or(NodeError::SimulationThread)?;
     let network = network_of(&first.config.node, honour_environment)?;
     let spin = Duration::from_micros(u64::from(first.config.node.spin_wait_us));
+    open_files::reserve(plan.patients.len(), open_files::PER_WARD_PATIENT)?;
     let host = Host::start(network)?;
     if graph_wait_s > 0.0 {
         refuse_patients_in_graph(&host, &plan, Duration::from_secs_f64(graph_wait_s)).await?;

@@ -103,6 +103,10 @@ pub enum HrvNodeError {
     /// ros2-client refused to create an entity.
     #[error(transparent)]
     Create(#[from] CreateError),
+    /// The process may not open the files its patients' DDS endpoints need. Nothing was
+    /// started.
+    #[error(transparent)]
+    OpenFiles(#[from] crate::ros::open_files::OpenFilesError),
 }
 
 /// What the HRV node did, reported at shutdown.
@@ -603,6 +607,10 @@ where
         .clone()
         .map(|i| cohort::namespace(&ward.prefix, i))
         .collect();
+    crate::ros::open_files::reserve(
+        namespaces.len(),
+        crate::ros::open_files::PER_MONITOR_PATIENT,
+    )?;
     let (reports, summaries) = serve(
         setup,
         Some(ward),
