@@ -1,123 +1,287 @@
-//! `sh_cardio export FILE.mcap --wfdb DIR/NAME` on a recording of `blood_pressure` (100 Hz, one
-//! message dropped) and `heartbeat`, read back by the `wfdb` package: the pressure at its rate
-//! within quantisation, the dropped sample invalid (NaN), an `N` at every beat at 1 ms; an
-//! existing record refused and left as it was.
+//! `sh_cardio export FILE.mcap --wfdb DIR/NAME`, read back by the `wfdb` package
+//! (`rdrecord(smooth_frames=False)`, `rdann`):
+//!
+//! * a recording without an `ecg` topic (`blood_pressure` at 100 Hz with one message dropped,
+//!   `heartbeat`): the pressure at its rate within quantisation, the dropped sample invalid,
+//!   an `N` at every beat at 1 ms; an existing record refused and left as it was;
+//! * a recording made as the node makes one (its ECG stream and message conversion): the ECG
+//!   at 500 Hz beside the pressure, every sample within half a µV of `samples_mv`, a dropped
+//!   block invalid, an `N` on every R peak the blocks mark, which are the recorded heartbeats'
+//!   nearest samples; the record ends where the model restarts, or where the ECG's rate
+//!   changes, and says so;
+//! * a real node recorded at `time_scale` 10 (over DDS, in the sandbox, domain 80): the
+//!   exported ECG is `simulate --wfdb`'s for the same seed and settings, sample for sample in
+//!   the record's integers, with the same annotations.
 
 #[path = "ecg_support/mod.rs"]
 mod ecg_support;
+#[path = "node_support/process.rs"]
+mod process;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
 use ecg_support::python;
-use serde_json::json;
-use sh_cardio::interfaces::{ros2msg_schema, BloodPressure, Heartbeat, RosInterface};
+use serde_json::{json, Value};
+use sh_cardio::ecg::{EcgConfig, Respiration};
+use sh_cardio::interfaces::{ros2msg_schema, BloodPressure, Ecg, Heartbeat, RosInterface};
 use sh_cardio::model::{Params, Simulation};
+use sh_cardio::ports::EcgSettings;
 use sh_cardio::record::profile::serialize_cdr;
 use sh_cardio::record::writer::WriterOptions;
 use sh_cardio::record::{QosProfile, Ros2Writer, TopicSpec};
+use sh_cardio::ros::convert;
+use sh_cardio::ros::ecg_stream::EcgStream;
 
 const RATE_HZ: f64 = 100.0;
 const DROPPED: usize = 1234;
+/// The ECG's rate in the synthetic recordings, Hz.
+const ECG_HZ: f64 = 500.0;
+/// The ECG block (tick) the recorder never saw.
+const DROPPED_BLOCK: usize = 2345;
+/// Half an ADC unit of the ECG (1 µV per unit), mV, and of the pressure (0.01 mmHg), mmHg.
+const ECG_HALF_UNIT_MV: f64 = 0.0005;
+const ABP_HALF_UNIT_MMHG: f64 = 0.005;
+/// Floating-point slack on top of half a unit.
+const SLACK: f64 = 1e-9;
 
-/// Writes 60 s of the model as the node records it; returns (pressure samples, beat times).
-fn write_recording(path: &Path) -> (Vec<(f64, f64)>, Vec<f64>) {
-    let mut writer = Ros2Writer::new(
-        std::fs::File::create(path).unwrap(),
-        WriterOptions::default(),
-    )
-    .unwrap();
-    let topic = |name: &str, ty: String, schema: String| {
-        TopicSpec::new(name, ty, schema, QosProfile::default())
-    };
-    let bp = writer
-        .add_topic(&topic(
+/// What a synthetic recording holds: pressure samples (model time, mmHg) in publication order
+/// (the dropped one included), heartbeat times, and the ECG samples of the first run by index
+/// with the beat whose R peak each carries (those of the dropped block marked).
+#[derive(Default)]
+struct Recorded {
+    pressures: Vec<(f64, f64)>,
+    beats: Vec<f64>,
+    ecg: Vec<EcgRecorded>,
+}
+
+#[derive(Clone, Copy)]
+struct EcgRecorded {
+    mv: f64,
+    r_peak: bool,
+    dropped: bool,
+}
+
+/// How a synthetic recording ends.
+#[derive(Clone, Copy, PartialEq)]
+enum Ending {
+    /// After 60 s, the model restarts and runs 20 s more (ECG flushed first, as the node does).
+    Restart,
+    /// After 30 s the ECG switches to 250 Hz for the rest of 60 s.
+    RateChange,
+}
+
+/// The writer and its channels.
+struct Recording {
+    writer: Ros2Writer<std::fs::File>,
+    bp: u16,
+    hb: u16,
+    ecg: Option<u16>,
+}
+
+impl Recording {
+    fn new(path: &Path, with_ecg: bool) -> Recording {
+        let mut writer = Ros2Writer::new(
+            std::fs::File::create(path).unwrap(),
+            WriterOptions::default(),
+        )
+        .unwrap();
+        let mut topic = |name: &str, ty: String, schema: String| {
+            writer
+                .add_topic(&TopicSpec::new(name, ty, schema, QosProfile::default()))
+                .unwrap()
+        };
+        let bp = topic(
             "blood_pressure",
             BloodPressure::TYPE.ros_name(),
             ros2msg_schema::<BloodPressure>(),
-        ))
-        .unwrap();
-    let hb = writer
-        .add_topic(&topic(
+        );
+        let hb = topic(
             "heartbeat",
             Heartbeat::TYPE.ros_name(),
             ros2msg_schema::<Heartbeat>(),
-        ))
-        .unwrap();
-    let mut sim = Simulation::new(Params::default(), 1).unwrap();
-    let (mut pressures, mut beats) = (Vec::new(), Vec::new());
-    for step in 1..=60_000u64 {
-        let beat = sim.step().unwrap();
-        let ns = step * 1_000_000;
-        if let Some(beat) = beat {
-            let msg = Heartbeat {
-                beat_index: beat.index,
-                beat_time_s: beat.t_s,
-                rr_interval_s: beat.rr_interval_s,
-                ..Heartbeat::default()
-            };
-            writer
-                .write(hb, ns, ns, &serialize_cdr(&msg).unwrap())
-                .unwrap();
-            beats.push(beat.t_s);
-        }
-        if step % 10 == 0 {
-            let s = sim.sample();
-            pressures.push((s.t_s, s.pressure_mmhg));
-            if pressures.len() == DROPPED + 1 {
-                continue; // a publication the recorder never saw
-            }
-            let msg = BloodPressure {
-                pressure_mmhg: s.pressure_mmhg,
-                sim_time_s: s.t_s,
-                ..BloodPressure::default()
-            };
-            writer
-                .write(bp, ns, ns, &serialize_cdr(&msg).unwrap())
-                .unwrap();
+        );
+        let ecg = with_ecg.then(|| topic("ecg", Ecg::TYPE.ros_name(), ros2msg_schema::<Ecg>()));
+        Recording {
+            writer,
+            bp,
+            hb,
+            ecg,
         }
     }
-    writer.finish().unwrap();
-    (pressures, beats)
+
+    fn write<T: serde::Serialize>(&mut self, channel: u16, ns: u64, message: &T) {
+        self.writer
+            .write(channel, ns, ns, &serialize_cdr(message).unwrap())
+            .unwrap();
+    }
 }
 
-fn export(dir: &Path) -> std::process::Output {
+/// Writes `seconds` of a model run as the node records it at real time with 1-ms steps and a
+/// 100 Hz tick: beats as they happen, then the pressure and (with `ecg`) the ECG block of the
+/// tick. Records what it wrote into `recorded` (the ECG only if `ecg_of_run` is set).
+fn write_run(
+    rec: &mut Recording,
+    ns_offset: u64,
+    seconds: u64,
+    mut stream: Option<&mut EcgStream>,
+    recorded: &mut Recorded,
+    ecg_of_run: bool,
+    mut at_tick: impl FnMut(u64, &mut Option<&mut EcgStream>),
+) -> Simulation {
+    let mut sim = Simulation::new(Params::default(), 1).unwrap();
+    let mut tick = 0usize;
+    for step in 1..=seconds * 1000 {
+        let ns = ns_offset + step * 1_000_000;
+        if let Some(beat) = sim.step().unwrap() {
+            if let Some(s) = stream.as_deref_mut() {
+                s.on_beat(&beat).unwrap();
+            }
+            let msg = convert::heartbeat(&beat, ns as i64);
+            rec.write(rec.hb, ns, &msg);
+            recorded.beats.push(beat.t_s);
+        }
+        if step % 10 != 0 {
+            continue;
+        }
+        tick += 1;
+        at_tick(step, &mut stream);
+        let s = sim.sample();
+        recorded.pressures.push((s.t_s, s.pressure_mmhg));
+        if recorded.pressures.len() != DROPPED + 1 || ns_offset > 0 {
+            let msg = convert::blood_pressure(&s, ns as i64);
+            rec.write(rec.bp, ns, &msg);
+        }
+        let Some(stream) = stream.as_deref_mut() else {
+            continue;
+        };
+        if let Some(block) = stream.take_block(sim.time_s()) {
+            let dropped = tick == DROPPED_BLOCK;
+            if ecg_of_run {
+                record_block(recorded, &block.samples_mv, &block.r_peaks, dropped);
+            }
+            if !dropped {
+                let msg = convert::ecg(block, ns as i64, 0.5);
+                rec.write(rec.ecg.unwrap(), ns, &msg);
+            }
+        }
+    }
+    sim
+}
+
+fn record_block(recorded: &mut Recorded, samples: &[f64], peaks: &[(u32, u64)], dropped: bool) {
+    for (k, &mv) in samples.iter().enumerate() {
+        recorded.ecg.push(EcgRecorded {
+            mv,
+            r_peak: peaks.iter().any(|&(o, _)| o as usize == k),
+            dropped,
+        });
+    }
+}
+
+fn ecg_settings(rate_hz: f64) -> EcgSettings {
+    EcgSettings {
+        enabled: true,
+        config: EcgConfig {
+            sample_rate_hz: rate_hz,
+            noise_mv: 0.05,
+            ..EcgConfig::default()
+        },
+    }
+}
+
+/// 60 s of the model without an ECG topic; returns what was recorded.
+fn write_pressure_recording(path: &Path) -> Recorded {
+    let mut rec = Recording::new(path, false);
+    let mut recorded = Recorded::default();
+    write_run(&mut rec, 0, 60, None, &mut recorded, false, |_, _| {});
+    rec.writer.finish().unwrap();
+    recorded
+}
+
+/// A recording with the node's ECG stream, ending as `ending` says.
+fn write_ecg_recording(path: &Path, ending: Ending) -> Recorded {
+    let mut rec = Recording::new(path, true);
+    let mut recorded = Recorded::default();
+    let params = Params::default();
+    let mut stream = EcgStream::new(ecg_settings(ECG_HZ), 1, Respiration::of(&params)).unwrap();
+    let seconds = 60;
+    let sim = write_run(
+        &mut rec,
+        0,
+        seconds,
+        Some(&mut stream),
+        &mut recorded,
+        true,
+        |step, stream| {
+            if ending == Ending::RateChange && step == 30_000 {
+                let s = stream.as_deref_mut().unwrap();
+                s.apply(ecg_settings(250.0)).unwrap();
+            }
+        },
+    );
+    if ending == Ending::Restart {
+        // the old run's last samples first, then the new run from t = 0 (index 0)
+        let block = stream.finish_run(sim.time_s()).unwrap();
+        record_block(&mut recorded, &block.samples_mv, &block.r_peaks, false);
+        let ns = seconds * 1_000_000_000 + 1;
+        rec.write(rec.ecg.unwrap(), ns, &convert::ecg(block, ns as i64, 0.5));
+        stream.restart(1, Respiration::of(&params));
+        let mut later = Recorded::default();
+        write_run(&mut rec, ns, 20, Some(&mut stream), &mut later, false, |_, _| {});
+    }
+    rec.writer.finish().unwrap();
+    recorded
+}
+
+fn export(dir: &Path, input: &str, record: &str) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
         .current_dir(dir)
-        .args(["export", "run.mcap", "--wfdb", "out/run"])
+        .args(["export", input, "--wfdb", record])
         .output()
         .unwrap()
+}
+
+fn exported(dir: &Path, input: &str, record: &str) -> (Value, String) {
+    let out = export(dir, input, record);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    let path = dir.join(record).display().to_string();
+    let read = python(
+        "tests/interop/ecg_wfdb_read.py",
+        &json!({ "records": [path] }),
+    );
+    (read[0].clone(), stderr)
+}
+
+fn signal(read: &Value, k: usize) -> Vec<Option<f64>> {
+    serde_json::from_value(read["signals"][k].clone()).unwrap()
+}
+
+fn ints(v: &Value) -> Vec<i64> {
+    serde_json::from_value(v.clone()).unwrap()
 }
 
 #[test]
 fn a_recording_exports_its_pressure_and_beats_as_a_record_wfdb_reads() {
     let dir = tempfile::tempdir().unwrap();
-    let (pressures, beats) = write_recording(&dir.path().join("run.mcap"));
+    let recorded = write_pressure_recording(&dir.path().join("run.mcap"));
+    let pressures = &recorded.pressures;
     std::fs::create_dir(dir.path().join("out")).unwrap();
-    let out = export(dir.path());
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let record = dir.path().join("out/run").display().to_string();
-    let read = python(
-        "tests/interop/ecg_wfdb_read.py",
-        &json!({ "records": [record] }),
-    );
-    let read = &read[0];
+    let (read, _) = exported(dir.path(), "run.mcap", "out/run");
     assert_eq!(read["fs"].as_f64(), Some(RATE_HZ));
     assert_eq!(read["sig_name"], json!(["ABP"]));
     assert_eq!(read["header_checksum"], read["read_checksum"]);
-    let abp: Vec<Option<f64>> = serde_json::from_value(read["signals"][0].clone()).unwrap();
+    let abp = signal(&read, 0);
     assert_eq!(abp.len(), pressures.len());
-    for (i, (value, (_, mmhg))) in abp.iter().zip(&pressures).enumerate() {
+    for (i, (value, (_, mmhg))) in abp.iter().zip(pressures).enumerate() {
         match value {
             None => assert_eq!(i, DROPPED, "only the dropped sample is invalid"),
             Some(v) => assert!(
-                (v - mmhg).abs() <= 0.005 + 1e-9,
+                (v - mmhg).abs() <= ABP_HALF_UNIT_MMHG + SLACK,
                 "sample {i}: {v} vs {mmhg}"
             ),
         }
@@ -125,13 +289,14 @@ fn a_recording_exports_its_pressure_and_beats_as_a_record_wfdb_reads() {
     assert!(abp[DROPPED].is_none());
     // N at every beat after the first pressure sample, in ms since it
     let start = pressures[0].0;
-    let expected: Vec<i64> = beats
+    let expected: Vec<i64> = recorded
+        .beats
         .iter()
         .filter(|&&t| t >= start && t < pressures.last().unwrap().0 + 0.01)
         .map(|t| ((t - start) * 1000.0).round() as i64)
         .collect();
     assert_eq!(read["ann_fs"].as_f64(), Some(1000.0));
-    let samples: Vec<i64> = serde_json::from_value(read["ann_sample"].clone()).unwrap();
+    let samples = ints(&read["ann_sample"]);
     assert_eq!(samples, expected);
     assert!(samples.len() > 55);
 
@@ -140,7 +305,7 @@ fn a_recording_exports_its_pressure_and_beats_as_a_record_wfdb_reads() {
         .iter()
         .map(|e| std::fs::read(dir.path().join(format!("out/run.{e}"))).unwrap())
         .collect();
-    let again = export(dir.path());
+    let again = export(dir.path(), "run.mcap", "out/run");
     assert!(!again.status.success());
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert!(stderr.contains("run.hea exists"), "{stderr}");
@@ -149,4 +314,164 @@ fn a_recording_exports_its_pressure_and_beats_as_a_record_wfdb_reads() {
         .map(|e| std::fs::read(dir.path().join(format!("out/run.{e}"))).unwrap())
         .collect();
     assert_eq!(before, after);
+}
+
+/// The ECG and its annotations in `read` are those `recorded`: within half a unit, the
+/// dropped block invalid, an `N` on each R-peak sample, each the nearest sample to a recorded
+/// heartbeat. Returns the number of R peaks.
+fn assert_ecg_is_the_recorded(read: &Value, recorded: &Recorded) -> usize {
+    let ecg = signal(read, 0);
+    assert!(ecg.len() <= recorded.ecg.len());
+    assert!(ecg.len() as f64 >= 29.0 * ECG_HZ, "{} ECG samples", ecg.len());
+    for (i, (got, want)) in ecg.iter().zip(&recorded.ecg).enumerate() {
+        match got {
+            None => assert!(want.dropped, "sample {i} invalid but recorded"),
+            Some(v) => {
+                assert!(!want.dropped, "sample {i} of the dropped block has {v}");
+                assert!(
+                    (v - want.mv).abs() <= ECG_HALF_UNIT_MV + SLACK,
+                    "sample {i}: {v} vs {}",
+                    want.mv
+                );
+            }
+        }
+    }
+    assert!(
+        recorded.ecg.iter().filter(|s| s.dropped).count() >= 5,
+        "a block was dropped"
+    );
+    let marked: Vec<i64> = (0..ecg.len())
+        .filter(|&i| recorded.ecg[i].r_peak && !recorded.ecg[i].dropped)
+        .map(|i| i as i64)
+        .collect();
+    let beats: Vec<i64> = recorded
+        .beats
+        .iter()
+        .map(|t| (t * ECG_HZ).round() as i64)
+        .filter(|&i| i < ecg.len() as i64 && !recorded.ecg[i as usize].dropped)
+        .collect();
+    assert_eq!(marked, beats, "the R-peak marks are the heartbeats");
+    assert_eq!(read["ann_fs"].as_f64(), Some(ECG_HZ));
+    assert_eq!(ints(&read["ann_sample"]), marked);
+    let symbols: Vec<String> = serde_json::from_value(read["ann_symbol"].clone()).unwrap();
+    assert!(symbols.iter().all(|s| s == "N"));
+    marked.len()
+}
+
+#[test]
+fn a_recorded_ecg_is_exported_at_its_rate_with_its_r_peaks_until_the_model_restarts() {
+    let dir = tempfile::tempdir().unwrap();
+    let recorded = write_ecg_recording(&dir.path().join("run.mcap"), Ending::Restart);
+    let (read, stderr) = exported(dir.path(), "run.mcap", "run");
+    assert_eq!(read["fs"].as_f64(), Some(RATE_HZ));
+    assert_eq!(read["sig_name"], json!(["ECG", "ABP"]));
+    assert_eq!(read["units"], json!(["mV", "mmHg"]));
+    assert_eq!(read["samps_per_frame"], json!([5, 1]));
+    assert_eq!(read["header_checksum"], read["read_checksum"]);
+    // The first run only: 60 s of ECG from sample 0 (30,001 samples, the last in no whole frame).
+    assert_eq!(recorded.ecg.len(), 30_001);
+    let frames = read["sig_len"].as_u64().unwrap();
+    assert_eq!(frames, 6000);
+    let peaks = assert_ecg_is_the_recorded(&read, &recorded);
+    assert!(peaks > 55, "{peaks} R peaks");
+    // Pressure: frame 0 is model time 0, which no tick published; the dropped one invalid.
+    let abp = signal(&read, 1);
+    assert_eq!(abp.len(), 6000);
+    assert!(abp[0].is_none());
+    for (k, value) in abp.iter().enumerate().skip(1) {
+        let (t, mmhg) = recorded.pressures[k - 1];
+        assert!((t * RATE_HZ).round() as usize == k);
+        match value {
+            None => assert_eq!(k - 1, DROPPED, "frame {k}"),
+            Some(v) => assert!((v - mmhg).abs() <= ABP_HALF_UNIT_MMHG + SLACK, "frame {k}"),
+        }
+    }
+    assert!(abp[DROPPED + 1].is_none());
+    assert!(stderr.contains("the record ends where the model restarted"), "{stderr}");
+}
+
+#[test]
+fn the_record_ends_where_the_ecg_rate_changes_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let recorded = write_ecg_recording(&dir.path().join("run.mcap"), Ending::RateChange);
+    let (read, stderr) = exported(dir.path(), "run.mcap", "run");
+    assert!(
+        stderr.contains("the ECG's rate changed from 500 Hz to 250 Hz"),
+        "{stderr}"
+    );
+    // ECG at 500 Hz up to the change (at 30 s of the model, 29.5 s of the ECG), nothing after
+    let ecg = signal(&read, 0);
+    assert!(ecg.len() <= 15_000, "{}", ecg.len());
+    assert_ecg_is_the_recorded(&read, &recorded);
+}
+
+#[test]
+fn a_node_recorded_at_time_scale_ten_exports_the_ecg_simulate_writes_for_the_same_seed() {
+    const NOISE: [&str; 2] = ["ecg_noise_mv:=0.05", "ecg_wander_mv:=0.02"];
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("node.mcap");
+    // 9 wall s at time_scale 10: about 90 s of model time, recorded from t = 0
+    let mut args = vec!["--duration-s", "9", "--time-scale", "10"];
+    args.extend_from_slice(&process::VARYING_SOURCE);
+    args.extend(["--record", mcap.to_str().unwrap(), "--ros-args"]);
+    for p in NOISE {
+        args.extend(["-p", p]);
+    }
+    let mut node = process::spawn_node(80, &args);
+    let status = process::wait_with_timeout(&mut node, Duration::from_secs(120), "the node");
+    assert!(status.success(), "{}", process::stderr_of(&mut node));
+    let (live, stderr) = exported(dir.path(), "node.mcap", "live");
+    // The pressure is published once per tick: 100 Hz of wall time, 10 Hz of model time.
+    assert_eq!(live["fs"].as_f64(), Some(10.0), "{stderr}");
+    assert_eq!(live["samps_per_frame"], json!([50, 1]));
+
+    let mut sim: Vec<&str> = vec![
+        "simulate",
+        "--transient-s",
+        "0",
+        "--duration-s",
+        "200",
+        "--beats",
+        "beats.csv",
+        "--wfdb",
+        "batch",
+        "--wfdb-abp-rate-hz",
+        "10",
+        "--ecg-noise-mv",
+        "0.05",
+        "--ecg-wander-mv",
+        "0.02",
+    ];
+    sim.extend_from_slice(&process::VARYING_SOURCE);
+    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+        .current_dir(dir.path())
+        .args(&sim)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let record = dir.path().join("batch").display().to_string();
+    let batch = &python("tests/interop/ecg_wfdb_read.py", &json!({ "records": [record] }))[0];
+    let (live_ecg, batch_ecg) = (signal(&live, 0), signal(batch, 0));
+    assert!(live_ecg.len() as f64 >= 60.0 * ECG_HZ, "{} samples", live_ecg.len());
+    assert!(batch_ecg.len() > live_ecg.len());
+    // The live stream loses nothing here (the recorder gets every block): every sample the
+    // batch run's, to the bit of the record (1 µV units).
+    let mut equal = 0;
+    for (i, (l, b)) in live_ecg.iter().zip(&batch_ecg).enumerate() {
+        let l = l.unwrap_or_else(|| panic!("live sample {i} invalid"));
+        assert_eq!(Some(l), *b, "sample {i}");
+        equal += 1;
+    }
+    let ann = |r: &Value| ints(&r["ann_sample"]);
+    let live_ann = ann(&live);
+    let batch_ann: Vec<i64> = ann(batch)
+        .into_iter()
+        .filter(|&s| s < live_ecg.len() as i64)
+        .collect();
+    assert_eq!(live_ann, batch_ann);
+    assert!(live_ann.len() > 50, "{} beats", live_ann.len());
+    eprintln!(
+        "live export: {equal} ECG samples and {} R peaks, all simulate --wfdb's",
+        live_ann.len()
+    );
 }

@@ -1,10 +1,11 @@
 //! `sh_cardio export FILE --csv DIR`: one CSV per topic (see docs/RECORDING.md); and/or
-//! `--wfdb DIR/NAME`: a WFDB record of the pressure and the beats (docs/ECG.md).
+//! `--wfdb DIR/NAME`: a WFDB record of the ECG, the pressure and the beats (docs/ECG.md).
 
 use std::path::PathBuf;
 
 use sh_cardio::record::export::{export_csv, Decoders};
-use sh_cardio::record::export_wfdb::export_wfdb;
+use sh_cardio::record::export_wfdb::assembler::RecordEnd;
+use sh_cardio::record::export_wfdb::{export_wfdb, WfdbExport};
 
 /// Arguments of `sh_cardio export`.
 #[derive(Debug, clap::Args)]
@@ -14,8 +15,9 @@ pub struct ExportArgs {
     /// Directory for the CSV files (created if missing): one `<topic>.csv` per topic.
     #[arg(long, value_name = "DIR", required_unless_present = "wfdb")]
     csv: Option<PathBuf>,
-    /// Write a PhysioNet WFDB record DIR/NAME: arterial pressure from `blood_pressure` at its
-    /// publish rate, an N annotation at every `heartbeat` beat (never over an existing record).
+    /// Write a PhysioNet WFDB record DIR/NAME: the ECG from `ecg` at its rate (if recorded),
+    /// arterial pressure from `blood_pressure` at its publish rate, an N annotation at every R
+    /// peak the ECG marks (at every `heartbeat` without an ECG). Never over an existing record.
     #[arg(long, value_name = "DIR/NAME")]
     wfdb: Option<PathBuf>,
     /// Only these topics (relative or absolute names); default: all.
@@ -27,15 +29,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     if let Some(record) = &args.wfdb {
         let comments = vec![format!("sh_cardio export of {}", args.file.display())];
         let out = export_wfdb(&args.file, record, comments)?;
-        println!(
-            "wrote WFDB record {} ({} Hz from model time {} s, {} samples, {} missing, {} beats)",
-            record.display(),
-            out.rate_hz,
-            out.start_s,
-            out.record.frames,
-            out.missing_samples,
-            out.beats
-        );
+        print_wfdb_export(record, &out);
     }
     let Some(csv) = &args.csv else {
         return Ok(());
@@ -55,4 +49,33 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         anyhow::bail!("no topic of {} could be exported", args.file.display());
     }
     Ok(())
+}
+
+/// What `export --wfdb` wrote, and where the record ends early.
+fn print_wfdb_export(record: &std::path::Path, out: &WfdbExport) {
+    let frames = out.record.frames;
+    let ecg = match out.ecg {
+        Some(ecg) => format!(
+            "ECG {} Hz from ecg sample {}, {} samples ({} missing); ",
+            ecg.rate_hz,
+            ecg.origin_index,
+            out.tally.ecg_samples,
+            out.tally.ecg_missing
+        ),
+        None => "no ecg topic; ".to_string(),
+    };
+    let marks = if out.ecg.is_some() { "R peaks" } else { "beats" };
+    println!(
+        "wrote WFDB record {} ({ecg}ABP {} Hz from model time {} s, {frames} samples, {} \
+         missing, {} left out; {} {marks})",
+        record.display(),
+        out.rate_hz,
+        out.start_s,
+        out.missing_samples,
+        out.tally.pressure_left_out,
+        out.beats
+    );
+    if out.end != RecordEnd::EndOfRecording {
+        eprintln!("note: the record ends {}", out.end);
+    }
 }

@@ -1,31 +1,41 @@
-//! `sh_cardio export FILE --wfdb DIR/NAME`: a recording as a PhysioNet WFDB record: arterial
-//! pressure from the `blood_pressure` topic at the rate it was published, and an `N` annotation
-//! at every `heartbeat` beat (at 1 ms resolution).
+//! `sh_cardio export FILE --wfdb DIR/NAME`: a recording as a PhysioNet WFDB record. Arterial
+//! pressure from `blood_pressure` at the rate it was published; when the recording has an
+//! `ecg` topic, the ECG at its own rate before it (a multi-frequency record, as `simulate
+//! --wfdb` writes) with an `N` annotation on every R peak the ECG marks, at the ECG's sample
+//! resolution; without one, an `N` at every `heartbeat` beat at 1 ms.
 //!
-//! Times are the model's (`sim_time_s`, `beat_time_s`), so a recording made at any
-//! `time_scale` gives the heart's own clock; sample 0 is the first pressure message. A sample
-//! the recording lacks (a dropped message) is written as WFDB's invalid value (−32768) and
-//! counted. A recording that restarts the model (time going back) ends the record there.
-//! The signals are a list ([`Signal`]): an `ecg` topic, when the node has one, is a second
-//! entry with its own rate, as `simulate --wfdb` writes it.
+//! Times are the model's (`sim_time_s`, `beat_time_s`, `first_sample_index`), so a recording
+//! made at any `time_scale` gives the heart's own clock, and a node recorded from its start
+//! gives the ECG samples `simulate --wfdb --transient-s 0` writes for the same seed. A sample
+//! the recording lacks (a dropped message) is WFDB's invalid value (−32768), counted; the
+//! record ends where the model restarts or the ECG's rate changes, and says so.
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`layout`] | the record's time base from the recording's first messages: rates, sample 0, signals |
+//! | [`assembler`] | each message's place in the record: frames, gaps, annotations, where it ends |
+//!
+//! This file is the shell: two scans of the input (the first messages, then all of them), the
+//! record writer, and the errors with the input's name.
+
+pub mod assembler;
+pub mod layout;
 
 use std::collections::BTreeMap;
 use std::convert::Infallible;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
-use crate::interfaces::{BloodPressure, Heartbeat, RosInterface};
-use crate::wfdb::writer::samples_per_frame;
-use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, SignalSpec, WfdbError, WrittenRecord};
+use crate::interfaces::{BloodPressure, Ecg, Heartbeat, RosInterface};
+use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, WfdbError, WrittenRecord};
 
+use self::assembler::{Assembler, Reading, RecordEnd, RecordSink, Tally};
+use self::layout::{EcgStart, Layout, LayoutError, RecordingStart, RATE_PROBE_MESSAGES};
 use super::profile::deserialize_cdr;
 use super::scan::{scan, BadCrcPolicy, ScanError, ScanEvent};
 use super::topic_matches;
 
-/// Annotation time resolution, ticks per second: beats at 1 ms.
-pub const ANNOTATION_TICKS_PER_S: f64 = 1000.0;
-/// Pressure messages used to find the publish rate.
-const RATE_PROBE_MESSAGES: usize = 64;
+pub use self::layout::Signal;
 
 /// Why a recording could not be exported. No file of the record is left behind.
 #[derive(Debug, thiserror::Error)]
@@ -41,19 +51,27 @@ pub enum ExportWfdbError {
     /// of its messages.
     #[error("{path} has no blood_pressure topic with two messages or more (topics: {topics})")]
     NoPressure { path: PathBuf, topics: String },
-    /// The pressure messages are not at a steady rate (their times: first intervals).
-    #[error("{path}: blood_pressure is not at a steady rate (median interval {median_s} s)")]
-    NoRate { path: PathBuf, median_s: f64 },
+    /// The recording's rates do not make a record: the pressure not at a steady whole-number
+    /// rate, or the ECG's rate not a whole multiple of it. Not recoverable for this file
+    /// (export it `--csv`).
+    #[error("{path}: {source}")]
+    Layout {
+        path: PathBuf,
+        #[source]
+        source: LayoutError,
+    },
     /// The record could not be written (or exists already).
     #[error(transparent)]
     Wfdb(#[from] WfdbError),
 }
 
-/// The signals of an exported record, in file order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Signal {
-    /// `blood_pressure.pressure_mmhg`.
-    ArterialPressure,
+/// The ECG part of an export.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EcgExport {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// `first_sample_index` of the record's sample 0.
+    pub origin_index: u64,
 }
 
 /// What an export wrote.
@@ -64,25 +82,97 @@ pub struct WfdbExport {
     pub rate_hz: f64,
     /// Model time of sample 0, s.
     pub start_s: f64,
-    /// Samples the recording lacked, written as invalid.
+    /// The ECG, when the recording had one.
+    pub ecg: Option<EcgExport>,
+    /// Samples missing or left out, per signal.
+    pub tally: Tally,
+    /// Pressure samples the recording lacked, written as invalid.
     pub missing_samples: u64,
-    /// Heartbeats annotated.
+    /// Beats annotated (R peaks with an ECG, heartbeats without).
     pub beats: u64,
+    /// Where and why the record ends.
+    pub end: RecordEnd,
 }
 
-/// Channel ids of the topics the export reads.
+/// The topics an export reads: those of the first `blood_pressure` channel's namespace.
 #[derive(Default)]
 struct Channels {
-    pressure: Option<u16>,
-    heartbeat: Option<u16>,
+    /// Every channel: `topic (schema)`, for the error that finds no pressure.
     topics: Vec<String>,
+    /// Channel id → what it carries.
+    used: BTreeMap<u16, Kind>,
+    /// The namespace of the pressure channel (its topic less `blood_pressure`), once found.
+    namespace: Option<String>,
+    /// Channels of the other kinds seen before it: (id, kind, topic).
+    waiting: Vec<(u16, Kind, String)>,
 }
 
-/// One scan of `input`, `visit` seeing each pressure (sim time s, mmHg) and beat time (s) in
-/// file order; returns the channels found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Pressure,
+    Beat,
+    Ecg,
+}
+
+impl Kind {
+    const ALL: [(Kind, &'static str); 3] = [
+        (Kind::Pressure, "blood_pressure"),
+        (Kind::Beat, "heartbeat"),
+        (Kind::Ecg, "ecg"),
+    ];
+
+    fn type_name(self) -> String {
+        match self {
+            Kind::Pressure => BloodPressure::TYPE.ros_name(),
+            Kind::Beat => Heartbeat::TYPE.ros_name(),
+            Kind::Ecg => Ecg::TYPE.ros_name(),
+        }
+    }
+}
+
+impl Channels {
+    /// Takes a channel: the first pressure channel fixes the namespace; a heartbeat or ecg
+    /// channel counts only in it (a ward's recording holds every patient's).
+    fn add(&mut self, id: u16, topic: &str, schema: &str) {
+        self.topics.push(format!("{topic} ({schema})"));
+        let Some((kind, name)) = Kind::ALL
+            .into_iter()
+            .find(|(kind, name)| topic_matches(topic, name) && schema == kind.type_name())
+        else {
+            return;
+        };
+        let bare = topic.trim_start_matches('/');
+        let namespace = &bare[..bare.len() - name.len()];
+        match (&self.namespace, kind) {
+            (None, Kind::Pressure) => {
+                self.namespace = Some(namespace.to_string());
+                self.used.insert(id, kind);
+                for (id, kind, topic) in std::mem::take(&mut self.waiting) {
+                    self.add_in_namespace(id, kind, &topic);
+                }
+            }
+            (None, _) => self.waiting.push((id, kind, bare.to_string())),
+            (Some(_), Kind::Pressure) => {}
+            (Some(_), _) => self.add_in_namespace(id, kind, bare),
+        }
+    }
+
+    fn add_in_namespace(&mut self, id: u16, kind: Kind, bare_topic: &str) {
+        let name = Kind::ALL.iter().find(|(k, _)| *k == kind).map(|(_, n)| *n);
+        let namespace = self.namespace.as_deref().unwrap_or_default();
+        let wanted = name.map(|n| format!("{namespace}{n}"));
+        let taken = self.used.values().any(|k| *k == kind);
+        if !taken && wanted.as_deref() == Some(bare_topic) {
+            self.used.insert(id, kind);
+        }
+    }
+}
+
+/// One scan of `input`, `visit` seeing each message the export reads, decoded, in file order,
+/// until it returns `false`; returns the channels found.
 fn read(
     input: &Path,
-    mut visit: impl FnMut(Option<(f64, f64)>, Option<f64>) -> Result<bool, ExportWfdbError>,
+    mut visit: impl FnMut(Reading<'_>) -> Result<bool, ExportWfdbError>,
 ) -> Result<Channels, ExportWfdbError> {
     let read_error = |source| ExportWfdbError::Read {
         path: input.to_path_buf(),
@@ -99,28 +189,28 @@ fn read(
             }
             ScanEvent::Channel(c) => {
                 let schema = schemas.get(&c.schema_id).cloned().unwrap_or_default();
-                channels.topics.push(format!("{} ({schema})", c.topic));
-                let is = |name: &str, ty: String| topic_matches(&c.topic, name) && schema == ty;
-                if channels.pressure.is_none()
-                    && is("blood_pressure", BloodPressure::TYPE.ros_name())
-                {
-                    channels.pressure = Some(c.id);
-                }
-                if channels.heartbeat.is_none() && is("heartbeat", Heartbeat::TYPE.ros_name()) {
-                    channels.heartbeat = Some(c.id);
-                }
+                channels.add(c.id, &c.topic, &schema);
             }
             ScanEvent::Message { header, data } if !done => {
-                let id = Some(header.channel_id);
-                if id == channels.pressure {
-                    if let Ok(m) = deserialize_cdr::<BloodPressure>(data) {
-                        done = !visit(Some((m.sim_time_s, m.pressure_mmhg)), None)?;
-                    }
-                } else if id == channels.heartbeat {
-                    if let Ok(m) = deserialize_cdr::<Heartbeat>(data) {
-                        done = !visit(None, Some(m.beat_time_s))?;
-                    }
-                }
+                // A message that does not decode is one the recording lacks.
+                let more = match channels.used.get(&header.channel_id) {
+                    Some(Kind::Pressure) => deserialize_cdr::<BloodPressure>(data)
+                        .map(|m| {
+                            visit(Reading::Pressure {
+                                t_s: m.sim_time_s,
+                                mmhg: m.pressure_mmhg,
+                            })
+                        })
+                        .unwrap_or(Ok(true))?,
+                    Some(Kind::Beat) => deserialize_cdr::<Heartbeat>(data)
+                        .map(|m| visit(Reading::Beat { t_s: m.beat_time_s }))
+                        .unwrap_or(Ok(true))?,
+                    Some(Kind::Ecg) => deserialize_cdr::<Ecg>(data)
+                        .map(|m| visit(Reading::Ecg(&m)))
+                        .unwrap_or(Ok(true))?,
+                    None => true,
+                };
+                done = !more;
             }
             _ => {}
         }
@@ -133,32 +223,63 @@ fn read(
     Ok(channels)
 }
 
-/// The pressure's start time and rate from its first messages.
-fn probe_rate(input: &Path) -> Result<(f64, f64), ExportWfdbError> {
-    let mut times = Vec::with_capacity(RATE_PROBE_MESSAGES);
-    let channels = read(input, |pressure, _| {
-        if let Some((t, _)) = pressure {
-            times.push(t);
+/// The recording's first pressure times and first ECG block (the first scan: it stops once it
+/// has both, or reads to the end for an ECG that never comes).
+fn probe(input: &Path) -> Result<(RecordingStart, Channels), ExportWfdbError> {
+    let mut start = RecordingStart::default();
+    let mut pressure_done = false;
+    let channels = read(input, |reading| {
+        match reading {
+            Reading::Pressure { t_s, .. } if !pressure_done => {
+                let goes_back = start.pressure_times_s.last().is_some_and(|&last| t_s < last);
+                if goes_back || !t_s.is_finite() {
+                    pressure_done = true;
+                } else {
+                    start.pressure_times_s.push(t_s);
+                    pressure_done = start.pressure_times_s.len() >= RATE_PROBE_MESSAGES;
+                }
+            }
+            Reading::Ecg(block) if start.ecg.is_none() => {
+                start.ecg = Some(EcgStart {
+                    sim_time_s: block.sim_time_s,
+                    first_sample_index: block.first_sample_index,
+                    sample_rate_hz: block.sample_rate_hz,
+                });
+            }
+            _ => {}
         }
-        Ok(times.len() < RATE_PROBE_MESSAGES)
+        Ok(!(pressure_done && start.ecg.is_some()))
     })?;
-    if times.len() < 2 {
-        return Err(ExportWfdbError::NoPressure {
-            path: input.to_path_buf(),
-            topics: channels.topics.join(", "),
-        });
+    Ok((start, channels))
+}
+
+/// The record writer as the assembler's sink.
+impl RecordSink for RecordWriter {
+    fn push(&mut self, position: usize, value: f64) -> Result<(), WfdbError> {
+        RecordWriter::push(self, position, value)
     }
-    let mut intervals: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    intervals.sort_by(f64::total_cmp);
-    let median_s = intervals[intervals.len() / 2];
-    let rate_hz = (1.0 / median_s).round();
-    if !(median_s > 0.0 && rate_hz >= 1.0 && (rate_hz * median_s - 1.0).abs() < 1e-3) {
-        return Err(ExportWfdbError::NoRate {
-            path: input.to_path_buf(),
-            median_s,
-        });
+
+    fn annotate(&mut self, tick: u64) -> Result<(), WfdbError> {
+        RecordWriter::annotate(self, tick, AnnotationCode::Normal)
     }
-    Ok((times[0], rate_hz))
+}
+
+/// The header's info line on where the record's parts come from.
+fn provenance(layout: &Layout) -> String {
+    let (start_s, abp_hz) = (layout.start_s, layout.frame_rate_hz);
+    match layout.ecg {
+        Some(ecg) => format!(
+            "sample 0 is model time {start_s} s (ecg sample {}); ECG {} Hz from ecg, ABP \
+             {abp_hz} Hz from blood_pressure; N at every R peak the ecg messages mark, time \
+             resolution {} Hz",
+            ecg.origin_index, ecg.rate_hz, ecg.rate_hz
+        ),
+        None => format!(
+            "sample 0 is model time {start_s} s; ABP {abp_hz} Hz from blood_pressure; N at every \
+             heartbeat, time resolution {} Hz",
+            layout.annotation_ticks_per_s()
+        ),
+    }
 }
 
 /// Writes the record `record` (`DIR/NAME`) from the recording `input`.
@@ -167,61 +288,47 @@ pub fn export_wfdb(
     record: &Path,
     comments: Vec<String>,
 ) -> Result<WfdbExport, ExportWfdbError> {
-    let (start_s, rate_hz) = probe_rate(input)?;
-    let signals = [Signal::ArterialPressure];
-    let specs = signals
-        .iter()
-        .map(|signal| match signal {
-            Signal::ArterialPressure => Ok(SignalSpec::abp_mmhg(samples_per_frame(
-                "ABP", rate_hz, rate_hz,
-            )?)),
-        })
-        .collect::<Result<Vec<_>, WfdbError>>()?;
+    let (start, channels) = probe(input)?;
+    let layout = Layout::plan(&start).map_err(|source| match source {
+        LayoutError::NoPressure => ExportWfdbError::NoPressure {
+            path: input.to_path_buf(),
+            topics: channels.topics.join(", "),
+        },
+        source => ExportWfdbError::Layout {
+            path: input.to_path_buf(),
+            source,
+        },
+    })?;
     let dir = record.parent().filter(|d| !d.as_os_str().is_empty());
     let name = record.file_name().unwrap_or_default().to_string_lossy();
     let mut comments = comments;
-    comments.push(format!(
-        "sample 0 is model time {start_s} s; ABP {rate_hz} Hz from blood_pressure; N at every \
-         heartbeat, time resolution {ANNOTATION_TICKS_PER_S} Hz"
-    ));
+    comments.push(provenance(&layout));
     let spec = RecordSpec {
         name: name.into_owned(),
-        frame_rate_hz: rate_hz,
-        signals: specs,
+        frame_rate_hz: layout.frame_rate_hz,
+        signals: layout.signal_specs(),
         comments,
     };
-    let mut writer =
-        RecordWriter::create(dir.unwrap_or(Path::new(".")), spec, ANNOTATION_TICKS_PER_S)?;
-    let (mut next, mut missing, mut last_tick) = (0u64, 0u64, None);
-    read(input, |pressure, beat| {
-        if let Some((t, mmhg)) = pressure {
-            let k = ((t - start_s) * rate_hz).round();
-            if k < next as f64 - 0.5 {
-                return Ok(false); // the model restarted: the record ends here
-            }
-            while (next as f64) < k {
-                writer.push(0, f64::NAN)?;
-                missing += 1;
-                next += 1;
-            }
-            writer.push(0, mmhg)?;
-            next += 1;
-        }
-        if let Some(t) = beat {
-            let tick = ((t - start_s) * ANNOTATION_TICKS_PER_S).round();
-            if tick >= 0.0 && last_tick.is_none_or(|last| tick as u64 > last) {
-                writer.annotate(tick as u64, AnnotationCode::Normal)?;
-                last_tick = Some(tick as u64);
-            }
-        }
-        Ok(true)
-    })?;
+    let mut writer = RecordWriter::create(
+        dir.unwrap_or(Path::new(".")),
+        spec,
+        layout.annotation_ticks_per_s(),
+    )?;
+    let mut assembler = Assembler::new(layout);
+    read(input, |reading| Ok(assembler.take(reading, &mut writer)?))?;
+    let (tally, end) = assembler.finish();
     let record = writer.finish()?;
     Ok(WfdbExport {
         beats: record.annotations,
         record,
-        rate_hz,
-        start_s,
-        missing_samples: missing,
+        rate_hz: layout.frame_rate_hz,
+        start_s: layout.start_s,
+        ecg: layout.ecg.map(|ecg| EcgExport {
+            rate_hz: ecg.rate_hz,
+            origin_index: ecg.origin_index,
+        }),
+        missing_samples: tally.pressure_missing,
+        tally,
+        end,
     })
 }

@@ -2,7 +2,8 @@
 (tests/ecg_detect.rs): NeuroKit2 0.3.0 (`ecg_clean` + `ecg_peaks` with several of its
 detectors, `hrv_time`, `ecg_delineate`) and wfdb's XQRS.
 
-stdin: {"cases": [{"record": "DIR/NAME", "delineate_s": S or null, "edge_s": S}, ...]}.
+stdin: {"cases": [{"record": "DIR/NAME", "delineate_s": S or null, "edge_s": S,
+"detectors": [...] (optional: a subset of DETECTORS and "xqrs"; default all)}, ...]}.
 stdout: one JSON object per case: {"fs", "peaks": {detector: [sample, ...]},
 "hrv": {"sdnn_ms", "rmssd_ms"} (NeuroKit2's, from its default detector's peaks, without those in
 the last edge_s of the record, where a QRS cut by the record's end can show a peak that is not
@@ -30,11 +31,14 @@ def case(spec):
     fs = float(ann.fs)
     ecg = np.asarray(rec.e_p_signal[0], dtype=float)
     clean = nk.ecg_clean(ecg, sampling_rate=fs)
+    wanted = spec.get("detectors") or DETECTORS + ["xqrs"]
     peaks = {}
     for method in DETECTORS:
-        _, info = nk.ecg_peaks(clean, sampling_rate=fs, method=method)
-        peaks[method] = [int(p) for p in info["ECG_R_Peaks"]]
-    peaks["xqrs"] = [int(p) for p in wfdb.processing.xqrs_detect(ecg, fs=fs, verbose=False)]
+        if method in wanted or method == "neurokit":  # neurokit's peaks give the HRV below
+            _, info = nk.ecg_peaks(clean, sampling_rate=fs, method=method)
+            peaks[method] = [int(p) for p in info["ECG_R_Peaks"]]
+    if "xqrs" in wanted:
+        peaks["xqrs"] = [int(p) for p in wfdb.processing.xqrs_detect(ecg, fs=fs, verbose=False)]
     last = len(ecg) - spec["edge_s"] * fs
     hrv_peaks = np.asarray([p for p in peaks["neurokit"] if p < last])
     hrv = nk.hrv_time(hrv_peaks, sampling_rate=fs)
