@@ -31,7 +31,7 @@ use sh_cardio::interfaces::{ros2msg_schema, BloodPressure, Ecg, Heartbeat, RosIn
 use sh_cardio::model::{Params, Simulation};
 use sh_cardio::ports::EcgSettings;
 use sh_cardio::record::profile::serialize_cdr;
-use sh_cardio::record::writer::WriterOptions;
+use sh_cardio::record::writer::{ChannelId, WriterOptions};
 use sh_cardio::record::{QosProfile, Ros2Writer, TopicSpec};
 use sh_cardio::ros::convert;
 use sh_cardio::ros::ecg_stream::EcgStream;
@@ -77,9 +77,9 @@ enum Ending {
 /// The writer and its channels.
 struct Recording {
     writer: Ros2Writer<std::fs::File>,
-    bp: u16,
-    hb: u16,
-    ecg: Option<u16>,
+    bp: ChannelId,
+    hb: ChannelId,
+    ecg: Option<ChannelId>,
 }
 
 impl Recording {
@@ -113,7 +113,7 @@ impl Recording {
         }
     }
 
-    fn write<T: serde::Serialize>(&mut self, channel: u16, ns: u64, message: &T) {
+    fn write<T: serde::Serialize>(&mut self, channel: ChannelId, ns: u64, message: &T) {
         self.writer
             .write(channel, ns, ns, &serialize_cdr(message).unwrap())
             .unwrap();

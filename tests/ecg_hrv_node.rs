@@ -163,7 +163,9 @@ fn run_node(domain: u16, sent: &[Sent], updates: usize) -> (Vec<Value>, i64) {
     let mut peer = process::peer_on_domain(
         std::process::Command::new(process::python())
             .arg(sandbox::repo().join("tests/interop/ecg_hrv_peer.py"))
-            .args([&domain.to_string(), LISTEN_AT_MOST_S, &updates.to_string()]),
+            .arg(domain.to_string())
+            .arg(LISTEN_AT_MOST_S)
+            .arg(updates.to_string()),
         domain,
     )
     .stdin(Stdio::piped())

@@ -143,17 +143,18 @@ impl Channels {
         };
         let bare = topic.trim_start_matches('/');
         let namespace = &bare[..bare.len() - name.len()];
-        match (&self.namespace, kind) {
-            (None, Kind::Pressure) => {
-                self.namespace = Some(namespace.to_string());
-                self.used.insert(id, kind);
-                for (id, kind, topic) in std::mem::take(&mut self.waiting) {
-                    self.add_in_namespace(id, kind, &topic);
-                }
+        if self.namespace.is_some() {
+            if kind != Kind::Pressure {
+                self.add_in_namespace(id, kind, bare);
             }
-            (None, _) => self.waiting.push((id, kind, bare.to_string())),
-            (Some(_), Kind::Pressure) => {}
-            (Some(_), _) => self.add_in_namespace(id, kind, bare),
+        } else if kind == Kind::Pressure {
+            self.namespace = Some(namespace.to_string());
+            self.used.insert(id, kind);
+            for (id, kind, topic) in std::mem::take(&mut self.waiting) {
+                self.add_in_namespace(id, kind, &topic);
+            }
+        } else {
+            self.waiting.push((id, kind, bare.to_string()));
         }
     }
 

@@ -367,7 +367,7 @@ mod tests {
         assert_eq!(ecg.len(), 40);
         assert!(ecg[..20].iter().enumerate().all(|(i, v)| *v == i as f64 * 0.001));
         assert!(ecg[20..30].iter().all(|v| v.is_nan()));
-        assert_eq!(ecg[30], 0.03);
+        assert_eq!(ecg[30], 30.0 * 0.001);
         assert_eq!(out.ticks, [3, 30, 39]);
         let pressure: Vec<String> = out.samples[1].iter().map(|v| format!("{v}")).collect();
         assert_eq!(pressure, ["NaN", "1"], "frame 0 (model time 0) had no message");

@@ -61,7 +61,7 @@ pub struct EcgStart {
 }
 
 /// Why no layout could be made.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum LayoutError {
     /// Fewer than two pressure messages.
     #[error("fewer than two blood_pressure messages")]
@@ -214,8 +214,8 @@ mod tests {
         let mut times = ticks(10.0, 300, |k| 0.001 * ((k * 7) % 31) as f64);
         times.remove(100);
         times.remove(200);
-        assert_eq!(steady_rate_hz(&times), Ok(10.0));
-        assert_eq!(steady_rate_hz(&ticks(100.0, 1024, |_| 0.0)), Ok(100.0));
+        assert_eq!(steady_rate_hz(&times).unwrap(), 10.0);
+        assert_eq!(steady_rate_hz(&ticks(100.0, 1024, |_| 0.0)).unwrap(), 100.0);
     }
 
     #[test]
