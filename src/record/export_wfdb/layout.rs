@@ -7,11 +7,14 @@
 //! clock, so on the model's clock its messages are `publish_rate_hz / time_scale` apart, each
 //! late by the tick's wake-up latency times the time scale (at `time_scale` 10 a 1-ms late
 //! wake-up is 10 ms of model time), and a tick that overran a period skips grid points. The
-//! rate is therefore not one interval but the mean over the probe: the median interval `m`
-//! counts how many grid periods each interval spans (`round(Δ/m)`, so a skipped tick counts
-//! twice), and the mean period is the span over that count. It must be a whole number of Hz
-//! within [`RATE_TOLERANCE`] (a record's signals share integer-ratio rates; `time_scale` 3 at
-//! 100 Hz gives 33.3 Hz, which is refused rather than drift a sample every 30 frames).
+//! rate is the whole number of Hz nearest the mean of the intervals near the median (a skipped
+//! tick's double interval left out), accepted if the messages keep
+//! to its grid over the whole probe: the phase of each message against the grid (its offset
+//! from the nearest grid point, as an angle) is averaged as a unit vector, and the length of
+//! the mean, the phase coherence, must be at least [`PHASE_COHERENCE_MIN`]. Late ticks and
+//! skipped ones leave it near 1; a rate that is not a whole number of Hz drifts through every
+//! phase and brings it near 0 (`time_scale` 3 at 100 Hz gives 33.3 Hz: refused rather than
+//! written on a 33 Hz grid that slips a frame every 30).
 //!
 //! **Sample 0.** Without an ECG, the first pressure message. With one, a sample of the ECG's
 //! grid (ECG sample `n` of a run is at exactly `n / f_s`): the ECG's first sample, or, when the
@@ -22,11 +25,13 @@
 use crate::wfdb::writer::samples_per_frame;
 use crate::wfdb::{SignalSpec, WfdbError};
 
-/// Pressure messages the rate is found from (10 s at 100 Hz, 100 s of model time at 10 Hz):
-/// enough that a few milliseconds of tick latency move the mean period by under 0.05 %.
+/// Pressure messages the rate is checked on (10 s at 100 Hz, 100 s of model time at 10 Hz): a
+/// rate off a whole number of Hz by 0.1 % drifts a whole period over them.
 pub const RATE_PROBE_MESSAGES: usize = 1024;
-/// How far the mean period may be from a whole number of Hz, relative.
-pub const RATE_TOLERANCE: f64 = 2e-3;
+/// The least phase coherence of the pressure messages against their rate's grid (1: every
+/// message on it; a uniform drift over the probe: 0). Every tick late by a random amount up to a
+/// third of a period (uniform) would leave it at 0.83; real lateness is mostly far smaller.
+pub const PHASE_COHERENCE_MIN: f64 = 0.8;
 /// Annotation time resolution without an ECG, ticks per second: beats at 1 ms.
 pub const BEAT_TICKS_PER_S: f64 = 1000.0;
 
@@ -66,15 +71,16 @@ pub enum LayoutError {
     /// Fewer than two pressure messages.
     #[error("fewer than two blood_pressure messages")]
     NoPressure,
-    /// The pressure messages are not at a steady whole-number rate.
+    /// The pressure messages do not keep to the grid of a whole number of Hz.
     #[error(
-        "blood_pressure is not at a steady whole-number rate: mean interval {mean_s} s \
-         ({rate_hz} Hz; median {median_s} s)"
+        "blood_pressure is not at a steady whole-number rate: its messages drift against the \
+         {rate_hz} Hz grid their intervals suggest (median {median_s} s; phase coherence \
+         {coherence:.3}, {PHASE_COHERENCE_MIN} needed)"
     )]
     NoRate {
-        mean_s: f64,
         rate_hz: f64,
         median_s: f64,
+        coherence: f64,
     },
     /// The first `ecg` message's rate is not a positive finite number.
     #[error("the ecg topic's sample_rate_hz = {rate_hz} is not a positive number")]
@@ -180,20 +186,31 @@ pub fn steady_rate_hz(times_s: &[f64]) -> Result<f64, LayoutError> {
     let mut intervals: Vec<f64> = times_s.windows(2).map(|w| w[1] - w[0]).collect();
     intervals.sort_by(f64::total_cmp);
     let median_s = intervals[intervals.len() / 2];
-    let periods: f64 = if median_s > 0.0 {
-        intervals.iter().map(|d| (d / median_s).round().max(1.0)).sum()
-    } else {
-        f64::NAN
-    };
-    let mean_s = (times_s[times_s.len() - 1] - times_s[0]) / periods;
-    let rate_hz = (1.0 / mean_s).round();
-    if mean_s > 0.0 && rate_hz >= 1.0 && (rate_hz * mean_s - 1.0).abs() < RATE_TOLERANCE {
+    // The candidate: the mean of the intervals within half a median of it (a tick late by L
+    // makes the intervals P + L and P − L; a skipped tick's 2P is left out).
+    let typical: Vec<f64> = intervals
+        .iter()
+        .copied()
+        .filter(|d| (0.5 * median_s..=1.5 * median_s).contains(d))
+        .collect();
+    let rate_hz = (typical.len() as f64 / typical.iter().sum::<f64>()).round();
+    // Each message's offset from the grid of that rate, as a phase: late ticks scatter the
+    // phases a little, a wrong rate turns them round the circle.
+    let (mut sin, mut cos) = (0.0, 0.0);
+    for t in times_s {
+        let cycles = (t - times_s[0]) * rate_hz;
+        let (s, c) = (std::f64::consts::TAU * (cycles - cycles.round())).sin_cos();
+        sin += s;
+        cos += c;
+    }
+    let coherence = sin.hypot(cos) / times_s.len() as f64;
+    if median_s > 0.0 && rate_hz >= 1.0 && coherence >= PHASE_COHERENCE_MIN {
         Ok(rate_hz)
     } else {
         Err(LayoutError::NoRate {
-            mean_s,
             rate_hz,
             median_s,
+            coherence,
         })
     }
 }
@@ -209,9 +226,10 @@ mod tests {
 
     #[test]
     fn a_rate_is_found_through_tick_latency_and_skipped_ticks() {
-        // time_scale 10 at 100 Hz: 10 Hz of model time; wake-ups up to 30 ms of model time
-        // late, and two ticks skipped.
-        let mut times = ticks(10.0, 300, |k| 0.001 * ((k * 7) % 31) as f64);
+        // time_scale 10 at 100 Hz: 10 Hz of model time; wake-ups up to 12 ms of model time
+        // late, every 50th 80 ms late (its interval 0.18 s, the next 0.02 s), two ticks skipped
+        let late = |k: usize| if k % 50 == 7 { 0.08 } else { 0.001 * ((k * 7) % 13) as f64 };
+        let mut times = ticks(10.0, 300, late);
         times.remove(100);
         times.remove(200);
         assert_eq!(steady_rate_hz(&times).unwrap(), 10.0);
