@@ -231,7 +231,15 @@ fn write_ecg_recording(path: &Path, ending: Ending) -> Recorded {
         rec.write(rec.ecg.unwrap(), ns, &convert::ecg(block, ns as i64, 0.5));
         stream.restart(1, Respiration::of(&params));
         let mut later = Recorded::default();
-        write_run(&mut rec, ns, 20, Some(&mut stream), &mut later, false, |_, _| {});
+        write_run(
+            &mut rec,
+            ns,
+            20,
+            Some(&mut stream),
+            &mut later,
+            false,
+            |_, _| {},
+        );
     }
     rec.writer.finish().unwrap();
     recorded
@@ -322,7 +330,11 @@ fn a_recording_exports_its_pressure_and_beats_as_a_record_wfdb_reads() {
 fn assert_ecg_is_the_recorded(read: &Value, recorded: &Recorded) -> usize {
     let ecg = signal(read, 0);
     assert!(ecg.len() <= recorded.ecg.len());
-    assert!(ecg.len() as f64 >= 29.0 * ECG_HZ, "{} ECG samples", ecg.len());
+    assert!(
+        ecg.len() as f64 >= 29.0 * ECG_HZ,
+        "{} ECG samples",
+        ecg.len()
+    );
     for (i, (got, want)) in ecg.iter().zip(&recorded.ecg).enumerate() {
         match got {
             None => assert!(want.dropped, "sample {i} invalid but recorded"),
@@ -387,7 +399,10 @@ fn a_recorded_ecg_is_exported_at_its_rate_with_its_r_peaks_until_the_model_resta
         }
     }
     assert!(abp[DROPPED + 1].is_none());
-    assert!(stderr.contains("the record ends where the model restarted"), "{stderr}");
+    assert!(
+        stderr.contains("the record ends where the model restarted"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -448,11 +463,22 @@ fn a_node_recorded_at_time_scale_ten_exports_the_ecg_simulate_writes_for_the_sam
         .args(&sim)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let record = dir.path().join("batch").display().to_string();
-    let batch = &python("tests/interop/ecg_wfdb_read.py", &json!({ "records": [record] }))[0];
+    let batch = &python(
+        "tests/interop/ecg_wfdb_read.py",
+        &json!({ "records": [record] }),
+    )[0];
     let (live_ecg, batch_ecg) = (signal(&live, 0), signal(batch, 0));
-    assert!(live_ecg.len() as f64 >= 60.0 * ECG_HZ, "{} samples", live_ecg.len());
+    assert!(
+        live_ecg.len() as f64 >= 60.0 * ECG_HZ,
+        "{} samples",
+        live_ecg.len()
+    );
     assert!(batch_ecg.len() > live_ecg.len());
     // The live stream loses nothing here (the recorder gets every block): every sample the
     // batch run's, to the bit of the record (1 µV units).

@@ -101,7 +101,11 @@ fn detect(cases: &[Case]) -> Vec<Vec<i64>> {
 fn beats_to_send(case: &Case, peaks: &[i64], origin_ns: i64) -> Vec<Sent> {
     let last = case.record_samples() as f64 - CUT_END_S * RATE_HZ;
     let window = (MATCH_WINDOW_S * RATE_HZ) as i64;
-    let kept: Vec<i64> = peaks.iter().copied().filter(|&p| (p as f64) < last).collect();
+    let kept: Vec<i64> = peaks
+        .iter()
+        .copied()
+        .filter(|&p| (p as f64) < last)
+        .collect();
     let matched: Vec<Beat> = kept
         .iter()
         .map(|&p| {
@@ -244,11 +248,20 @@ fn compare(case: &Case, sent: &[Sent], messages: &[Value]) -> Agreement {
             continue;
         }
         let sent_ms: Vec<f64> = window.iter().map(|b| b.rr_s * 1000.0).collect();
-        let model_ms: Vec<f64> = window.iter().map(|b| b.model.rr_interval_s * 1000.0).collect();
+        let model_ms: Vec<f64> = window
+            .iter()
+            .map(|b| b.model.rr_interval_s * 1000.0)
+            .collect();
         let (node_sdnn, node_rmssd) = (num("sdnn_ms"), num("rmssd_ms"));
         let (sent_sdnn, sent_rmssd) = sdnn_rmssd_ms(&sent_ms);
-        assert!(rel(node_sdnn, sent_sdnn) <= SENT_REL, "{node_sdnn} vs {sent_sdnn}");
-        assert!(rel(node_rmssd, sent_rmssd) <= SENT_REL, "{node_rmssd} vs {sent_rmssd}");
+        assert!(
+            rel(node_sdnn, sent_sdnn) <= SENT_REL,
+            "{node_sdnn} vs {sent_sdnn}"
+        );
+        assert!(
+            rel(node_rmssd, sent_rmssd) <= SENT_REL,
+            "{node_rmssd} vs {sent_rmssd}"
+        );
         let (model_sdnn, model_rmssd) = sdnn_rmssd_ms(&model_ms);
         let (d_sdnn, d_rmssd) = (rel(node_sdnn, model_sdnn), rel(node_rmssd, model_rmssd));
         agreement.all = (agreement.all.0.max(d_sdnn), agreement.all.1.max(d_rmssd));
@@ -279,7 +292,12 @@ fn the_hrv_node_fed_beats_detected_in_the_ecg_agrees_with_the_models_hrv() {
         let (messages, peer_origin) = run_node(domain, &sent, updates);
         assert_eq!(peer_origin, origin_ns);
         let a = compare(case, &sent, &messages);
-        assert!(a.full_windows >= 50, "{}: {} full windows", case.regime, a.full_windows);
+        assert!(
+            a.full_windows >= 50,
+            "{}: {} full windows",
+            case.regime,
+            a.full_windows
+        );
         println!(
             "{}: {} beats sent, {} updates, {} full windows; largest |node - model| / model on \
              full windows: SDNN {:.3} %, RMSSD {:.3} % (all windows of 3+ beats: {:.3} %, \
@@ -305,7 +323,10 @@ fn the_hrv_node_fed_beats_detected_in_the_ecg_agrees_with_the_models_hrv() {
             // RR constant to a fraction of a millisecond: the node sees the detector's 2-ms
             // sample grid, not the model's variability (as NeuroKit2 does, tests/ecg_detect.rs)
             let sample_ms = 1000.0 / RATE_HZ;
-            assert!(a.last[1] < sample_ms && a.last[3] < 2.0 * sample_ms, "regular");
+            assert!(
+                a.last[1] < sample_ms && a.last[3] < 2.0 * sample_ms,
+                "regular"
+            );
             continue;
         }
         assert!(

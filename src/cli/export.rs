@@ -57,14 +57,15 @@ fn print_wfdb_export(record: &std::path::Path, out: &WfdbExport) {
     let ecg = match out.ecg {
         Some(ecg) => format!(
             "ECG {} Hz from ecg sample {}, {} samples ({} missing); ",
-            ecg.rate_hz,
-            ecg.origin_index,
-            out.tally.ecg_samples,
-            out.tally.ecg_missing
+            ecg.rate_hz, ecg.origin_index, out.tally.ecg_samples, out.tally.ecg_missing
         ),
         None => "no ecg topic; ".to_string(),
     };
-    let marks = if out.ecg.is_some() { "R peaks" } else { "beats" };
+    let marks = if out.ecg.is_some() {
+        "R peaks"
+    } else {
+        "beats"
+    };
     println!(
         "wrote WFDB record {} ({ecg}ABP {} Hz from model time {} s, {frames} samples, {} \
          missing, {} left out; {} {marks})",

@@ -232,7 +232,10 @@ fn probe(input: &Path) -> Result<(RecordingStart, Channels), ExportWfdbError> {
     let channels = read(input, |reading| {
         match reading {
             Reading::Pressure { t_s, .. } if !pressure_done => {
-                let goes_back = start.pressure_times_s.last().is_some_and(|&last| t_s < last);
+                let goes_back = start
+                    .pressure_times_s
+                    .last()
+                    .is_some_and(|&last| t_s < last);
                 if goes_back || !t_s.is_finite() {
                     pressure_done = true;
                 } else {

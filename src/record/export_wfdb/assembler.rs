@@ -152,7 +152,12 @@ impl Assembler {
         (self.tally, self.end.unwrap_or(RecordEnd::EndOfRecording))
     }
 
-    fn pressure(&mut self, t_s: f64, mmhg: f64, sink: &mut impl RecordSink) -> Result<(), WfdbError> {
+    fn pressure(
+        &mut self,
+        t_s: f64,
+        mmhg: f64,
+        sink: &mut impl RecordSink,
+    ) -> Result<(), WfdbError> {
         if !t_s.is_finite() {
             self.tally.pressure_left_out += 1;
             return Ok(());
@@ -365,23 +370,33 @@ mod tests {
         let (out, tally, end) = feed(with_ecg(), &readings);
         let ecg = &out.samples[0];
         assert_eq!(ecg.len(), 40);
-        assert!(ecg[..20].iter().enumerate().all(|(i, v)| *v == i as f64 * 0.001));
+        assert!(ecg[..20]
+            .iter()
+            .enumerate()
+            .all(|(i, v)| *v == i as f64 * 0.001));
         assert!(ecg[20..30].iter().all(|v| v.is_nan()));
         assert_eq!(ecg[30], 30.0 * 0.001);
         assert_eq!(out.ticks, [3, 30, 39]);
         let pressure: Vec<String> = out.samples[1].iter().map(|v| format!("{v}")).collect();
-        assert_eq!(pressure, ["NaN", "1"], "frame 0 (model time 0) had no message");
         assert_eq!(
-            (tally.ecg_samples, tally.ecg_missing),
-            (30, 10)
+            pressure,
+            ["NaN", "1"],
+            "frame 0 (model time 0) had no message"
         );
+        assert_eq!((tally.ecg_samples, tally.ecg_missing), (30, 10));
         assert_eq!(end, RecordEnd::EndOfRecording);
     }
 
     #[test]
     fn the_record_ends_where_the_model_restarts_or_the_ecg_rate_changes() {
         let (b0, again) = (block(0, 10, &[], 100.0), block(0, 10, &[], 100.0));
-        let readings = [Reading::Ecg(&b0), p(0.1, 1.0), p(0.2, 2.0), p(0.1, 9.0), p(0.2, 9.0)];
+        let readings = [
+            Reading::Ecg(&b0),
+            p(0.1, 1.0),
+            p(0.2, 2.0),
+            p(0.1, 9.0),
+            p(0.2, 9.0),
+        ];
         let (out, _, end) = feed(with_ecg(), &readings);
         assert_eq!(end, RecordEnd::ModelRestarted { after_s: 0.2 });
         assert_eq!(out.samples[1].len(), 3, "nothing of the new run");
@@ -405,7 +420,13 @@ mod tests {
     fn a_damaged_time_jump_ends_the_record_instead_of_filling_it() {
         let readings = [p(0.1, 1.0), p(1e12, 2.0), p(f64::NAN, 3.0)];
         let (out, _, end) = feed(pressure_only(), &readings);
-        assert_eq!(end, RecordEnd::TimeJump { from_s: 0.1, to_s: 1e12 });
+        assert_eq!(
+            end,
+            RecordEnd::TimeJump {
+                from_s: 0.1,
+                to_s: 1e12
+            }
+        );
         assert_eq!(out.samples[0].len(), 1);
         let (_, tally, _) = feed(pressure_only(), &[p(0.1, 1.0), p(f64::NAN, 3.0)]);
         assert_eq!(tally.pressure_left_out, 1);

@@ -228,7 +228,13 @@ mod tests {
     fn a_rate_is_found_through_tick_latency_and_skipped_ticks() {
         // time_scale 10 at 100 Hz: 10 Hz of model time; wake-ups up to 12 ms of model time
         // late, every 50th 80 ms late (its interval 0.18 s, the next 0.02 s), two ticks skipped
-        let late = |k: usize| if k % 50 == 7 { 0.08 } else { 0.001 * ((k * 7) % 13) as f64 };
+        let late = |k: usize| {
+            if k % 50 == 7 {
+                0.08
+            } else {
+                0.001 * ((k * 7) % 13) as f64
+            }
+        };
         let mut times = ticks(10.0, 300, late);
         times.remove(100);
         times.remove(200);
@@ -299,7 +305,11 @@ mod tests {
         let ecg = layout.ecg.unwrap();
         // 7.995 s before the ECG: 3998 samples (ceil), sample 0 at 12.004 s
         assert_eq!(ecg.origin_index, 10_000 - 3998);
-        assert!((layout.start_s - 12.004).abs() < 1e-12, "{}", layout.start_s);
+        assert!(
+            (layout.start_s - 12.004).abs() < 1e-12,
+            "{}",
+            layout.start_s
+        );
     }
 
     #[test]
