@@ -8,7 +8,8 @@
 //!   at 500 Hz beside the pressure, every sample within half a µV of `samples_mv`, a dropped
 //!   block invalid, an `N` on every R peak the blocks mark, which are the recorded heartbeats'
 //!   nearest samples; the record ends where the model restarts, or where the ECG's rate
-//!   changes, and says so;
+//!   changes, and says so; an ECG rate that is no whole multiple of the pressure's is refused
+//!   with both rates, nothing written;
 //! * a real node recorded at `time_scale` 10 (over DDS, in the sandbox, domain 80): the
 //!   exported ECG is `simulate --wfdb`'s for the same seed and settings, sample for sample in
 //!   the record's integers, with the same annotations.
@@ -418,6 +419,42 @@ fn the_record_ends_where_the_ecg_rate_changes_and_says_so() {
     let ecg = signal(&read, 0);
     assert!(ecg.len() <= 15_000, "{}", ecg.len());
     assert_ecg_is_the_recorded(&read, &recorded);
+}
+
+#[test]
+fn an_ecg_rate_that_is_no_multiple_of_the_pressures_is_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = Recording::new(&dir.path().join("run.mcap"), true);
+    let params = Params::default();
+    let mut stream = EcgStream::new(ecg_settings(250.0), 1, Respiration::of(&params)).unwrap();
+    let mut recorded = Recorded::default();
+    write_run(
+        &mut rec,
+        0,
+        10,
+        Some(&mut stream),
+        &mut recorded,
+        true,
+        |_, _| {},
+    );
+    rec.writer.finish().unwrap();
+    let out = export(dir.path(), "run.mcap", "run");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("ECG at 250 Hz is not a whole multiple of the frame rate 100 Hz"),
+        "{stderr}"
+    );
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["run.mcap"],
+        "nothing of the record, no temporary file"
+    );
 }
 
 #[test]

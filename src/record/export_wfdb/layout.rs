@@ -29,9 +29,11 @@ use crate::wfdb::{SignalSpec, WfdbError};
 /// rate off a whole number of Hz by 0.1 % drifts a whole period over them.
 pub const RATE_PROBE_MESSAGES: usize = 1024;
 /// The least phase coherence of the pressure messages against their rate's grid (1: every
-/// message on it; a uniform drift over the probe: 0). Every tick late by a random amount up to a
-/// third of a period (uniform) would leave it at 0.83; real lateness is mostly far smaller.
-pub const PHASE_COHERENCE_MIN: f64 = 0.8;
+/// message on it). A rate off by a drift of `D` periods over the probe gives
+/// `|sin(πD) / (πD)|`: under 0.3 from `D` = 0.75 on (7·10⁻⁴ of the rate over 1024 messages) and at
+/// most 0.22 beyond one period. Late ticks lower it without drift: a node at `time_scale` 10 on
+/// a 2-core machine with a load average of 5 gave 0.76.
+pub const PHASE_COHERENCE_MIN: f64 = 0.3;
 /// Annotation time resolution without an ECG, ticks per second: beats at 1 ms.
 pub const BEAT_TICKS_PER_S: f64 = 1000.0;
 
