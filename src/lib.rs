@@ -22,6 +22,7 @@
 //! | [`ports`] | the types the simulation driver, the recorder, replay and the ROS adapter share: topics, published messages, the recorder hook, the output port, the logger |
 //! | [`ros`] | the ROS 2 adapter: the host (one participant per process), the simulation node's patients and pool, publishers, services, parameters, the HRV node |
 //! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
+//! | [`live_view`] | the live view: the node's topics as CDR with their `ros2msg` schemas over the Foxglove WebSocket protocol (Foxglove, Lichtblick), one server per process, beside the recorder |
 //! | [`wfdb`] | PhysioNet WFDB records (header, format-16 signals, multi-frequency, MIT annotations), never overwriting a record |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
@@ -37,6 +38,7 @@ pub mod error_text;
 pub mod hrv;
 pub mod hrv_files;
 pub mod interfaces;
+pub mod live_view;
 pub mod model;
 pub mod plot;
 pub mod ports;

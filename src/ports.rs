@@ -10,6 +10,7 @@
 //! | [`sink`] | [`MessageSink`], the recorder hook, with its status and errors, and [`MemorySink`] |
 //! | [`outputs`] | [`Outputs`], where the driver's messages go, and [`RunningValues`] (with [`EcgSettings`]) |
 //! | [`fan_in`] | [`FanIn`]: many patients' sinks into one recorder (a ward's one MCAP file) |
+//! | [`tee`] | [`Tee`]: the recorder and a second consumer (the live view) behind one sink |
 //! | [`logger`] | [`Logger`]: stderr plus an optional second writer (`/rosout`) |
 
 pub mod fan_in;
@@ -17,6 +18,7 @@ pub mod logger;
 pub mod message;
 pub mod outputs;
 pub mod sink;
+pub mod tee;
 pub mod topic;
 
 pub use fan_in::{FanIn, FanInHandle};
@@ -26,4 +28,5 @@ pub use outputs::{EcgSettings, Outputs, RunningValues};
 pub use sink::{
     MemorySink, MemorySinkState, MessageSink, RecordingStatus, SinkError, StartError, StopError,
 };
+pub use tee::Tee;
 pub use topic::{TopicId, TopicInfo, TopicQos};

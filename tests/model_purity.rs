@@ -111,7 +111,8 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
 }
 
 /// The layers, bottom up: the pure cores (`model`, `hrv`), the wire types (`interfaces`), the
-/// ports every adapter shares (`ports`), the recorder (`record`), the configuration (`config`),
+/// ports every adapter shares (`ports`), the recorder (`record`) and the live view (`live_view`,
+/// beside it), the configuration (`config`),
 /// the cohort planner (`cohort`), the ROS adapter with its host (`ros`), replay on that host
 /// (`replay`). A module may import
 /// only from the layers below it: each row lists what its shipped code must never name.
@@ -119,6 +120,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "interfaces",
         &[
+            "crate::live_view",
             "crate::ports",
             "crate::record",
             "crate::config",
@@ -130,6 +132,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "ports",
         &[
+            "crate::live_view",
             "crate::record",
             "crate::config",
             "crate::ros",
@@ -145,6 +148,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "record",
         &[
+            "crate::live_view",
             "crate::config",
             "crate::ros",
             "crate::replay",
@@ -152,6 +156,20 @@ const LAYERS: &[(&str, &[&str])] = &[
             "crate::hrv_files",
             // CDR comes from RustDDS's serializer (the bytes DDS puts on the wire); the DDS
             // runtime and ros2-client stay in the adapter.
+            "ros2_client",
+            "DomainParticipant",
+        ],
+    ),
+    (
+        "live_view",
+        &[
+            "crate::record",
+            "crate::config",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            // the live view is a sink beside the recorder, not a DDS participant
             "ros2_client",
             "DomainParticipant",
         ],

@@ -60,6 +60,11 @@ pub struct CohortArgs {
     /// Record every patient's topics to this one MCAP file from the start.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    // Checked with the configuration, naming this flag.
+    /// Serve every patient's topics over the Foxglove WebSocket protocol on this port, on
+    /// 127.0.0.1 (sets `node.foxglove_port`; 0 = off, the default); see docs/LIVEVIEW.md.
+    #[arg(long, value_name = "PORT", allow_negative_numbers = true)]
+    foxglove_port: Option<i64>,
     /// Write the run's figures as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
@@ -78,6 +83,13 @@ fn inputs(args: &CohortArgs, file: Option<CohortFile>) -> anyhow::Result<CohortI
             origin: Origin::Flag("time-scale"),
             key: "node.time_scale".into(),
             value: Value::from(scale),
+        });
+    }
+    if let Some(port) = args.foxglove_port {
+        overrides.push(Override {
+            origin: Origin::Flag("foxglove-port"),
+            key: "node.foxglove_port".into(),
+            value: Value::from(port),
         });
     }
     if let Some(path) = &args.record {

@@ -54,6 +54,11 @@ pub struct NodeArgs {
     /// (sets `record.path`); see docs/RECORDING.md.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    // Checked with the configuration, naming this flag (as `--time-scale` is).
+    /// Serve the topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1
+    /// (sets `node.foxglove_port`; 0 = off, the default); see docs/LIVEVIEW.md.
+    #[arg(long, value_name = "PORT", allow_negative_numbers = true)]
+    foxglove_port: Option<i64>,
 }
 
 /// The configuration in layers, each over the one before: the file (or built-in default) and
@@ -77,6 +82,9 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
             "node.publish_rate_hz",
             Value::from(rate),
         ));
+    }
+    if let Some(port) = args.foxglove_port {
+        overrides.push(flag("foxglove-port", "node.foxglove_port", Value::from(port)));
     }
     if let Some(name) = &args.name {
         overrides.push(flag("name", "node.name", Value::from(name.as_str())));

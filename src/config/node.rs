@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::ecg::{EcgConfig, EcgConfigError};
+use crate::live_view::{BindError, LiveViewBind};
 use crate::ports::{EcgSettings, TopicId};
 
 /// Highest sensor-topic rate accepted, Hz: a 1 ms model step gives at most one new sample per
@@ -82,6 +83,13 @@ pub struct NodeConfig {
     pub ecg_mains_mv: f64,
     /// Mains frequency, Hz: 50 or 60.
     pub ecg_mains_hz: f64,
+    /// Serve the node's topics over the Foxglove WebSocket protocol on this TCP port (the live
+    /// view, docs/LIVEVIEW.md); 0 = off, the default. One server per process: a ward's first
+    /// patient's setting serves every patient.
+    pub foxglove_port: u32,
+    /// Address the live view listens on (an IP address): loopback (`127.0.0.1`, the default,
+    /// or `::1`) unless `network: subnet` lets the node's data leave this machine.
+    pub foxglove_address: String,
 }
 
 impl Default for NodeConfig {
@@ -109,6 +117,8 @@ impl Default for NodeConfig {
             ecg_wander_mv: EcgConfig::default().wander_mv,
             ecg_mains_mv: EcgConfig::default().mains_mv,
             ecg_mains_hz: EcgConfig::default().mains_hz,
+            foxglove_port: 0,
+            foxglove_address: crate::live_view::DEFAULT_ADDRESS.into(),
         }
     }
 }
@@ -224,6 +234,10 @@ pub enum NodeConfigError {
     /// `node:` keys).
     #[error("node.{0}")]
     Ecg(#[from] EcgConfigError),
+    /// A live-view address that cannot be used (not an address, or not loopback while the
+    /// node's traffic stays on this machine).
+    #[error("node.{0}")]
+    LiveView(#[from] BindError),
 }
 
 /// The node's topics, as named before remapping (what `remap` rules and `record.topics` name).
@@ -257,6 +271,7 @@ impl NodeConfigError {
                 | EcgConfigError::OutOfRange { name, .. }
                 | EcgConfigError::NotOneOf { name, .. },
             ) => name,
+            NodeConfigError::LiveView(e) => e.field(),
         }
     }
 }
@@ -319,6 +334,7 @@ impl NodeConfig {
             check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
         }
         self.ecg_settings().config.validate()?;
+        self.live_view()?;
         self.node_name()?;
         self.check_distinct("topic", &TOPIC_NAMES)?;
         self.check_distinct("service", &SERVICE_NAMES)
@@ -385,6 +401,20 @@ impl NodeConfig {
                 ..EcgConfig::default()
             },
         }
+    }
+
+    /// Where the live view listens; `None` when it is off (`foxglove_port: 0`). A
+    /// non-loopback `foxglove_address` needs `network: subnet`: the one setting that lets the
+    /// node's data leave this machine, for DDS and the live view alike.
+    pub fn live_view(&self) -> Result<Option<LiveViewBind>, NodeConfigError> {
+        check_range("foxglove_port", f64::from(self.foxglove_port), 0.0, 65535.0)?;
+        let port = u16::try_from(self.foxglove_port).unwrap_or(0);
+        let allow_remote = self.network == NetworkRange::Subnet;
+        Ok(LiveViewBind::from_settings(
+            port,
+            &self.foxglove_address,
+            allow_remote,
+        )?)
     }
 
     /// Whether `/clock` is published at this time scale.
@@ -481,6 +511,37 @@ mod tests {
         assert_eq!(parsed.sensor_reliability, SensorReliability::BestEffort);
         assert_eq!(parsed.network, NetworkRange::Subnet);
         assert!(serde_yaml::from_str::<NodeConfig>("publish_rate: 3\n").is_err());
+    }
+
+    #[test]
+    fn the_live_view_is_off_by_default_and_loopback_unless_the_network_is_opened() {
+        assert_eq!(NodeConfig::default().live_view(), Ok(None));
+        let on = NodeConfig {
+            foxglove_port: 8765,
+            ..NodeConfig::default()
+        };
+        let bind = on.live_view().unwrap().unwrap();
+        assert_eq!(bind.socket_addr().to_string(), "127.0.0.1:8765");
+        let everywhere = NodeConfig {
+            foxglove_address: "0.0.0.0".into(),
+            ..on.clone()
+        };
+        let err = everywhere.validate().unwrap_err();
+        assert_eq!(err.field(), "foxglove_address");
+        assert!(err.to_string().starts_with("node.foxglove_address = 0.0.0.0 is not a loopback"));
+        let opened = NodeConfig {
+            network: NetworkRange::Subnet,
+            ..everywhere
+        };
+        assert_eq!(opened.validate(), Ok(()));
+        let too_high = NodeConfig {
+            foxglove_port: 70000,
+            ..NodeConfig::default()
+        };
+        assert_eq!(
+            too_high.validate().unwrap_err().to_string(),
+            "node.foxglove_port = 70000 is out of range: allowed 0 ..= 65535"
+        );
     }
 
     #[test]

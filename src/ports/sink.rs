@@ -70,6 +70,13 @@ pub trait MessageSink: Send {
     fn advertise(&mut self, topics: &[TopicInfo]);
     /// One published message. Must not block.
     fn on_message(&mut self, message: PublishedMessage);
+    /// Whether a message on topic `topic_index` would be used now (a sink beside another may
+    /// then skip the copy): `true` unless the sink knows better (the live view while nobody
+    /// watches that topic).
+    fn wants(&self, topic_index: usize) -> bool {
+        let _ = topic_index;
+        true
+    }
     /// State for `status`.
     fn status(&self) -> RecordingStatus {
         RecordingStatus::default()

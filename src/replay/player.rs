@@ -95,7 +95,9 @@ pub async fn run(
     options: ReplayOptions,
     shutdown: impl Future<Output = ()>,
 ) -> Result<PlayReport, ReplayError> {
-    let host = Host::start(network).map_err(ros_err("the DDS participant"))?;
+    let host = Host::start(network, None)
+        .await
+        .map_err(ros_err("the DDS participant"))?;
     let context = host.context().clone();
     let part = Part::task("replay", move |stop| async move {
         play(&context, &recording, &options, stop.map(|_| ())).await

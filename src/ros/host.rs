@@ -7,6 +7,11 @@
 //! participant goes deaf, or until one part ends by itself, then stops the others and collects
 //! every report. This is mini-redis's `server::run(listener, shutdown)` for DDS: the shell
 //! exists once, the parts are the handlers.
+//!
+//! The host also owns the process's live view when one is asked for ([`crate::live_view`]):
+//! one Foxglove WebSocket server per process, bound before the participant exists (so a port
+//! that is taken stops start-up before anything runs), fed beside the recorder
+//! ([`Host::beside_live_view`]), and stopped after the parts.
 
 use std::future::Future;
 use std::time::Instant;
@@ -15,6 +20,9 @@ use futures::stream::{FuturesUnordered, StreamExt};
 use futures::FutureExt;
 use ros2_client::{Context, Node, NodeName, NodeOptions};
 use tokio::sync::oneshot;
+
+use crate::live_view::{LiveView, LiveViewBind, LiveViewError, LiveViewSink};
+use crate::ports::{MessageSink, Tee};
 
 use super::dds_threads::{self, DdsThreads, DdsThreadsDied};
 use super::network::{self, NetworkChoice, NetworkError};
@@ -48,6 +56,10 @@ pub enum HostError {
     /// The environment or the participant (ports taken, no loopback, a bad `ROS_DOMAIN_ID`).
     #[error(transparent)]
     Network(#[from] NetworkError),
+    /// The live view could not be served (the port is taken, the address is not this
+    /// machine's). Nothing was started.
+    #[error(transparent)]
+    LiveView(#[from] LiveViewError),
 }
 
 /// One thing the host runs: a way to ask it to finish, and the channel its report comes on.
@@ -146,21 +158,67 @@ pub struct Host {
     context: Context,
     threads: DdsThreads,
     network: NetworkChoice,
+    /// The Foxglove WebSocket server, when `live_view` was given to [`Host::start`].
+    live_view: Option<LiveView>,
     started: Instant,
     cpu_start: Option<f64>,
 }
 
+/// What the live view's server calls itself to a viewer.
+const LIVE_VIEW_NAME: &str = "sh_cardio";
+
 impl Host {
-    /// Builds the participant for `network` (see [`network::build_watched_context`]).
-    pub fn start(network: NetworkChoice) -> Result<Host, HostError> {
+    /// Serves the live view on `live_view`, if given, then builds the participant for
+    /// `network` (see [`network::build_watched_context`]). Must be called inside a tokio
+    /// runtime.
+    pub async fn start(
+        network: NetworkChoice,
+        live_view: Option<LiveViewBind>,
+    ) -> Result<Host, HostError> {
         let cpu_start = cpu_seconds();
+        let live_view = match live_view {
+            Some(bind) => {
+                let view = LiveView::start(bind, LIVE_VIEW_NAME).await?;
+                log::info!(
+                    "live view: Foxglove WebSocket server on {} (subprotocols {}); open it in \
+                     Foxglove or Lichtblick, layout config/foxglove/sh_cardio_layout.json",
+                    view.url(),
+                    crate::live_view::SUBPROTOCOLS.join(", ")
+                );
+                Some(view)
+            }
+            None => None,
+        };
         let (context, threads) = network::build_watched_context(&network)?;
         Ok(Host {
             context,
             threads,
             network,
+            live_view,
             started: Instant::now(),
             cpu_start,
+        })
+    }
+
+    /// The live view, if this host serves one.
+    pub fn live_view(&self) -> Option<&LiveView> {
+        self.live_view.as_ref()
+    }
+
+    /// `recorder` with the live view beside it, when the host serves one: every message the
+    /// part publishes then also goes to the viewers (see [`Tee`]). Without a live view,
+    /// `recorder` itself.
+    pub fn beside_live_view(
+        &self,
+        recorder: Option<Box<dyn MessageSink>>,
+    ) -> Option<Box<dyn MessageSink>> {
+        let Some(view) = &self.live_view else {
+            return recorder;
+        };
+        let viewer: Box<dyn MessageSink> = Box::new(LiveViewSink::new(view));
+        Some(match recorder {
+            Some(recorder) => Box::new(Tee::new(recorder, viewer)),
+            None => viewer,
         })
     }
 
@@ -230,6 +288,9 @@ impl Host {
         }
         while let Some((index, report)) = pending.next().await {
             reports[index] = report;
+        }
+        if let Some(view) = self.live_view {
+            view.stop().await;
         }
         Served {
             reports,

@@ -368,7 +368,12 @@ pub async fn run_node(
     let config = setup.node.clone();
     config.validate()?;
     let sim = Simulation::new(setup.params.clone(), setup.seed)?;
-    let host = Host::start(network_of(&config, setup.honour_environment)?)?;
+    let host = Host::start(
+        network_of(&config, setup.honour_environment)?,
+        config.live_view()?,
+    )
+    .await?;
+    let sink = host.beside_live_view(sink);
     let pool = SimPool::new(1);
     let spin = Duration::from_micros(u64::from(config.spin_wait_us));
     let spec = PatientSpec {

@@ -2,7 +2,8 @@
 //! participant, stepped by a small pool of simulation threads. Each patient is a ROS node in
 //! its own namespace with every topic, service and parameter of the lone node; all share one
 //! time origin (so their stamps share one mapping), one `/clock` (the first patient's node
-//! publishes it when `time_scale` ≠ 1) and one recorder (a [`FanIn`] into one MCAP file).
+//! publishes it when `time_scale` ≠ 1), one recorder (a [`FanIn`] into one MCAP file) and one
+//! live view beside it (every patient's topics as channels under its namespace).
 
 use std::future::Future;
 use std::time::Duration;
@@ -192,13 +193,16 @@ pub async fn run_ward(
     let first = plan.patients.first().ok_or(NodeError::SimulationThread)?;
     let network = network_of(&first.config.node, honour_environment)?;
     let spin = Duration::from_micros(u64::from(first.config.node.spin_wait_us));
-    let host = Host::start(network)?;
+    // One live view per process: the first patient's settings serve every patient.
+    let host = Host::start(network, first.config.node.live_view()?).await?;
     if graph_wait_s > 0.0 {
         refuse_patients_in_graph(&host, &plan, Duration::from_secs_f64(graph_wait_s)).await?;
     }
     let _ward_node = publish_plan(&host, cohort_message(&plan, &cohort_file))?;
     let count = plan.patients.len();
-    let fan_in = sink.map(|sink| FanIn::new(sink, count));
+    let fan_in = host
+        .beside_live_view(sink)
+        .map(|sink| FanIn::new(sink, count));
     let pool = SimPool::new(count);
     let mut ready = Vec::with_capacity(count);
     let mut indices = Vec::with_capacity(count);

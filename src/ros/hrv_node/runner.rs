@@ -643,7 +643,7 @@ where
     let choice = network::choose_network(&transport, |k| {
         honour.then(|| std::env::var(k).ok()).flatten()
     })?;
-    let host = Host::start(choice)?;
+    let host = Host::start(choice, None).await?;
     let (command_tx, command_rx) = mpsc::channel::<Command>();
     let mut monitors = Vec::with_capacity(namespaces.len());
     let mut nodes = Vec::with_capacity(namespaces.len());
