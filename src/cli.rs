@@ -95,6 +95,7 @@ mod tests {
             TypeId::of::<u64>(),
             TypeId::of::<usize>(),
             TypeId::of::<u32>(),
+            TypeId::of::<u16>(),
             TypeId::of::<u8>(),
             TypeId::of::<i64>(),
         ];

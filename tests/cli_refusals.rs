@@ -223,6 +223,8 @@ const TABLE: &[Row] = &[
     row(&NODE, "--time-scale", &["0", "1e-300"]),
     row(&NODE, "--publish-rate-hz", &[]),
     row(&NODE, "--duration-s", &[]),
+    // 0 is the live view off; a valid port meets the existing recording before anything binds
+    row(&NODE, "--foxglove-port", &["0"]),
     row(&MAP, "--seeds", &[]),
     row(&MAP, "--seed", SEED_VALID),
     row(&MAP, "--theta-cna", DELAY_VALID),
@@ -238,6 +240,7 @@ const TABLE: &[Row] = &[
     row(&COHORT, "--time-scale", &["0", "1e-300"]),
     row(&COHORT, "--duration-s", &[]),
     row(&COHORT, "--graph-wait-s", &["0", "1e-300"]),
+    row(&COHORT, "--foxglove-port", &["0"]),
     row(&REPLAY, "--rate", &[]),
     row(&REPLAY, "--wait-for-subscribers", WAIT_VALID),
     row(&REPLAY, "--delay", WAIT_VALID),

@@ -60,11 +60,9 @@ pub struct CohortArgs {
     /// Record every patient's topics to this one MCAP file from the start.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
-    // Checked with the configuration, naming this flag.
-    /// Serve every patient's topics over the Foxglove WebSocket protocol on this port, on
-    /// 127.0.0.1 (sets `node.foxglove_port`; 0 = off, the default); see docs/LIVEVIEW.md.
-    #[arg(long, value_name = "PORT", allow_negative_numbers = true)]
-    foxglove_port: Option<i64>,
+    #[arg(long, value_name = "PORT", value_parser = limits::FOXGLOVE_PORT,
+        help = limits::FOXGLOVE_PORT.help("Serve every patient's topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1 (sets node.foxglove_port; 0 = off, the default; see docs/LIVEVIEW.md)."))]
+    foxglove_port: Option<u16>,
     /// Write the run's figures as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,

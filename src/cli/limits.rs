@@ -84,6 +84,9 @@ pub const HRV_STEP_S: FloatRange =
     FloatRange::closed(UPDATE_PERIOD_RANGE_S.0, UPDATE_PERIOD_RANGE_S.1, "s");
 /// The window `hrv --plot` shows (0-based; past the last is refused after the run).
 pub const PLOT_WINDOW: IntRange<usize> = IntRange::new(0, u32::MAX as u64, "");
+/// The live view's TCP port (0: no live view); the configuration's `node.foxglove_port`
+/// checks the same range.
+pub const FOXGLOVE_PORT: IntRange<u16> = IntRange::new(0, u16::MAX as u64, "");
 /// Wall time a node (`node`, live `hrv`) runs before stopping by itself, s: from a
 /// millisecond to about 31 years, so every real run fits and a typo such as 1e300 or 1e-300
 /// does not.

@@ -54,11 +54,9 @@ pub struct NodeArgs {
     /// (sets `record.path`); see docs/RECORDING.md.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
-    // Checked with the configuration, naming this flag (as `--time-scale` is).
-    /// Serve the topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1
-    /// (sets `node.foxglove_port`; 0 = off, the default); see docs/LIVEVIEW.md.
-    #[arg(long, value_name = "PORT", allow_negative_numbers = true)]
-    foxglove_port: Option<i64>,
+    #[arg(long, value_name = "PORT", value_parser = limits::FOXGLOVE_PORT,
+        help = limits::FOXGLOVE_PORT.help("Serve the topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1 (sets node.foxglove_port; 0 = off, the default; see docs/LIVEVIEW.md)."))]
+    foxglove_port: Option<u16>,
 }
 
 /// The configuration in layers, each over the one before: the file (or built-in default) and
