@@ -11,7 +11,8 @@
 //!
 //! | module | owns |
 //! |---|---|
-//! | [`host`] | the process's participant, the DDS-thread watch, shutdown, the parts it runs and their reports |
+//! | [`host`] | the process's participant, the DDS-thread watch, the live view (one Foxglove WebSocket server), shutdown, the parts it runs and their reports |
+//! | [`live_bridge`] | topics of other nodes forwarded to the live view (the HRV node's `hrv`) |
 //! | [`dds_threads`] | the participant's RustDDS threads, and the watch that stops a deaf node |
 //! | [`network`] | discovery range and domain from config + `ROS_*` environment; the loopback participant |
 //! | [`qos`] | each topic's QoS and why |
@@ -45,6 +46,7 @@ pub mod entities;
 pub mod graph;
 pub mod host;
 pub mod hrv_node;
+pub mod live_bridge;
 pub mod network;
 pub mod pacer;
 pub mod parameter_overrides;

@@ -30,7 +30,7 @@ use process::{
     VARYING_SOURCE,
 };
 use serde_json::Value;
-use sh_cardio::interfaces::published_schemas;
+use sh_cardio::interfaces::{published_schemas, HrvMetrics, SchemaInfo};
 
 /// Messages each watched topic must deliver (and, compared, on both transports).
 const MIN_MESSAGES: &str = "100";
@@ -120,9 +120,10 @@ fn stop(mut child: Child, what: &str) -> String {
     err
 }
 
-/// The node's topics under `namespace` (`""` or `/patient_000`), `/clock` left out.
+/// The node's topics under `namespace` (`""` or `/patient_000`), `/clock` left out, and the
+/// HRV node's `hrv` that the live view forwards.
 fn node_topics(namespace: &str) -> Vec<String> {
-    ["blood_pressure", "neural_activity", "heartbeat", "status", "ecg"]
+    ["blood_pressure", "neural_activity", "heartbeat", "status", "ecg", "hrv"]
         .iter()
         .map(|t| format!("{namespace}/{t}"))
         .collect()
@@ -137,6 +138,7 @@ fn type_of(topic: &str) -> &'static str {
         "status" => "sh_cardio_msgs/msg/SimulationStatus",
         "ecg" => "sh_cardio_msgs/msg/Ecg",
         "clock" => "rosgraph_msgs/msg/Clock",
+        "hrv" => "sh_cardio_msgs/msg/HrvMetrics",
         other => panic!("unknown topic {other}"),
     }
 }
@@ -144,10 +146,12 @@ fn type_of(topic: &str) -> &'static str {
 /// Exactly `topics` are advertised, each as CDR with the `ros2msg` schema the recorder
 /// writes into an MCAP file, under the type's ROS name.
 fn assert_channels(result: &Value, topics: &[String]) {
-    let schemas: BTreeMap<String, String> = published_schemas()
+    let mut schemas: BTreeMap<String, String> = published_schemas()
         .into_iter()
         .map(|s| (s.ros_name, s.ros2msg))
         .collect();
+    let hrv = SchemaInfo::of::<HrvMetrics>();
+    schemas.insert(hrv.ros_name, hrv.ros2msg);
     let channels = result["channels"].as_array().expect("channels");
     let advertised: BTreeSet<&str> = channels.iter().map(|c| c["topic"].as_str().unwrap()).collect();
     let wanted: BTreeSet<&str> = topics.iter().map(String::as_str).collect();
@@ -279,14 +283,17 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
         domain,
         &[&["--duration-s", RUN_S, "--time-scale", "10", "--foxglove-port", "18765"], &VARYING_SOURCE[..]].concat(),
     );
+    // The HRV node beside it: its `hrv` reaches the viewer through the node's live view.
+    let hrv = spawn_sh_cardio(domain, "hrv", &["--duration-s", RUN_S]);
     let mut expect = node_topics("");
     expect.push("/clock".into());
-    let watched = ["/ecg", "/blood_pressure", "/heartbeat"];
+    let watched = ["/ecg", "/blood_pressure", "/heartbeat", "/hrv=3"];
     let compared = ["/ecg", "/blood_pressure"];
     let result = peer_result(
         watch_peer(domain, port, &expect, &watched, &compared),
         "the live-view peer",
     );
+    stop(hrv, "the HRV node");
     let node_err = stop(node, "the node");
     assert_eq!(result["subprotocol"], "foxglove.sdk.v1");
     assert_eq!(result["complete"], true, "the peer's conditions were met");
@@ -298,10 +305,23 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     for pair in beats.windows(2) {
         assert!(pair[1]["fields"]["beat_index"].as_u64() > pair[0]["fields"]["beat_index"].as_u64());
     }
+    let updates = result["websocket"]["/hrv"].as_array().expect("/hrv");
+    assert!(updates.len() >= 3, "{} hrv updates", updates.len());
+    for pair in updates.windows(2) {
+        assert!(pair[1]["stamp_ns"].as_u64() > pair[0]["stamp_ns"].as_u64());
+    }
+    for update in updates {
+        assert_eq!(update["log_time_ns"], update["stamp_ns"]);
+    }
+    // The third update covers at least two update periods (10 s of the source's time) of beats.
+    let last = &updates.last().unwrap()["fields"];
+    assert!(last["beats_used"].as_u64().unwrap() > 2, "{last}");
+    assert!(last["mean_rr_ms"].as_f64().is_some_and(|ms| ms > 0.0), "{last}");
     eprintln!(
         "live view: {ecg} ecg and {pressure} blood_pressure messages equal to DDS's, {samples} \
-         ECG samples equal to the batch run's, {} beats",
-        beats.len()
+         ECG samples equal to the batch run's, {} beats, {} hrv updates",
+        beats.len(),
+        updates.len()
     );
     assert!(node_err.contains("live view: Foxglove WebSocket server on ws://127.0.0.1:18765"), "{node_err}");
 }
@@ -511,7 +531,7 @@ fn layout_paths() -> Vec<(String, String)> {
 
 #[test]
 fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_message() {
-    use sh_cardio::interfaces::{HrvMetrics, RosInterface};
+    use sh_cardio::interfaces::RosInterface;
     let mut definitions: BTreeMap<&str, &str> = BTreeMap::new();
     definitions.insert("/hrv", HrvMetrics::DEFINITION);
     let schemas = published_schemas();

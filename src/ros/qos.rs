@@ -5,6 +5,7 @@
 //! | `blood_pressure`, `neural_activity` | reliable (config: best-effort), volatile, keep-last 10 | matches `ros2 topic echo` and rclpy's default (reliable) subscribers; a full send window drops the sample instead of stalling the simulation |
 //! | `heartbeat` | reliable, volatile, keep-last `heartbeat_depth` (1000) | every beat matters; the deep history lets a subscriber that keeps up on average lose none |
 //! | `ecg` | as the sensor streams (reliable by default), volatile, keep-last 100 | a waveform: like the other waveforms it follows `sensor_reliability`, so `ros2 topic echo` and rclpy's default subscriber match; a gap in a waveform is damage, so it keeps a second of blocks (at 100 Hz) for a subscriber that stalls; a full send window drops a block (the gap shows in `first_sample_index`) instead of stalling the simulation |
+//! | `hrv` (the HRV node's) | reliable, volatile, keep-last 10 | every update matters to a recorder; a reader more than ten updates behind loses the oldest |
 //! | `status` | reliable, transient-local, keep-last 1 | a late joiner gets the current state at once |
 //! | `/clock` | best-effort, volatile, keep-last 1 | rclcpp's `ClockQoS`; only the newest time matters |
 //! | services | reliable, volatile, keep-last 10 | ROS 2 `rmw_qos_profile_services_default` |
@@ -69,6 +70,15 @@ pub fn heartbeat(config: &NodeConfig) -> TopicQos {
         depth: config.heartbeat_depth,
     }
 }
+
+/// QoS of the HRV node's `hrv`: reliable like `heartbeat` (every update matters to a
+/// recorder), volatile, keep-last 10 (a reader that falls behind by more than ten updates
+/// loses the oldest).
+pub const HRV: TopicQos = TopicQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
 
 /// QoS of `status`.
 pub const STATUS: TopicQos = TopicQos {

@@ -294,6 +294,10 @@ pub fn start_patient(
                 .map_err(create_err("parameter services"))?,
         ),
     };
+    if let Some(view) = host.live_view() {
+        // The HRV node's updates for this patient, for the live view's HRV panel.
+        super::live_bridge::forward_hrv(view, &mut node, |name| config.resolved_name(name))?;
+    }
     host.spin(&mut node)?;
     servers.spawn(&commands);
     let logger = node_logger(&node, config.rosout);

@@ -8,7 +8,8 @@ same topics, so the Rust test can compare what the two transports delivered.
   python live_view_peer.py watch URL --expect T1,T2 --watch T1,T2 --min N --deadline-s S
          [--dds DOMAIN --compare T1,T2]
       Connects, waits until every `--expect` topic is advertised, subscribes to the `--watch`
-      topics, and takes messages until each watched topic has N of them (and, with --dds,
+      topics (each `T` or `T=N`: N messages of it instead of --min), and takes messages until
+      each watched topic has its count (and, with --dds,
       until each `--compare` topic has N stamps received on both transports), or the deadline
       passes. Prints one JSON object: the negotiated subprotocol, every advertised channel
       (topic, encodings, schema name and text), and per topic each message received over the
@@ -26,6 +27,7 @@ Cyclone on loopback (the Rust test sets it).
 
 import argparse
 import json
+import math
 import os
 import struct
 import sys
@@ -44,7 +46,10 @@ MESSAGE_DATA = 0x01
 
 
 def plain(value):
-    """A decoded ROS message (or field) as JSON-able values, field by field."""
+    """A decoded ROS message (or field) as JSON-able values, field by field (a float that is not
+    finite, such as an HRV metric not computed, as null: JSON has no NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     if isinstance(value, (bool, int, float, str)) or value is None:
         return value
     if isinstance(value, (bytes, bytearray)):
@@ -132,13 +137,20 @@ def plain_idl(sample):
         return {name: plain_idl(getattr(sample, name)) for name in sample.__dataclass_fields__}
     if isinstance(sample, (list, tuple)):
         return [plain_idl(v) for v in sample]
+    if isinstance(sample, float) and not math.isfinite(sample):
+        return None
     return sample
 
 
 def watch(args):
     offered = args.offer.split(",")
     expect = [t for t in args.expect.split(",") if t]
-    wanted = [t for t in args.watch.split(",") if t]
+    # `topic` or `topic=N`: N messages of that topic (else --min)
+    minimum = {}
+    for entry in filter(None, args.watch.split(",")):
+        topic, _, count = entry.partition("=")
+        minimum[topic] = int(count) if count else args.min
+    wanted = list(minimum)
     compare = [t for t in args.compare.split(",") if t]
     deadline = time.monotonic() + args.deadline_s
     dds = DdsSide(args.dds, compare) if args.dds is not None else None
@@ -154,7 +166,7 @@ def watch(args):
         def done():
             if not subscribed:
                 return False
-            if any(len(received[t]) < args.min for t in wanted):
+            if any(len(received[t]) < minimum[t] for t in wanted):
                 return False
             if dds is not None:
                 for topic in compare:

@@ -35,13 +35,8 @@ use super::driver::{Analyser, BeatStore, DriverCounts, HrvDriver, StoreCounts};
 use super::settings::{self, SettingChange, PARAMETERS};
 use super::summary::WardSummary;
 
-/// QoS of `hrv`: reliable like `heartbeat` (every update matters to a recorder), volatile,
-/// keep-last 10 (a reader that falls behind by more than ten updates loses the oldest).
-pub const HRV_QOS: TopicQos = TopicQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
+/// QoS of `hrv` ([`crate::ros::qos::HRV`]: the live view's bridge subscribes with it too).
+pub const HRV_QOS: TopicQos = crate::ros::qos::HRV;
 
 /// Everything the HRV node needs to start.
 #[derive(Debug, Clone)]
