@@ -21,7 +21,7 @@ pub const SUBPROTOCOLS: [&str; 2] = ["foxglove.sdk.v1", "foxglove.sdk.v1.1"];
 pub enum LiveViewError {
     /// The address could not be bound: the port is taken, the address is not on this machine,
     /// or a port below 1024 without the privilege. Choose another port or address.
-    #[error("cannot serve the live view on {address}: {source}")]
+    #[error("cannot serve the live view on {address}")]
     Bind {
         /// What was asked for.
         address: SocketAddr,
