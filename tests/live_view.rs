@@ -78,8 +78,17 @@ fn url(port: u16) -> String {
 }
 
 /// The WebSocket peer (and, with `compare`, its Cyclone DDS side on `domain`).
-fn watch_peer(domain: u16, port: u16, expect: &[String], watch: &[&str], compare: &[&str]) -> Child {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/live_view_peer.py");
+fn watch_peer(
+    domain: u16,
+    port: u16,
+    expect: &[String],
+    watch: &[&str],
+    compare: &[&str],
+) -> Child {
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/live_view_peer.py"
+    );
     let mut command = Command::new(python());
     peer_on_domain(command.arg(script), domain).args([
         "watch",
@@ -94,14 +103,22 @@ fn watch_peer(domain: u16, port: u16, expect: &[String], watch: &[&str], compare
         DEADLINE_S,
     ]);
     if !compare.is_empty() {
-        command.args(["--dds", &domain.to_string(), "--compare", &compare.join(",")]);
+        command.args([
+            "--dds",
+            &domain.to_string(),
+            "--compare",
+            &compare.join(","),
+        ]);
     }
     command.spawn().expect("start the live-view peer")
 }
 
 /// The handshake offering `offered`: whether the server accepted, and what it chose.
 fn probe(port: u16, offered: &str) -> Value {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/live_view_peer.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/interop/live_view_peer.py"
+    );
     let peer = Command::new(python())
         .args([script, "probe", &url(port), offered])
         .stdin(Stdio::null())
@@ -123,10 +140,17 @@ fn stop(mut child: Child, what: &str) -> String {
 /// The node's topics under `namespace` (`""` or `/patient_000`), `/clock` left out, and the
 /// HRV node's `hrv` that the live view forwards.
 fn node_topics(namespace: &str) -> Vec<String> {
-    ["blood_pressure", "neural_activity", "heartbeat", "status", "ecg", "hrv"]
-        .iter()
-        .map(|t| format!("{namespace}/{t}"))
-        .collect()
+    [
+        "blood_pressure",
+        "neural_activity",
+        "heartbeat",
+        "status",
+        "ecg",
+        "hrv",
+    ]
+    .iter()
+    .map(|t| format!("{namespace}/{t}"))
+    .collect()
 }
 
 /// The type each node topic carries.
@@ -153,7 +177,10 @@ fn assert_channels(result: &Value, topics: &[String]) {
     let hrv = SchemaInfo::of::<HrvMetrics>();
     schemas.insert(hrv.ros_name, hrv.ros2msg);
     let channels = result["channels"].as_array().expect("channels");
-    let advertised: BTreeSet<&str> = channels.iter().map(|c| c["topic"].as_str().unwrap()).collect();
+    let advertised: BTreeSet<&str> = channels
+        .iter()
+        .map(|c| c["topic"].as_str().unwrap())
+        .collect();
     let wanted: BTreeSet<&str> = topics.iter().map(String::as_str).collect();
     assert_eq!(advertised, wanted, "the advertised topics");
     assert_eq!(channels.len(), topics.len(), "one channel per topic");
@@ -206,12 +233,19 @@ fn assert_same_as_dds(result: &Value, topic: &str) -> usize {
     let mut compared = 0;
     for d in over_dds {
         let header = &d["fields"]["header"]["stamp"];
-        let stamp = header["sec"].as_u64().unwrap() * 1_000_000_000 + header["nanosec"].as_u64().unwrap();
+        let stamp =
+            header["sec"].as_u64().unwrap() * 1_000_000_000 + header["nanosec"].as_u64().unwrap();
         let Some(w) = over_ws.get(&stamp) else {
             continue;
         };
-        assert_eq!(w["fields"], d["fields"], "{topic} at {stamp}: the decoded messages differ");
-        assert_eq!(w["cdr_hex"], d["cdr_hex"], "{topic} at {stamp}: the CDR bytes differ");
+        assert_eq!(
+            w["fields"], d["fields"],
+            "{topic} at {stamp}: the decoded messages differ"
+        );
+        assert_eq!(
+            w["cdr_hex"], d["cdr_hex"],
+            "{topic} at {stamp}: the CDR bytes differ"
+        );
         compared += 1;
     }
     assert!(
@@ -244,7 +278,11 @@ fn batch_ecg(duration_s: f64) -> Vec<(f64, f64)> {
         .args(&args)
         .output()
         .expect("run sh_cardio simulate");
-    assert!(out.status.success(), "simulate: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "simulate: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t_s,ecg_mv,r_peak_beat"));
@@ -259,17 +297,35 @@ fn batch_ecg(duration_s: f64) -> Vec<(f64, f64)> {
 /// Every ECG sample the WebSocket delivered is the batch run's, bit for bit. Returns the
 /// number of samples checked.
 fn assert_ecg_is_the_batch(messages: &[Value]) -> usize {
-    let last = messages.last().unwrap()["fields"]["first_sample_index"].as_u64().unwrap()
-        + messages.last().unwrap()["fields"]["samples_mv"].as_array().unwrap().len() as u64;
+    let last = messages.last().unwrap()["fields"]["first_sample_index"]
+        .as_u64()
+        .unwrap()
+        + messages.last().unwrap()["fields"]["samples_mv"]
+            .as_array()
+            .unwrap()
+            .len() as u64;
     let batch = batch_ecg(last as f64 / RATE_HZ + 2.0);
     let mut checked = 0;
     for m in messages {
         let first = m["fields"]["first_sample_index"].as_u64().unwrap() as usize;
-        assert_eq!(m["fields"]["sim_time_s"].as_f64().unwrap().to_bits(), batch[first].0.to_bits());
-        for (k, mv) in m["fields"]["samples_mv"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(
+            m["fields"]["sim_time_s"].as_f64().unwrap().to_bits(),
+            batch[first].0.to_bits()
+        );
+        for (k, mv) in m["fields"]["samples_mv"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+        {
             let (t_s, want) = batch[first + k];
             let got = mv.as_f64().unwrap();
-            assert_eq!(got.to_bits(), want.to_bits(), "sample {} at {t_s} s: {got} live, {want} batch", first + k);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "sample {} at {t_s} s: {got} live, {want} batch",
+                first + k
+            );
             checked += 1;
         }
     }
@@ -279,10 +335,16 @@ fn assert_ecg_is_the_batch(messages: &[Value]) -> usize {
 #[test]
 fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     let (domain, port) = (226, 18_765);
-    let node = spawn_node(
-        domain,
-        &[&["--duration-s", RUN_S, "--time-scale", "10", "--foxglove-port", "18765"], &VARYING_SOURCE[..]].concat(),
-    );
+    let mut args = vec![
+        "--duration-s",
+        RUN_S,
+        "--time-scale",
+        "10",
+        "--foxglove-port",
+        "18765",
+    ];
+    args.extend(VARYING_SOURCE);
+    let node = spawn_node(domain, &args);
     // The HRV node beside it: its `hrv` reaches the viewer through the node's live view.
     let hrv = spawn_sh_cardio(domain, "hrv", &["--duration-s", RUN_S]);
     let mut expect = node_topics("");
@@ -303,7 +365,9 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     let samples = assert_ecg_is_the_batch(websocket_messages(&result, "/ecg"));
     let beats = websocket_messages(&result, "/heartbeat");
     for pair in beats.windows(2) {
-        assert!(pair[1]["fields"]["beat_index"].as_u64() > pair[0]["fields"]["beat_index"].as_u64());
+        assert!(
+            pair[1]["fields"]["beat_index"].as_u64() > pair[0]["fields"]["beat_index"].as_u64()
+        );
     }
     let updates = result["websocket"]["/hrv"].as_array().expect("/hrv");
     assert!(updates.len() >= 3, "{} hrv updates", updates.len());
@@ -316,14 +380,20 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     // The third update covers at least two update periods (10 s of the source's time) of beats.
     let last = &updates.last().unwrap()["fields"];
     assert!(last["beats_used"].as_u64().unwrap() > 2, "{last}");
-    assert!(last["mean_rr_ms"].as_f64().is_some_and(|ms| ms > 0.0), "{last}");
+    assert!(
+        last["mean_rr_ms"].as_f64().is_some_and(|ms| ms > 0.0),
+        "{last}"
+    );
     eprintln!(
         "live view: {ecg} ecg and {pressure} blood_pressure messages equal to DDS's, {samples} \
          ECG samples equal to the batch run's, {} beats, {} hrv updates",
         beats.len(),
         updates.len()
     );
-    assert!(node_err.contains("live view: Foxglove WebSocket server on ws://127.0.0.1:18765"), "{node_err}");
+    assert!(
+        node_err.contains("live view: Foxglove WebSocket server on ws://127.0.0.1:18765"),
+        "{node_err}"
+    );
 }
 
 #[test]
@@ -332,12 +402,27 @@ fn a_two_patient_ward_serves_every_patients_topics_under_its_namespace() {
     let ward = spawn_sh_cardio(
         domain,
         "cohort",
-        &["--patients", "2", "--graph-wait-s", "0", "--time-scale", "10", "--duration-s", RUN_S, "--foxglove-port", "18766"],
+        &[
+            "--patients",
+            "2",
+            "--graph-wait-s",
+            "0",
+            "--time-scale",
+            "10",
+            "--duration-s",
+            RUN_S,
+            "--foxglove-port",
+            "18766",
+        ],
     );
     let mut expect = node_topics("/patient_000");
     expect.extend(node_topics("/patient_001"));
     expect.push("/clock".into());
-    let watched = ["/patient_000/ecg", "/patient_001/ecg", "/patient_001/blood_pressure"];
+    let watched = [
+        "/patient_000/ecg",
+        "/patient_001/ecg",
+        "/patient_001/blood_pressure",
+    ];
     let compared = ["/patient_001/ecg", "/patient_001/blood_pressure"];
     let result = peer_result(
         watch_peer(domain, port, &expect, &watched, &compared),
@@ -355,10 +440,17 @@ fn a_two_patient_ward_serves_every_patients_topics_under_its_namespace() {
 /// namespace's socket tables), and whether it holds a UDP socket (its DDS participant exists).
 fn sockets_of(pid: u32) -> (Vec<String>, bool) {
     let mut inodes = BTreeSet::new();
-    for entry in std::fs::read_dir(format!("/proc/{pid}/fd")).into_iter().flatten().flatten() {
+    for entry in std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
         if let Ok(target) = std::fs::read_link(entry.path()) {
             let target = target.to_string_lossy().to_string();
-            if let Some(inode) = target.strip_prefix("socket:[").and_then(|t| t.strip_suffix(']')) {
+            if let Some(inode) = target
+                .strip_prefix("socket:[")
+                .and_then(|t| t.strip_suffix(']'))
+            {
                 inodes.insert(inode.to_string());
             }
         }
@@ -415,7 +507,10 @@ fn the_live_view_is_off_by_default_and_listens_on_loopback_when_asked() {
     let off = spawn_node(228, &["--duration-s", RUN_S]);
     let listening = sockets_once_running(&off);
     stop(off, "the node without a live view");
-    assert!(listening.is_empty(), "the node listens without being asked to: {listening:?}");
+    assert!(
+        listening.is_empty(),
+        "the node listens without being asked to: {listening:?}"
+    );
 
     let on = spawn_node(229, &["--duration-s", RUN_S, "--foxglove-port", "18767"]);
     let listening = sockets_once_running(&on);
@@ -430,13 +525,22 @@ fn the_server_accepts_the_sdk_subprotocols_and_refuses_the_old_one() {
         // what this project's peer offers
         ("foxglove.sdk.v1", Some("foxglove.sdk.v1")),
         // the newest first: the server picks the newest it knows
-        ("foxglove.sdk.v1.1,foxglove.sdk.v1", Some("foxglove.sdk.v1.1")),
+        (
+            "foxglove.sdk.v1.1,foxglove.sdk.v1",
+            Some("foxglove.sdk.v1.1"),
+        ),
         // what Lichtblick offers since 1.22.1 (FoxgloveWebSocketPlayer)
-        ("foxglove.websocket.v1,foxglove.sdk.v1", Some("foxglove.sdk.v1")),
+        (
+            "foxglove.websocket.v1,foxglove.sdk.v1",
+            Some("foxglove.sdk.v1"),
+        ),
         // what Lichtblick before 1.22.1 and ws-protocol clients offer
         ("foxglove.websocket.v1", None),
     ];
-    let answers: Vec<Value> = offers.iter().map(|(offer, _)| probe(18_768, offer)).collect();
+    let answers: Vec<Value> = offers
+        .iter()
+        .map(|(offer, _)| probe(18_768, offer))
+        .collect();
     stop(node, "the node");
     for ((offer, chosen), answer) in offers.iter().zip(&answers) {
         match chosen {
@@ -465,13 +569,19 @@ fn a_taken_port_or_an_address_off_this_machine_stops_start_up_before_anything_ru
     let domain = 231;
     let taken = std::net::TcpListener::bind("127.0.0.1:18769").expect("take the port");
     for command in ["node", "cohort"] {
-        let (code, err) = refused(domain, &[command, "--duration-s", "60", "--foxglove-port", "18769"]);
+        let (code, err) = refused(
+            domain,
+            &[command, "--duration-s", "60", "--foxglove-port", "18769"],
+        );
         assert_eq!(code, 1, "{command}: {err}");
         assert!(
             err.contains("cannot serve the live view on 127.0.0.1:18769") && err.contains("in use"),
             "{command}: {err}"
         );
-        assert!(!err.contains("on domain"), "{command}: the node started: {err}");
+        assert!(
+            !err.contains("on domain"),
+            "{command}: the node started: {err}"
+        );
     }
     drop(taken);
     let dir = tempfile::tempdir().unwrap();
@@ -480,13 +590,25 @@ fn a_taken_port_or_an_address_off_this_machine_stops_start_up_before_anything_ru
     let file_arg = file.to_str().unwrap();
     for (args, wanted) in [
         (
-            vec!["node", "--set", "node.foxglove_address=0.0.0.0", "--foxglove-port", "18770"],
+            vec![
+                "node",
+                "--set",
+                "node.foxglove_address=0.0.0.0",
+                "--foxglove-port",
+                "18770",
+            ],
             "--set node.foxglove_address=0.0.0.0: key `node.foxglove_address`: \
              node.foxglove_address = 0.0.0.0 is not a loopback address"
                 .to_string(),
         ),
         (
-            vec!["cohort", "--patients", "2", "--set", "node.foxglove_address=192.0.2.1"],
+            vec![
+                "cohort",
+                "--patients",
+                "2",
+                "--set",
+                "node.foxglove_address=192.0.2.1",
+            ],
             "node.foxglove_address = 192.0.2.1 is not a loopback address".to_string(),
         ),
         (
@@ -504,16 +626,25 @@ fn a_taken_port_or_an_address_off_this_machine_stops_start_up_before_anything_ru
         let (code, err) = refused(domain, &args);
         assert_eq!(code, 1, "{args:?}: {err}");
         assert!(err.contains(&wanted), "{args:?}: `{err}` lacks `{wanted}`");
-        assert!(!err.contains("on domain"), "{args:?}: the node started: {err}");
+        assert!(
+            !err.contains("on domain"),
+            "{args:?}: the node started: {err}"
+        );
     }
     let (code, err) = refused(domain, &["node", "--foxglove-port", "65536"]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("--foxglove-port") && err.contains("[0, 65535]"), "{err}");
+    assert!(
+        err.contains("--foxglove-port") && err.contains("[0, 65535]"),
+        "{err}"
+    );
 }
 
 /// The fields a message path `/topic.field[index]` (or `/topic.field`) names, by topic.
 fn layout_paths() -> Vec<(String, String)> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/foxglove/sh_cardio_layout.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/config/foxglove/sh_cardio_layout.json"
+    );
     let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let mut paths = Vec::new();
     for (panel, config) in layout["configById"].as_object().unwrap() {
@@ -536,7 +667,10 @@ fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_messa
     definitions.insert("/hrv", HrvMetrics::DEFINITION);
     let schemas = published_schemas();
     for topic in ["/blood_pressure", "/heartbeat", "/ecg"] {
-        let schema = schemas.iter().find(|s| s.ros_name == type_of(topic)).unwrap();
+        let schema = schemas
+            .iter()
+            .find(|s| s.ros_name == type_of(topic))
+            .unwrap();
         // the type's own definition: the text before the first dependency
         definitions.insert(topic, schema.ros2msg.split("\n====").next().unwrap());
     }
@@ -558,6 +692,9 @@ fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_messa
         );
     }
     for wanted in ["/ecg", "/blood_pressure", "/heartbeat", "/hrv"] {
-        assert!(paths.iter().any(|(t, _)| t == wanted), "no panel plots {wanted}");
+        assert!(
+            paths.iter().any(|(t, _)| t == wanted),
+            "no panel plots {wanted}"
+        );
     }
 }

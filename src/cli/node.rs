@@ -82,7 +82,11 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
         ));
     }
     if let Some(port) = args.foxglove_port {
-        overrides.push(flag("foxglove-port", "node.foxglove_port", Value::from(port)));
+        overrides.push(flag(
+            "foxglove-port",
+            "node.foxglove_port",
+            Value::from(port),
+        ));
     }
     if let Some(name) = &args.name {
         overrides.push(flag("name", "node.name", Value::from(name.as_str())));

@@ -528,7 +528,9 @@ mod tests {
         };
         let err = everywhere.validate().unwrap_err();
         assert_eq!(err.field(), "foxglove_address");
-        assert!(err.to_string().starts_with("node.foxglove_address = 0.0.0.0 is not a loopback"));
+        assert!(err
+            .to_string()
+            .starts_with("node.foxglove_address = 0.0.0.0 is not a loopback"));
         let opened = NodeConfig {
             network: NetworkRange::Subnet,
             ..everywhere

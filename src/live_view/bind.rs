@@ -91,12 +91,17 @@ mod tests {
 
     #[test]
     fn port_zero_is_no_live_view_and_loopback_is_the_default() {
-        assert_eq!(LiveViewBind::from_settings(0, DEFAULT_ADDRESS, false), Ok(None));
+        assert_eq!(
+            LiveViewBind::from_settings(0, DEFAULT_ADDRESS, false),
+            Ok(None)
+        );
         let bind = LiveViewBind::from_settings(8765, DEFAULT_ADDRESS, false)
             .unwrap()
             .unwrap();
         assert_eq!(bind.socket_addr().to_string(), "127.0.0.1:8765");
-        let v6 = LiveViewBind::from_settings(8765, "::1", false).unwrap().unwrap();
+        let v6 = LiveViewBind::from_settings(8765, "::1", false)
+            .unwrap()
+            .unwrap();
         assert_eq!(v6.socket_addr().to_string(), "[::1]:8765");
     }
 

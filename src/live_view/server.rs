@@ -5,7 +5,9 @@
 use std::net::SocketAddr;
 use std::sync::Arc;
 
-use foxglove::{Context, FoxgloveError, PartialMetadata, RawChannel, Schema, WebSocketServerHandle};
+use foxglove::{
+    Context, FoxgloveError, PartialMetadata, RawChannel, Schema, WebSocketServerHandle,
+};
 
 use crate::interfaces::{to_cdr, CdrError, RosInterface, SchemaInfo};
 
@@ -151,7 +153,6 @@ impl ChannelFactory {
     pub fn channel_of<T: RosInterface>(&self, topic: &str) -> Result<LiveChannel, LiveViewError> {
         self.channel(topic, &SchemaInfo::of::<T>())
     }
-
 }
 
 /// One topic of the live view.

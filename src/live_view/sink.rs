@@ -30,7 +30,10 @@ impl LiveViewSink {
     fn open(&self, info: &TopicInfo) -> Option<LiveChannel> {
         let ros_name = info.type_name.ros_name();
         let Some(schema) = schema_by_ros_name(&ros_name) else {
-            log::warn!("live view: no schema for {ros_name}; {} is not served", info.topic);
+            log::warn!(
+                "live view: no schema for {ros_name}; {} is not served",
+                info.topic
+            );
             return None;
         };
         self.channels
@@ -60,11 +63,15 @@ impl MessageSink for LiveViewSink {
         }
         match message.payload.to_cdr() {
             Ok(cdr) => channel.log_cdr(&cdr, message.publish_time_ns),
-            Err(e) => log::warn!("live view: cannot serialize a message on {}: {e}", channel.topic()),
+            Err(e) => log::warn!(
+                "live view: cannot serialize a message on {}: {e}",
+                channel.topic()
+            ),
         }
     }
 
     fn wants(&self, topic_index: usize) -> bool {
-        self.channel(topic_index).is_some_and(LiveChannel::is_watched)
+        self.channel(topic_index)
+            .is_some_and(LiveChannel::is_watched)
     }
 }

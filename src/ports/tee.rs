@@ -109,7 +109,11 @@ mod tests {
         tee.on_message(message(1));
         tee.finish();
         let indices = |s: &MemorySink| -> Vec<usize> {
-            s.snapshot().messages.iter().map(|m| m.topic_index).collect()
+            s.snapshot()
+                .messages
+                .iter()
+                .map(|m| m.topic_index)
+                .collect()
         };
         assert_eq!(indices(&recorder), [0, 1]);
         assert_eq!(indices(&listener), [1]);
