@@ -32,7 +32,7 @@ impl Stamped for HrvMetrics {
 /// Subscribes `node` to `topic` (type `T`, QoS `qos`) and forwards every message to `view`
 /// on a channel of the same name, from a tokio task. Must be called inside a tokio runtime,
 /// before `node`'s spinner starts.
-pub fn forward<T: RosInterface + Stamped>(
+pub fn forward<T: RosInterface + Stamped + Sync>(
     view: &LiveView,
     node: &mut Node,
     topic: &str,
