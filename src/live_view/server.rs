@@ -112,11 +112,6 @@ impl LiveView {
         format!("ws://{}", self.local)
     }
 
-    /// Clients connected now.
-    pub fn client_count(&self) -> usize {
-        self.server.client_count()
-    }
-
     /// Where this view's channels are made.
     pub fn channels(&self) -> ChannelFactory {
         self.channels.clone()
