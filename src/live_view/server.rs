@@ -157,7 +157,8 @@ pub struct LiveChannel {
 }
 
 impl LiveChannel {
-    /// Whether a client is subscribed (one atomic load): serialize only then.
+    /// Whether a client is subscribed (a lock-free `ArcSwap` load in the SDK): serialize only
+    /// then.
     pub fn is_watched(&self) -> bool {
         self.raw.has_sinks()
     }
