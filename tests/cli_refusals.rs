@@ -244,6 +244,7 @@ const TABLE: &[Row] = &[
     row(&REPLAY, "--rate", &[]),
     row(&REPLAY, "--wait-for-subscribers", WAIT_VALID),
     row(&REPLAY, "--delay", WAIT_VALID),
+    row(&REPLAY, "--foxglove-port", &["0"]),
 ];
 
 /// Files every case may read.

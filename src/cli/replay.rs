@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context as _;
+use sh_cardio::live_view::LiveViewBind;
 use sh_cardio::replay::{self, load, ReplayOptions};
 use sh_cardio::ros::network::choose_network;
 use sh_cardio::ros::NodeConfig;
@@ -34,9 +35,18 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 0.0, value_name = "SECONDS", value_parser = limits::REPLAY_WAIT_S,
         help = limits::REPLAY_WAIT_S.help("Pause this many seconds before the first message."))]
     delay: f64,
+    #[arg(long, value_name = "PORT", value_parser = limits::FOXGLOVE_PORT,
+        help = limits::FOXGLOVE_PORT.help("Also serve the replayed topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1 (0 = off, the default; see docs/LIVEVIEW.md)."))]
+    foxglove_port: Option<u16>,
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
+    // Loopback only: a replay has no configuration that could open it.
+    let live_view = LiveViewBind::from_settings(
+        args.foxglove_port.unwrap_or(0),
+        sh_cardio::live_view::DEFAULT_ADDRESS,
+        false,
+    )?;
     let recording = load(&args.file, &args.topics)?;
     for (topic, why) in &recording.skipped {
         eprintln!("skipping {topic}: {why}");
@@ -70,6 +80,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         .context("starting the tokio runtime")?;
     let report = runtime.block_on(replay::run(
         choice,
+        live_view,
         recording,
         options,
         super::node::shutdown_signal(&runtime, None),

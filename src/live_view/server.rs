@@ -127,15 +127,28 @@ impl ChannelFactory {
     /// A channel for `topic` carrying `schema`'s type as CDR. A topic is advertised to every
     /// client at once, and to each client that connects later.
     pub fn channel(&self, topic: &str, schema: &SchemaInfo) -> Result<LiveChannel, LiveViewError> {
+        self.channel_with_schema(
+            topic,
+            &schema.ros_name,
+            "ros2msg",
+            schema.ros2msg.clone().into_bytes(),
+        )
+    }
+
+    /// A CDR channel for `topic` with the schema given as a recording holds it (name,
+    /// encoding, data): what a replay serves.
+    pub fn channel_with_schema(
+        &self,
+        topic: &str,
+        schema_name: &str,
+        schema_encoding: &str,
+        schema_data: Vec<u8>,
+    ) -> Result<LiveChannel, LiveViewError> {
         let raw = self
             .context
             .channel_builder(topic)
             .message_encoding("cdr")
-            .schema(Schema::new(
-                schema.ros_name.clone(),
-                "ros2msg",
-                schema.ros2msg.clone().into_bytes(),
-            ))
+            .schema(Schema::new(schema_name, schema_encoding, schema_data))
             .build_raw()
             .map_err(|source| LiveViewError::Channel {
                 topic: topic.to_string(),

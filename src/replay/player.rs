@@ -1,6 +1,8 @@
 //! The ROS side of a replay: one publisher per recorded topic (same name, type and QoS as
 //! recorded) on the host's participant (loopback unless the user opted in), the timed loop,
-//! and `/clock`. [`run`] hosts it as a part of a [`Host`]; [`play`] is the part's work.
+//! and `/clock`. [`run`] hosts it as a part of a [`Host`]; [`play`] is the part's work. With
+//! a live view ([`ReplayOptions`]' caller gives [`run`] a bind), every replayed message also goes
+//! to it, the recorded CDR and schema unchanged, at its recorded stamp.
 //!
 //! `/clock`: a recording that has a `/clock` channel (the node publishes one when
 //! `time_scale` ≠ 1) replays it like any topic. Otherwise the player publishes
@@ -17,6 +19,7 @@ use ros2_client::qos::WhenFull;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 
 use crate::interfaces::{Clock, RosInterface, Time};
+use crate::live_view::{ChannelFactory, LiveChannel, LiveViewBind};
 use crate::ports::TopicQos;
 use crate::record::profile::{QosDurability, QosReliability};
 use crate::ros::host::{Ending, Host, Part};
@@ -89,18 +92,22 @@ fn ros_err<E: std::error::Error + Send + Sync + 'static>(
 /// Replays `recording` on a host of its own on `network` until its end (or forever with
 /// `loop_playback`), until `shutdown` resolves, or until the participant goes deaf (an error:
 /// a deaf player would go on "playing" to nobody). Must be called inside a tokio runtime.
+///
+/// With `live_view`, the host also serves the replayed topics there (the live view).
 pub async fn run(
     network: NetworkChoice,
+    live_view: Option<LiveViewBind>,
     recording: Recording,
     options: ReplayOptions,
     shutdown: impl Future<Output = ()>,
 ) -> Result<PlayReport, ReplayError> {
-    let host = Host::start(network, None)
+    let host = Host::start(network, live_view)
         .await
-        .map_err(ros_err("the DDS participant"))?;
+        .map_err(ros_err("the DDS participant or the live view"))?;
     let context = host.context().clone();
+    let live = host.live_view().map(|view| view.channels());
     let part = Part::task("replay", move |stop| async move {
-        play(&context, &recording, &options, stop.map(|_| ())).await
+        play_with(&context, &recording, &options, live, stop.map(|_| ())).await
     });
     let served = host.serve(vec![part], shutdown).await;
     let report = served
@@ -180,11 +187,32 @@ fn clock_publisher(
     Ok(Some(publisher))
 }
 
+/// The live view's channel of each recorded channel (`None` where the SDK refused one,
+/// logged), when the replay serves a live view.
+fn live_channels(live: &ChannelFactory, recording: &Recording) -> Vec<Option<LiveChannel>> {
+    recording
+        .channels
+        .iter()
+        .map(|channel| {
+            live.channel_with_schema(
+                &channel.topic,
+                &channel.type_name,
+                &channel.schema_encoding,
+                channel.schema_data.clone(),
+            )
+            .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
+            .ok()
+        })
+        .collect()
+}
+
 /// The player's node and publishers.
 struct Player {
     node: Node,
     publishers: Vec<Option<Publisher<RawCdr>>>,
     clock: Option<Publisher<Clock>>,
+    /// The live view's channels, by recorded channel; empty without a live view.
+    live: Vec<Option<LiveChannel>>,
 }
 
 impl Player {
@@ -245,9 +273,20 @@ impl Player {
         *last = Some(stamp);
     }
 
-    /// Publishes one recorded message on its channel's publisher.
+    /// Publishes one recorded message on its channel's publisher (and hands it, as recorded,
+    /// to the live view's channel, logged at its stamp).
     fn publish(&self, recording: &Recording, message: &ReplayMessage, report: &mut PlayReport) {
         let channel = &recording.channels[message.channel];
+        if let Some(live) = self.live.get(message.channel).and_then(Option::as_ref) {
+            if live.is_watched() {
+                let stamp = if message.publish_time_ns > 0 {
+                    message.publish_time_ns
+                } else {
+                    message.log_time_ns
+                };
+                live.log_cdr(&message.payload, stamp);
+            }
+        }
         let (Some(publisher), Some(raw)) = (
             &self.publishers[message.channel],
             RawCdr::from_payload(&message.payload),
@@ -316,6 +355,17 @@ pub async fn play(
     options: &ReplayOptions,
     shutdown: impl Future<Output = ()>,
 ) -> Result<PlayReport, ReplayError> {
+    play_with(context, recording, options, None, shutdown).await
+}
+
+/// [`play`], every message also to the live view's channels made by `live`.
+async fn play_with(
+    context: &Context,
+    recording: &Recording,
+    options: &ReplayOptions,
+    live: Option<ChannelFactory>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<PlayReport, ReplayError> {
     if !(super::RATE_RANGE.0..=super::RATE_RANGE.1).contains(&options.rate) {
         return Err(ReplayError::BadRate(options.rate));
     }
@@ -336,6 +386,9 @@ pub async fn play(
         node,
         publishers,
         clock,
+        live: live
+            .map(|factory| live_channels(&factory, recording))
+            .unwrap_or_default(),
     };
     let shutdown = shutdown.fuse();
     futures::pin_mut!(shutdown);

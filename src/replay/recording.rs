@@ -24,6 +24,10 @@ pub struct ReplayChannel {
     pub type_name: String,
     /// The recorded publisher QoS (`offered_qos_profiles`), or ROS defaults when absent.
     pub qos: QosProfile,
+    /// The recorded schema's encoding (`ros2msg`) and text, for the live view.
+    pub schema_encoding: String,
+    /// See `schema_encoding`.
+    pub schema_data: Vec<u8>,
     /// Messages of this channel in the recording.
     pub messages: u64,
 }
@@ -73,7 +77,8 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
         reason,
     };
     let file = File::open(path).map_err(|e| read_err(e.to_string()))?;
-    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    // id → (name, encoding, data)
+    let mut schemas: BTreeMap<u16, (String, String, Vec<u8>)> = BTreeMap::new();
     let mut by_id: BTreeMap<u16, usize> = BTreeMap::new();
     let mut out = Recording::default();
     let wanted = |topic: &str| topics.is_empty() || topics.iter().any(|t| topic_matches(topic, t));
@@ -82,8 +87,13 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
         BadCrcPolicy::Drop,
         |event| {
             match event {
-                ScanEvent::Schema { id, name, .. } => {
-                    schemas.insert(id, name.to_string());
+                ScanEvent::Schema {
+                    id,
+                    name,
+                    encoding,
+                    data,
+                } => {
+                    schemas.insert(id, (name.to_string(), encoding.to_string(), data.to_vec()));
                 }
                 ScanEvent::Channel(c) => {
                     if !wanted(&c.topic) || by_id.contains_key(&c.id) {
@@ -99,7 +109,9 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
                         );
                         return Ok(());
                     }
-                    let Some(type_name) = schemas.get(&c.schema_id).cloned() else {
+                    let Some((type_name, schema_encoding, schema_data)) =
+                        schemas.get(&c.schema_id).cloned()
+                    else {
                         out.skipped
                             .insert(c.topic, "channel has no schema (type unknown)".into());
                         return Ok(());
@@ -117,6 +129,8 @@ pub fn load(path: &Path, topics: &[String]) -> Result<Recording, ReplayError> {
                                 topic: c.topic,
                                 type_name,
                                 qos,
+                                schema_encoding,
+                                schema_data,
                                 messages: 0,
                             });
                             out.channels.len() - 1
