@@ -6,12 +6,13 @@
 //! `ros2msg` schema the MCAP recorder embeds; the ECG and pressure messages a Cyclone DDS
 //! subscriber receives are, stamp for stamp, the ones the WebSocket delivers (decoded fields
 //! and CDR bytes alike), and every ECG sample is the batch synthesiser's for the same seed.
-//! The live view is off by default (the node listens on no TCP port), binds loopback, names
-//! the subprotocols it accepts, and a taken port or an address off this machine stops start-up
-//! before anything runs.
+//! A replay serves the recorded bytes and schemas at the recorded stamps. The live view is off
+//! by default (the node listens on no TCP port), binds loopback, names the subprotocols it
+//! accepts, and a taken port or an address off this machine stops start-up before anything
+//! runs; the layout plots fields that exist.
 //!
 //! Every process runs in the test binary's private network namespace (`tests/sandbox`), each
-//! test on its own domain (226-231) and port. Waits are for a condition with a generous
+//! test on its own domain (226-232) and port. Waits are for a condition with a generous
 //! deadline; the assertions are on counts, order and exact values, never on wall time.
 
 #[path = "node_support/process.rs"]
@@ -696,5 +697,68 @@ fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_messa
             paths.iter().any(|(t, _)| t == wanted),
             "no panel plots {wanted}"
         );
+    }
+}
+
+/// Every message of `mcap` on `topic`, as (stamp, payload hex).
+fn recorded(mcap: &std::path::Path, topic: &str) -> BTreeMap<u64, String> {
+    let bytes = std::fs::read(mcap).unwrap();
+    let mut out = BTreeMap::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == topic {
+            let hex: String = message.data.iter().map(|b| format!("{b:02x}")).collect();
+            out.insert(message.publish_time, hex);
+        }
+    }
+    out
+}
+
+#[test]
+fn a_replay_serves_the_recorded_cdr_and_schemas_at_the_recorded_stamps() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("run.mcap");
+    let domain = 232;
+    let mut args = vec!["--duration-s", "4", "--time-scale", "10", "--record"];
+    args.push(mcap.to_str().unwrap());
+    args.extend(VARYING_SOURCE);
+    let mut node = spawn_node(domain, &args);
+    let status = wait_with_timeout(&mut node, Duration::from_secs(120), "the recording node");
+    assert!(status.success(), "{}", stderr_of(&mut node));
+    // Looped, so that a viewer that subscribes late still gets its messages.
+    let replay = spawn_sh_cardio(
+        domain,
+        "replay",
+        &[
+            mcap.to_str().unwrap(),
+            "--topics",
+            "ecg",
+            "blood_pressure",
+            "--loop",
+            "--foxglove-port",
+            "18771",
+        ],
+    );
+    let expect = ["/ecg".to_string(), "/blood_pressure".to_string()];
+    let result = peer_result(
+        watch_peer(domain, 18_771, &expect, &["/ecg", "/blood_pressure"], &[]),
+        "the live-view peer of the replay",
+    );
+    stop(replay, "the replay");
+    assert_eq!(result["complete"], true, "the peer's conditions were met");
+    assert_channels(&result, &expect);
+    for topic in ["/ecg", "/blood_pressure"] {
+        let recording = recorded(&mcap, topic);
+        let messages = result["websocket"][topic].as_array().unwrap();
+        assert!(messages.len() >= MIN_MESSAGES.parse().unwrap(), "{topic}");
+        for m in messages {
+            let stamp = m["stamp_ns"].as_u64().unwrap();
+            assert_eq!(m["log_time_ns"].as_u64(), Some(stamp), "{topic}: log time");
+            assert_eq!(
+                recording.get(&stamp),
+                m["cdr_hex"].as_str().map(str::to_string).as_ref(),
+                "{topic} at {stamp}: not the recorded bytes"
+            );
+        }
     }
 }
