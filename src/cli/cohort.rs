@@ -60,6 +60,9 @@ pub struct CohortArgs {
     /// Record every patient's topics to this one MCAP file from the start.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    #[arg(long, value_name = "PORT", value_parser = limits::FOXGLOVE_PORT,
+        help = limits::FOXGLOVE_PORT.help("Serve every patient's topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1 (sets node.foxglove_port; 0 = off, the default; see docs/LIVEVIEW.md)."))]
+    foxglove_port: Option<u16>,
     /// Write the run's figures as JSON to this file at shutdown.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
@@ -78,6 +81,13 @@ fn inputs(args: &CohortArgs, file: Option<CohortFile>) -> anyhow::Result<CohortI
             origin: Origin::Flag("time-scale"),
             key: "node.time_scale".into(),
             value: Value::from(scale),
+        });
+    }
+    if let Some(port) = args.foxglove_port {
+        overrides.push(Override {
+            origin: Origin::Flag("foxglove-port"),
+            key: "node.foxglove_port".into(),
+            value: Value::from(port),
         });
     }
     if let Some(path) = &args.record {

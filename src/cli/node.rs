@@ -54,6 +54,9 @@ pub struct NodeArgs {
     /// (sets `record.path`); see docs/RECORDING.md.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    #[arg(long, value_name = "PORT", value_parser = limits::FOXGLOVE_PORT,
+        help = limits::FOXGLOVE_PORT.help("Serve the topics over the Foxglove WebSocket protocol on this port, on 127.0.0.1 (sets node.foxglove_port; 0 = off, the default; see docs/LIVEVIEW.md)."))]
+    foxglove_port: Option<u16>,
 }
 
 /// The configuration in layers, each over the one before: the file (or built-in default) and
@@ -76,6 +79,13 @@ fn load_config(args: &NodeArgs, ros: &RosArgs) -> anyhow::Result<Config> {
             "publish-rate-hz",
             "node.publish_rate_hz",
             Value::from(rate),
+        ));
+    }
+    if let Some(port) = args.foxglove_port {
+        overrides.push(flag(
+            "foxglove-port",
+            "node.foxglove_port",
+            Value::from(port),
         ));
     }
     if let Some(name) = &args.name {

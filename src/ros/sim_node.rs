@@ -298,6 +298,10 @@ pub fn start_patient(
                 .map_err(create_err("parameter services"))?,
         ),
     };
+    if let Some(view) = host.live_view() {
+        // The HRV node's updates for this patient, for the live view's HRV panel.
+        super::live_bridge::forward_hrv(view, &mut node, |name| config.resolved_name(name))?;
+    }
     host.spin(&mut node)?;
     servers.spawn(&commands);
     let logger = node_logger(&node, config.rosout);
@@ -372,7 +376,12 @@ pub async fn run_node(
     let config = setup.node.clone();
     config.validate()?;
     let sim = Simulation::new(setup.params.clone(), setup.seed)?;
-    let host = Host::start(network_of(&config, setup.honour_environment)?)?;
+    let host = Host::start(
+        network_of(&config, setup.honour_environment)?,
+        config.live_view()?,
+    )
+    .await?;
+    let sink = host.beside_live_view(sink);
     let pool = SimPool::new(1);
     let spin = Duration::from_micros(u64::from(config.spin_wait_us));
     let spec = PatientSpec {
