@@ -21,14 +21,12 @@ mod process;
 mod sandbox;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Read;
 use std::process::{Child, Command, Stdio};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use process::{
-    peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of, wait_with_timeout,
-    VARYING_SOURCE,
+    drain, peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of,
+    wait_with_timeout, VARYING_SOURCE,
 };
 use serde_json::Value;
 use sh_cardio::interfaces::{published_schemas, HrvMetrics, SchemaInfo};
@@ -42,26 +40,6 @@ const DEADLINE_S: &str = "150";
 const RUN_S: &str = "300";
 /// The ECG's default sample rate, Hz.
 const RATE_HZ: f64 = 500.0;
-
-/// A child's stdout and stderr, drained on threads so a large JSON line cannot fill the pipe.
-struct Drained {
-    stdout: JoinHandle<String>,
-    stderr: JoinHandle<String>,
-}
-
-fn drain(child: &mut Child) -> Drained {
-    fn reader(mut pipe: impl Read + Send + 'static) -> JoinHandle<String> {
-        std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            text
-        })
-    }
-    Drained {
-        stdout: reader(child.stdout.take().expect("piped stdout")),
-        stderr: reader(child.stderr.take().expect("piped stderr")),
-    }
-}
 
 /// Waits for `peer` (at most a few minutes), then returns its JSON; fails with its stderr.
 fn peer_result(mut peer: Child, what: &str) -> Value {

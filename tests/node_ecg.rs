@@ -20,15 +20,13 @@ mod sandbox;
 mod support;
 
 use std::collections::BTreeMap;
-use std::io::Read;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use std::thread::JoinHandle;
 use std::time::Duration;
 
 use process::{
-    peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of, wait_with_timeout,
-    VARYING_SOURCE,
+    drain, peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of,
+    wait_with_timeout, VARYING_SOURCE,
 };
 use serde_json::Value;
 
@@ -232,26 +230,6 @@ fn assert_is_the_batch_stream(received: &Received, what: &str) -> usize {
         "{what}: stamps off the simulated-time mapping"
     );
     samples.len()
-}
-
-/// A child's stdout and stderr, drained on threads so a large JSON line cannot fill the pipe.
-struct Drained {
-    stdout: JoinHandle<String>,
-    stderr: JoinHandle<String>,
-}
-
-fn drain(child: &mut Child) -> Drained {
-    fn reader(mut pipe: impl Read + Send + 'static) -> JoinHandle<String> {
-        std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            text
-        })
-    }
-    Drained {
-        stdout: reader(child.stdout.take().expect("piped stdout")),
-        stderr: reader(child.stderr.take().expect("piped stderr")),
-    }
 }
 
 /// Waits for `peer` (at most a few minutes), then returns its JSON; fails with its stderr.

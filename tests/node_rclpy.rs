@@ -20,13 +20,11 @@ mod process;
 #[path = "sandbox/mod.rs"]
 mod sandbox;
 
-use std::io::Read;
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::thread::JoinHandle;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use process::{signal, spawn_node, stderr_of, wait_with_timeout};
+use process::{drain, signal, spawn_node, stderr_of, wait_with_timeout};
 use serde_json::Value;
 
 /// The peer script.
@@ -43,27 +41,6 @@ const STEP_NS: i64 = 1_000_000;
 /// How far this host's wall clock (which the peer reads) and the monotonic clock the node paces
 /// with may come apart during a test: NTP slews them alike; this covers a small step.
 const CLOCKS_TOLERANCE_NS: i64 = 3_000_000;
-
-/// A child's stdout and stderr, drained on threads so that a large JSON line cannot fill the
-/// pipe and stall the child while the test waits for it.
-struct Drained {
-    stdout: JoinHandle<String>,
-    stderr: JoinHandle<String>,
-}
-
-fn drain(child: &mut Child) -> Drained {
-    fn reader(mut pipe: impl Read + Send + 'static) -> JoinHandle<String> {
-        std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            text
-        })
-    }
-    Drained {
-        stdout: reader(child.stdout.take().expect("piped stdout")),
-        stderr: reader(child.stderr.take().expect("piped stderr")),
-    }
-}
 
 /// What one run of the node with a Python peer gave.
 struct Run {

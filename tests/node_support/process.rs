@@ -125,3 +125,26 @@ pub fn stderr_of(child: &mut Child) -> String {
 pub fn python() -> PathBuf {
     crate::sandbox::python_env().python.clone()
 }
+
+/// A child's stdout and stderr, drained on threads so a large JSON line cannot fill the pipe.
+pub struct Drained {
+    /// Everything the child wrote to stdout, once it closed it.
+    pub stdout: std::thread::JoinHandle<String>,
+    /// Everything the child wrote to stderr, once it closed it.
+    pub stderr: std::thread::JoinHandle<String>,
+}
+
+/// Starts draining `child`'s piped stdout and stderr.
+pub fn drain(child: &mut Child) -> Drained {
+    fn reader(mut pipe: impl std::io::Read + Send + 'static) -> std::thread::JoinHandle<String> {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            text
+        })
+    }
+    Drained {
+        stdout: reader(child.stdout.take().expect("piped stdout")),
+        stderr: reader(child.stderr.take().expect("piped stderr")),
+    }
+}
