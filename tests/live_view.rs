@@ -25,8 +25,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use process::{
-    drain, peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of,
-    wait_with_timeout, VARYING_SOURCE,
+    drain, peer_on_domain, python, run_sh_cardio_ok, signal, spawn_node, spawn_sh_cardio,
+    stderr_of, wait_with_timeout, VARYING_SOURCE,
 };
 use serde_json::Value;
 use sh_cardio::interfaces::{published_schemas, HrvMetrics, SchemaInfo};
@@ -253,15 +253,7 @@ fn batch_ecg(duration_s: f64) -> Vec<(f64, f64)> {
         &duration,
     ];
     args.extend(VARYING_SOURCE);
-    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(&args)
-        .output()
-        .expect("run sh_cardio simulate");
-    assert!(
-        out.status.success(),
-        "simulate: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_sh_cardio_ok(&args, "simulate");
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t_s,ecg_mv,r_peak_beat"));

@@ -25,8 +25,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use process::{
-    drain, peer_on_domain, python, signal, spawn_node, spawn_sh_cardio, stderr_of,
-    wait_with_timeout, VARYING_SOURCE,
+    drain, peer_on_domain, python, run_sh_cardio_ok, signal, spawn_node, spawn_sh_cardio,
+    stderr_of, wait_with_timeout, VARYING_SOURCE,
 };
 use serde_json::Value;
 
@@ -91,15 +91,7 @@ fn batch_ecg(duration_s: f64) -> Vec<BatchSample> {
     .collect();
     args.extend(VARYING_SOURCE.iter().map(|s| s.to_string()));
     args.extend(BATCH_ECG.iter().map(|s| s.to_string()));
-    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(&args)
-        .output()
-        .expect("run sh_cardio simulate");
-    assert!(
-        out.status.success(),
-        "simulate failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_sh_cardio_ok(&args, "simulate failed");
     read_ecg_csv(&csv, "t_s,ecg_mv,r_peak_beat", 0)
 }
 
@@ -338,15 +330,14 @@ fn a_recorded_ecg_exports_and_replays_as_the_batch_ecg() {
     assert!(status.success(), "{}", stderr_of(&mut node));
 
     let csv_dir = dir.path().join("csv");
-    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(["export", mcap.to_str().unwrap(), "--csv"])
-        .arg(&csv_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_sh_cardio_ok(
+        &[
+            "export",
+            mcap.to_str().unwrap(),
+            "--csv",
+            csv_dir.to_str().unwrap(),
+        ],
+        "export",
     );
     let exported = read_ecg_csv(
         &csv_dir.join("ecg.csv"),
@@ -429,15 +420,14 @@ fn every_patient_of_a_ward_records_its_own_ecg() {
     let status = wait_with_timeout(&mut ward, Duration::from_secs(60), "the ward");
     assert!(status.success(), "{}", stderr_of(&mut ward));
     let csv_dir = dir.path().join("csv");
-    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
-        .args(["export", mcap.to_str().unwrap(), "--csv"])
-        .arg(&csv_dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_sh_cardio_ok(
+        &[
+            "export",
+            mcap.to_str().unwrap(),
+            "--csv",
+            csv_dir.to_str().unwrap(),
+        ],
+        "export",
     );
     let header = "log_time_ns,publish_time_ns,sample_index,stamp_ns,t_s,ecg_mv,r_peak_beat";
     let patients: Vec<Vec<BatchSample>> = ["patient_000_ecg.csv", "patient_001_ecg.csv"]

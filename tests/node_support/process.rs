@@ -148,3 +148,18 @@ pub fn drain(child: &mut Child) -> Drained {
         stderr: reader(child.stderr.take().expect("piped stderr")),
     }
 }
+
+/// Runs `sh_cardio ARGS` to the end (a batch command: nothing on DDS) and returns its output,
+/// failing the test with `what` and its stderr unless it exited 0.
+pub fn run_sh_cardio_ok<S: AsRef<std::ffi::OsStr>>(args: &[S], what: &str) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("run sh_cardio ({what}): {e}"));
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
