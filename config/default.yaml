@@ -97,6 +97,7 @@ node:
   ecg_wander_mv: 0.0         # baseline wander, RMS, mV (0 ..= 5)
   ecg_mains_mv: 0.0          # mains interference amplitude, mV (0 ..= 5)
   ecg_mains_hz: 50.0         # mains frequency, Hz: 50 | 60
+  ecg_block_s: 0.05          # simulated time per ecg message, s (0 ..= 1; 0 = one per tick)
   # The live view (docs/LIVEVIEW.md): the topics over the Foxglove WebSocket protocol.
   foxglove_port: 0           # TCP port of the Foxglove WebSocket server (0 = off; e.g. 8765)
   foxglove_address: 127.0.0.1  # bind address; non-loopback only with network: subnet

@@ -24,7 +24,7 @@ pub mod topic;
 pub use fan_in::{FanIn, FanInHandle};
 pub use logger::{LogLevel, LogWriter, Logger};
 pub use message::{Outgoing, PublishedMessage};
-pub use outputs::{EcgSettings, Outputs, RunningValues};
+pub use outputs::{EcgSettings, Outputs, RunningValues, DEFAULT_ECG_BLOCK_S, ECG_BLOCK_RANGE_S};
 pub use sink::{
     MemorySink, MemorySinkState, MessageSink, RecordingStatus, SinkError, StartError, StopError,
 };

@@ -191,6 +191,7 @@ fn ecg_settings(rate_hz: f64) -> EcgSettings {
             noise_mv: 0.05,
             ..EcgConfig::default()
         },
+        block_s: sh_cardio::ports::DEFAULT_ECG_BLOCK_S,
     }
 }
 

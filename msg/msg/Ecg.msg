@@ -1,6 +1,9 @@
-# A block of the synthetic single-lead ECG (docs/ECG.md), published on `ecg` once per tick of
-# the node (publish_rate_hz) with every sample the stream released since the previous block:
-# each sample once, in order. Every R peak is a model beat: the sample nearest each beat
+# A block of the synthetic single-lead ECG (docs/ECG.md), published on `ecg` with every sample
+# the stream released since the previous block: each sample once, in order. The stream releases
+# whole blocks of round(ecg_block_s * sample_rate_hz) samples (default ecg_block_s 0.05 s: 25
+# samples at 500 Hz), each at the node's first tick after its last sample is final, so a block
+# may hold several of them when a tick covers more (time_scale > 1); ecg_block_s 0 publishes
+# at every tick what became final. Every R peak is a model beat: the sample nearest each beat
 # instant carries it (r_peak_offsets, with the heartbeat topic's beat_index).
 # A P wave comes before its R peak, so the stream runs latency_s of simulated time behind the
 # model: a block is published when the model is latency_s past its last sample.

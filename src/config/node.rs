@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ecg::{EcgConfig, EcgConfigError};
 use crate::live_view::{BindError, LiveViewBind};
-use crate::ports::{EcgSettings, TopicId};
+use crate::ports::{EcgSettings, TopicId, DEFAULT_ECG_BLOCK_S, ECG_BLOCK_RANGE_S};
 
 /// Highest sensor-topic rate accepted, Hz: a 1 ms model step gives at most one new sample per
 /// millisecond.
@@ -83,6 +83,9 @@ pub struct NodeConfig {
     pub ecg_mains_mv: f64,
     /// Mains frequency, Hz: 50 or 60.
     pub ecg_mains_hz: f64,
+    /// Simulated time one `ecg` message covers, s (0 ..= 1; 0 = one message per tick with
+    /// whatever samples are final).
+    pub ecg_block_s: f64,
     /// Serve the node's topics over the Foxglove WebSocket protocol on this TCP port (the live
     /// view, docs/LIVEVIEW.md); 0 = off, the default. One server per process: a ward's first
     /// patient's setting serves every patient.
@@ -117,6 +120,7 @@ impl Default for NodeConfig {
             ecg_wander_mv: EcgConfig::default().wander_mv,
             ecg_mains_mv: EcgConfig::default().mains_mv,
             ecg_mains_hz: EcgConfig::default().mains_hz,
+            ecg_block_s: DEFAULT_ECG_BLOCK_S,
             foxglove_port: 0,
             foxglove_address: crate::live_view::DEFAULT_ADDRESS.into(),
         }
@@ -333,6 +337,12 @@ impl NodeConfig {
         if let Some(domain) = self.domain_id {
             check_range("domain_id", f64::from(domain), 0.0, 232.0)?;
         }
+        check_range(
+            "ecg_block_s",
+            self.ecg_block_s,
+            ECG_BLOCK_RANGE_S.0,
+            ECG_BLOCK_RANGE_S.1,
+        )?;
         self.ecg_settings().config.validate()?;
         self.live_view()?;
         self.node_name()?;
@@ -400,6 +410,7 @@ impl NodeConfig {
                 mains_hz: self.ecg_mains_hz,
                 ..EcgConfig::default()
             },
+            block_s: self.ecg_block_s,
         }
     }
 

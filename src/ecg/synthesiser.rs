@@ -286,6 +286,25 @@ impl EcgSynthesiser {
         Ready {
             synth: self,
             until_s,
+            end_index: u64::MAX,
+        }
+    }
+
+    /// Like [`Self::ready`], but yields only whole blocks: the final samples up to the last
+    /// index that is a multiple of `block_samples` (≥ 1), the rest waiting for a later call.
+    /// A live stream publishes one message per block instead of one per call: the same
+    /// samples, in fewer messages.
+    pub fn ready_in_blocks(&mut self, now_s: f64, block_samples: u64) -> Ready<'_> {
+        if now_s > self.known_s {
+            self.known_s = now_s;
+        }
+        let until_s = self.known_s - LATENCY_S;
+        let end = self.first_index_after(until_s);
+        let block_samples = block_samples.max(1);
+        Ready {
+            end_index: end - end % block_samples,
+            synth: self,
+            until_s,
         }
     }
 
@@ -413,6 +432,8 @@ pub struct Ready<'a> {
     synth: &'a mut EcgSynthesiser,
     /// Release samples at or before this time, s.
     until_s: f64,
+    /// And before this index.
+    end_index: u64,
 }
 
 impl Iterator for Ready<'_> {
@@ -420,7 +441,8 @@ impl Iterator for Ready<'_> {
 
     #[inline]
     fn next(&mut self) -> Option<EcgSample> {
-        if self.synth.sample_time_s(self.synth.next_index) <= self.until_s {
+        let index = self.synth.next_index;
+        if index < self.end_index && self.synth.sample_time_s(index) <= self.until_s {
             Some(self.synth.emit())
         } else {
             None

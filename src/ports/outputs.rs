@@ -27,14 +27,28 @@ pub struct RunningValues {
     pub ecg: EcgSettings,
 }
 
-/// What the live `ecg` topic publishes: whether it does, and the synthesiser's settings.
+/// What the live `ecg` topic publishes: whether it does, the synthesiser's settings, and how
+/// many samples go into one message.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EcgSettings {
     /// Whether `ecg` is published.
     pub enabled: bool,
     /// Rate and noise (and the respiratory modulation, which the node leaves at its defaults).
     pub config: EcgConfig,
+    /// Simulated time one `ecg` message covers, s: the stream releases whole blocks of
+    /// `round(block_s · f_s)` samples (at least one), so at real time it publishes `1 / block_s`
+    /// messages per second whatever the tick rate. 0 releases every final sample at every tick.
+    pub block_s: f64,
 }
+
+/// Allowed `block_s`, s: up to a second (the stream's latency grows by up to one block).
+pub const ECG_BLOCK_RANGE_S: (f64, f64) = (0.0, 1.0);
+
+/// The default `block_s`, s: 20 messages per second, 25 samples each at 500 Hz. A message per
+/// 100-Hz tick made the `ecg` topic as costly as a second `blood_pressure`: RustDDS's cost is per
+/// message, not per sample (docs/NODE.md, "With the `ecg` topic"); a display refreshes at 20 Hz
+/// without a visible step.
+pub const DEFAULT_ECG_BLOCK_S: f64 = 0.05;
 
 /// Where the driver's messages go.
 pub trait Outputs {

@@ -509,6 +509,7 @@ impl Driver {
             }
             ParameterChange::EcgEnabled(enabled) => self.apply_ecg(|s| s.enabled = enabled),
             ParameterChange::Ecg(config) => self.apply_ecg(|s| s.config = config),
+            ParameterChange::EcgBlock(block_s) => self.apply_ecg(|s| s.block_s = block_s),
         };
         match result {
             Ok(text) => self.logger.info(&format!("parameter set: {text}")),
@@ -532,8 +533,14 @@ impl Driver {
         let c = settings.config;
         Ok(format!(
             "ecg_enabled = {}, ecg_rate_hz = {} Hz, ecg_noise_mv = {} mV, ecg_wander_mv = {} mV, \
-             ecg_mains_mv = {} mV at {} Hz",
-            settings.enabled, c.sample_rate_hz, c.noise_mv, c.wander_mv, c.mains_mv, c.mains_hz
+             ecg_mains_mv = {} mV at {} Hz, ecg_block_s = {} s",
+            settings.enabled,
+            c.sample_rate_hz,
+            c.noise_mv,
+            c.wander_mv,
+            c.mains_mv,
+            c.mains_hz,
+            settings.block_s
         ))
     }
 
@@ -825,10 +832,12 @@ mod tests {
         let mut bench = Bench::new(1.0);
         bench.run_until(ms(2000));
         let blocks = &bench.out.ecg;
-        // from the tick at 0.5 s on, one block per tick, each starting where the last ended
-        assert_eq!(blocks.len(), 151);
+        // from the tick at 0.55 s on, one block of 50 ms (25 samples) every fifth tick, each
+        // starting where the last ended
+        assert_eq!(blocks.len(), 30);
         let mut next = 0;
         for block in blocks {
+            assert_eq!(block.samples_mv.len(), 25);
             assert_eq!(block.first_sample_index, next);
             assert_eq!(block.sim_time_s, next as f64 / 500.0);
             let stamp = block.header.stamp.sec as i64 * 1_000_000_000
@@ -838,9 +847,27 @@ mod tests {
             assert_eq!(block.latency_s, 0.5);
             next += block.samples_mv.len() as u64;
         }
-        assert_eq!(next, 751, "samples up to 1.5 s: 2 s less the latency");
+        assert_eq!(
+            next, 750,
+            "the whole blocks up to 1.5 s: 2 s less the latency"
+        );
         let stamps = bench.out.stamps(TopicId::Ecg);
         assert_eq!(stamps.len(), blocks.len());
+        // ecg_block_s = 0: one block per tick with every final sample
+        bench.apply(ms(2000), Command::Parameter(ParameterChange::EcgBlock(0.0)));
+        assert_eq!(bench.out.mirrored.last().unwrap().ecg.block_s, 0.0);
+        bench.run_until(ms(2500));
+        let per_tick = &bench.out.ecg[30..];
+        assert_eq!(
+            per_tick.len(),
+            50,
+            "one block per tick from 2.01 s to 2.5 s"
+        );
+        for block in per_tick {
+            assert_eq!(block.first_sample_index, next);
+            next += block.samples_mv.len() as u64;
+        }
+        assert_eq!(next, 1001, "samples up to 2.0 s");
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! The live ECG of one patient: an [`EcgSynthesiser`] fed the model's beats as the driver steps
-//! it, cut into one block per tick. Pure like the driver that owns it: no DDS, no clock; the
-//! driver passes the model's time in and publishes the [`EcgBlock`]s it gets back.
+//! it, cut into blocks of `block_s` of simulated time ([`EcgSettings::block_s`]); a tick
+//! publishes the whole blocks that became final, as one message (none when none did). Pure
+//! like the driver that owns it: no DDS, no clock; the driver passes the model's time in and
+//! publishes the [`EcgBlock`]s it gets back.
 //!
 //! The synthesiser is the batch run's (`sh_cardio simulate --ecg`), fed the same beats and
 //! asked for the same samples, so with the same seed and settings the live samples are the
@@ -105,7 +107,8 @@ impl EcgStream {
     pub fn take_block(&mut self, now_s: f64) -> Option<EcgBlock> {
         if self.settings.enabled {
             let rate = self.synth.config().sample_rate_hz;
-            EcgBlock::of(self.synth.ready(now_s), rate)
+            let block_samples = (self.settings.block_s * rate).round().max(1.0) as u64;
+            EcgBlock::of(self.synth.ready_in_blocks(now_s, block_samples), rate)
         } else {
             self.synth.skip_to(now_s);
             None
@@ -134,7 +137,13 @@ impl EcgStream {
     /// The run ended at `end_s` (a restart follows): its last samples, which no beat can
     /// change any more, as a block when the stream is on.
     pub fn finish_run(&mut self, end_s: f64) -> Option<EcgBlock> {
-        self.take_block(end_s + LATENCY_S)
+        if self.settings.enabled {
+            let rate = self.synth.config().sample_rate_hz;
+            EcgBlock::of(self.synth.ready(end_s + LATENCY_S), rate)
+        } else {
+            self.synth.skip_to(end_s + LATENCY_S);
+            None
+        }
     }
 
     /// A new run at t = 0, seeded `seed`, breathing as `respiration`.
@@ -160,6 +169,7 @@ mod tests {
                 noise_mv: 0.05,
                 ..EcgConfig::default()
             },
+            block_s: 0.0,
         }
     }
 
@@ -241,6 +251,64 @@ mod tests {
                     "sample {index}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_block_period_groups_the_same_samples_into_whole_blocks() {
+        let per_tick = {
+            let mut sim = model();
+            let mut stream = EcgStream::new(on(), 5, Respiration::of(sim.params())).unwrap();
+            run(&mut stream, &mut sim, 600, 10, |_, _, _| {})
+        };
+        // 50 ms at 500 Hz: 25 samples; ticks of 10 ms and of 70 ms (several blocks per tick)
+        for steps in [10, 70] {
+            let mut sim = model();
+            let settings = EcgSettings {
+                block_s: 0.05,
+                ..on()
+            };
+            let mut stream = EcgStream::new(settings, 5, Respiration::of(sim.params())).unwrap();
+            let blocks = run(&mut stream, &mut sim, 6000 / steps, steps, |_, _, _| {});
+            let end_s = sim.time_s();
+            let mut all = blocks.clone();
+            all.extend(stream.finish_run(end_s));
+            for block in &blocks {
+                assert_eq!(block.first_index % 25, 0, "{steps}-step ticks");
+                assert_eq!(block.samples_mv.len() % 25, 0, "{steps}-step ticks");
+            }
+            let per_block_tick = if steps == 10 { 1 } else { 2 };
+            assert!(blocks
+                .iter()
+                .all(|b| b.samples_mv.len() <= 25 * per_block_tick));
+            // final at 6.0 s (5.95 s): samples 0 ..= 2750 (2725), of which whole blocks: 2750
+            // (2725)
+            let released: usize = blocks.iter().map(|b| b.samples_mv.len()).sum();
+            assert_eq!(released, if steps == 10 { 2750 } else { 2725 });
+            if steps == 10 {
+                assert_eq!(blocks.len(), 110);
+            }
+            // the same samples and R peaks as one block per tick, bit for bit, up to where
+            // the per-tick stream stopped
+            let (a, b) = (samples(&per_tick), samples(&all));
+            assert!(b.len() >= a.len());
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!((x.0, x.1.to_bits()), (y.0, y.1.to_bits()));
+            }
+            let peaks = |blocks: &[EcgBlock]| -> Vec<(u64, u64)> {
+                blocks
+                    .iter()
+                    .flat_map(|b| {
+                        b.r_peaks
+                            .iter()
+                            .map(|&(o, beat)| (b.first_index + u64::from(o), beat))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect()
+            };
+            let (pa, pb) = (peaks(&per_tick), peaks(&all));
+            assert!(!pa.is_empty());
+            assert_eq!(pa[..], pb[..pa.len()]);
         }
     }
 

@@ -23,6 +23,7 @@ use crate::ecg::config::{AMPLITUDE_RANGE_MV, MAINS_HZ, SAMPLE_RATE_RANGE_HZ};
 use crate::ecg::{EcgConfig, EcgConfigError};
 use crate::model::params::DELAY_RANGE_S;
 use crate::model::{NoiseMode, ParamError, Params, Preset};
+use crate::ports::ECG_BLOCK_RANGE_S;
 
 use crate::config::node::{PUBLISH_RATE_RANGE_HZ, TIME_SCALE_RANGE};
 pub use crate::ports::RunningValues;
@@ -169,6 +170,8 @@ pub enum ParameterChange {
     EcgEnabled(bool),
     /// New ECG settings (one of rate, noise, wander, mains changed), from the next sample on.
     Ecg(EcgConfig),
+    /// New simulated time per `ecg` message, s, from the next message on.
+    EcgBlock(f64),
 }
 
 const DOUBLE_HINT: &str = " (write 3.0, not 3)";
@@ -211,7 +214,7 @@ fn seed_value(seed: u64) -> ParameterValue {
 }
 
 /// Every parameter of the node, and ros2-client's built-in `use_sim_time`.
-pub const PARAMETERS: [Parameter; 17] = [
+pub const PARAMETERS: [Parameter; 18] = [
     Parameter {
         name: "theta_cna_s",
         config_key: Some("model.theta_cna_s"),
@@ -490,6 +493,20 @@ pub const PARAMETERS: [Parameter; 17] = [
         }),
     },
     Parameter {
+        name: "ecg_block_s",
+        config_key: Some("node.ecg_block_s"),
+        kind: ValueKind::Double,
+        description: "Simulated time one ecg message covers [s]: whole blocks of \
+                      round(ecg_block_s * ecg_rate_hz) samples, published at the first tick \
+                      after they are final; 0 = every final sample at every tick",
+        additional_constraints: "",
+        range: Range::Double(ECG_BLOCK_RANGE_S.0, ECG_BLOCK_RANGE_S.1),
+        access: Some(Access {
+            current: |r| ParameterValue::Double(r.ecg.block_s),
+            change: |_, v| Ok(ParameterChange::EcgBlock(double("ecg_block_s", v)?)),
+        }),
+    },
+    Parameter {
         name: "use_sim_time",
         config_key: None,
         kind: ValueKind::Bool,
@@ -592,6 +609,7 @@ impl RunningValues {
             ParameterChange::Seed(seed) => self.seed = seed,
             ParameterChange::EcgEnabled(on) => self.ecg.enabled = on,
             ParameterChange::Ecg(config) => self.ecg.config = config,
+            ParameterChange::EcgBlock(block_s) => self.ecg.block_s = block_s,
         }
     }
 }
@@ -630,6 +648,9 @@ impl ParameterChange {
                 in_range("publish_rate_hz", rate, PUBLISH_RATE_RANGE_HZ)
             }
             ParameterChange::Ecg(config) => Ok(config.validate()?),
+            ParameterChange::EcgBlock(block_s) => {
+                in_range("ecg_block_s", block_s, ECG_BLOCK_RANGE_S)
+            }
             ParameterChange::Respiration(_)
             | ParameterChange::Preset(_)
             | ParameterChange::Seed(_)

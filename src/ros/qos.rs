@@ -4,7 +4,7 @@
 //! |---|---|---|
 //! | `blood_pressure`, `neural_activity` | reliable (config: best-effort), volatile, keep-last 10 | matches `ros2 topic echo` and rclpy's default (reliable) subscribers; a full send window drops the sample instead of stalling the simulation |
 //! | `heartbeat` | reliable, volatile, keep-last `heartbeat_depth` (1000) | every beat matters; the deep history lets a subscriber that keeps up on average lose none |
-//! | `ecg` | as the sensor streams (reliable by default), volatile, keep-last 100 | a waveform: like the other waveforms it follows `sensor_reliability`, so `ros2 topic echo` and rclpy's default subscriber match; a gap in a waveform is damage, so it keeps a second of blocks (at 100 Hz) for a subscriber that stalls; a full send window drops a block (the gap shows in `first_sample_index`) instead of stalling the simulation |
+//! | `ecg` | as the sensor streams (reliable by default), volatile, keep-last 100 | a waveform: like the other waveforms it follows `sensor_reliability`, so `ros2 topic echo` and rclpy's default subscriber match; a gap in a waveform is damage, so it keeps 5 s of blocks (of the default 50 ms) for a subscriber that stalls; a full send window drops a block (the gap shows in `first_sample_index`) instead of stalling the simulation |
 //! | `hrv` (the HRV node's) | reliable, volatile, keep-last 10 | every update matters to a recorder; a reader more than ten updates behind loses the oldest |
 //! | `status` | reliable, transient-local, keep-last 1 | a late joiner gets the current state at once |
 //! | `/clock` | best-effort, volatile, keep-last 1 | rclcpp's `ClockQoS`; only the newest time matters |
@@ -51,7 +51,8 @@ pub fn sensor(config: &NodeConfig) -> TopicQos {
     }
 }
 
-/// Keep-last depth of `ecg`: a second of blocks at the default 100 Hz tick.
+/// Keep-last depth of `ecg`: 5 s of blocks at the default `ecg_block_s` of 50 ms (1 s with
+/// `ecg_block_s: 0` at the default 100 Hz tick).
 pub const ECG_DEPTH: usize = 100;
 
 /// QoS of `ecg`: the sensor streams' reliability, a deeper history.
