@@ -30,6 +30,7 @@ use process::{
 };
 use serde_json::Value;
 use sh_cardio::interfaces::{published_schemas, HrvMetrics, SchemaInfo};
+use sh_cardio::live_view::trace;
 
 /// Messages each watched topic must deliver (and, compared, on both transports).
 const MIN_MESSAGES: &str = "100";
@@ -116,8 +117,8 @@ fn stop(mut child: Child, what: &str) -> String {
     err
 }
 
-/// The node's topics under `namespace` (`""` or `/patient_000`), `/clock` left out, and the
-/// HRV node's `hrv` that the live view forwards.
+/// The node's topics under `namespace` (`""` or `/patient_000`), `/clock` left out, the
+/// live view's ECG trace, and the HRV node's `hrv` that the live view forwards.
 fn node_topics(namespace: &str) -> Vec<String> {
     [
         "blood_pressure",
@@ -125,6 +126,7 @@ fn node_topics(namespace: &str) -> Vec<String> {
         "heartbeat",
         "status",
         "ecg",
+        "ecg/trace",
         "hrv",
     ]
     .iter()
@@ -142,12 +144,14 @@ fn type_of(topic: &str) -> &'static str {
         "ecg" => "sh_cardio_msgs/msg/Ecg",
         "clock" => "rosgraph_msgs/msg/Clock",
         "hrv" => "sh_cardio_msgs/msg/HrvMetrics",
+        "trace" => trace::SCHEMA_NAME,
         other => panic!("unknown topic {other}"),
     }
 }
 
 /// Exactly `topics` are advertised, each as CDR with the `ros2msg` schema the recorder
-/// writes into an MCAP file, under the type's ROS name.
+/// writes into an MCAP file, under the type's ROS name; an ECG trace as JSON with its JSON
+/// Schema.
 fn assert_channels(result: &Value, topics: &[String]) {
     let mut schemas: BTreeMap<String, String> = published_schemas()
         .into_iter()
@@ -166,6 +170,17 @@ fn assert_channels(result: &Value, topics: &[String]) {
     for channel in channels {
         let topic = channel["topic"].as_str().unwrap();
         let type_name = type_of(topic);
+        if topic.ends_with("/ecg/trace") {
+            assert_eq!(channel["encoding"], "json", "{topic}");
+            assert_eq!(channel["schemaEncoding"], "jsonschema", "{topic}");
+            assert_eq!(channel["schemaName"], trace::SCHEMA_NAME, "{topic}");
+            assert_eq!(
+                channel["schema"].as_str(),
+                Some(trace::JSON_SCHEMA),
+                "{topic}"
+            );
+            continue;
+        }
         assert_eq!(channel["encoding"], "cdr", "{topic}");
         assert_eq!(channel["schemaEncoding"], "ros2msg", "{topic}");
         assert_eq!(channel["schemaName"], type_name, "{topic}");
@@ -235,8 +250,8 @@ fn assert_same_as_dds(result: &Value, topic: &str) -> usize {
 }
 
 /// `sh_cardio simulate --ecg` of the node's model (default ECG settings) from t = 0: sample
-/// `i` at position `i`, as (t_s, ecg_mv).
-fn batch_ecg(duration_s: f64) -> Vec<(f64, f64)> {
+/// `i` at position `i`, as (t_s, ecg_mv, whether it carries an R peak).
+fn batch_ecg(duration_s: f64) -> Vec<(f64, f64, bool)> {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("ecg.csv");
     let beats = dir.path().join("beats.csv");
@@ -260,7 +275,11 @@ fn batch_ecg(duration_s: f64) -> Vec<(f64, f64)> {
     lines
         .map(|line| {
             let cells: Vec<&str> = line.split(',').collect();
-            (cells[0].parse().unwrap(), cells[1].parse().unwrap())
+            (
+                cells[0].parse().unwrap(),
+                cells[1].parse().unwrap(),
+                !cells[2].is_empty(),
+            )
         })
         .collect()
 }
@@ -289,7 +308,7 @@ fn assert_ecg_is_the_batch(messages: &[Value]) -> usize {
             .iter()
             .enumerate()
         {
-            let (t_s, want) = batch[first + k];
+            let (t_s, want, _) = batch[first + k];
             let got = mv.as_f64().unwrap();
             assert_eq!(
                 got.to_bits(),
@@ -301,6 +320,53 @@ fn assert_ecg_is_the_batch(messages: &[Value]) -> usize {
         }
     }
     checked
+}
+
+/// Every ECG trace message the WebSocket delivered is one sample of the batch run, bit for
+/// bit, with its R-peak mark and its own time: consecutive samples 2 ms apart on the stamps
+/// (a viewer's queue may drop messages under load, so a gap is allowed, never a repeat).
+/// Returns the number of samples checked.
+fn assert_trace_is_the_batch(messages: &[Value]) -> usize {
+    let index = |m: &Value| m["fields"]["sample_index"].as_u64().unwrap();
+    let last = index(messages.last().unwrap());
+    let batch = batch_ecg(last as f64 / RATE_HZ + 2.0);
+    for m in messages {
+        let i = index(m) as usize;
+        let (t_s, mv, r_peak) = batch[i];
+        let f = &m["fields"];
+        assert_eq!(
+            f["mv"].as_f64().unwrap().to_bits(),
+            mv.to_bits(),
+            "sample {i}"
+        );
+        assert_eq!(f["sim_time_s"].as_f64().unwrap().to_bits(), t_s.to_bits());
+        assert_eq!(f["r_peak"].as_bool(), Some(r_peak), "sample {i}");
+    }
+    let mut consecutive = 0;
+    for pair in messages.windows(2) {
+        let (a, b) = (index(&pair[0]), index(&pair[1]));
+        assert!(b > a, "trace samples {a} then {b}");
+        if b == a + 1 {
+            let step =
+                pair[1]["stamp_ns"].as_u64().unwrap() - pair[0]["stamp_ns"].as_u64().unwrap();
+            assert!(
+                (1_999_999..=2_000_001).contains(&step),
+                "{a} → {b}: {step} ns"
+            );
+            consecutive += 1;
+        }
+    }
+    assert!(consecutive > 0, "no two consecutive trace samples arrived");
+    let peaks = messages
+        .iter()
+        .filter(|m| m["fields"]["r_peak"] == true)
+        .count();
+    assert!(
+        peaks > 0 || messages.len() < 500,
+        "no R peak in {} samples",
+        messages.len()
+    );
+    messages.len()
 }
 
 #[test]
@@ -320,7 +386,13 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     let hrv = spawn_sh_cardio(domain, "hrv", &["--duration-s", RUN_S]);
     let mut expect = node_topics("");
     expect.push("/clock".into());
-    let watched = ["/ecg", "/blood_pressure", "/heartbeat", "/hrv=3"];
+    let watched = [
+        "/ecg",
+        "/ecg/trace=2000",
+        "/blood_pressure",
+        "/heartbeat",
+        "/hrv=3",
+    ];
     let compared = ["/ecg", "/blood_pressure"];
     let result = peer_result(
         watch_peer(domain, port, &expect, &watched, &compared),
@@ -334,6 +406,7 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     let ecg = assert_same_as_dds(&result, "/ecg");
     let pressure = assert_same_as_dds(&result, "/blood_pressure");
     let samples = assert_ecg_is_the_batch(websocket_messages(&result, "/ecg"));
+    let traced = assert_trace_is_the_batch(websocket_messages(&result, "/ecg/trace"));
     let beats = websocket_messages(&result, "/heartbeat");
     for pair in beats.windows(2) {
         assert!(
@@ -357,7 +430,8 @@ fn a_node_serves_its_topics_to_a_foxglove_client_as_the_cdr_dds_delivers() {
     );
     eprintln!(
         "live view: {ecg} ecg and {pressure} blood_pressure messages equal to DDS's, {samples} \
-         ECG samples equal to the batch run's, {} beats, {} hrv updates",
+         ECG samples and {traced} trace samples equal to the batch run's, {} beats, {} hrv \
+         updates",
         beats.len(),
         updates.len()
     );
@@ -647,7 +721,17 @@ fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_messa
     }
     let paths = layout_paths();
     assert!(paths.len() >= 7, "{paths:?}");
+    // the live view's own ECG trace channel: a JSON Schema, not a .msg
+    let trace: Value = serde_json::from_str(sh_cardio::live_view::trace::JSON_SCHEMA).unwrap();
     for (topic, field) in &paths {
+        if topic == "/ecg/trace" {
+            assert_eq!(
+                trace["properties"][field.as_str()]["type"],
+                "number",
+                "{topic}.{field} is not a number in the trace's schema"
+            );
+            continue;
+        }
         let definition = definitions
             .get(topic.as_str())
             .unwrap_or_else(|| panic!("the layout plots {topic}, which nothing here publishes"));
@@ -662,7 +746,7 @@ fn every_series_of_the_foxglove_layout_names_a_numeric_field_of_its_topics_messa
             "{topic}.{field} is a {kind}, not a number to plot"
         );
     }
-    for wanted in ["/ecg", "/blood_pressure", "/heartbeat", "/hrv"] {
+    for wanted in ["/ecg/trace", "/blood_pressure", "/heartbeat", "/hrv"] {
         assert!(
             paths.iter().any(|(t, _)| t == wanted),
             "no panel plots {wanted}"
@@ -709,9 +793,14 @@ fn a_replay_serves_the_recorded_cdr_and_schemas_at_the_recorded_stamps() {
             "18771",
         ],
     );
-    let expect = ["/ecg".to_string(), "/blood_pressure".to_string()];
+    let expect = [
+        "/ecg".to_string(),
+        "/ecg/trace".to_string(),
+        "/blood_pressure".to_string(),
+    ];
+    let watched = ["/ecg", "/ecg/trace=500", "/blood_pressure"];
     let result = peer_result(
-        watch_peer(domain, 18_771, &expect, &["/ecg", "/blood_pressure"], &[]),
+        watch_peer(domain, 18_771, &expect, &watched, &[]),
         "the live-view peer of the replay",
     );
     stop(replay, "the replay");
@@ -730,5 +819,31 @@ fn a_replay_serves_the_recorded_cdr_and_schemas_at_the_recorded_stamps() {
                 "{topic} at {stamp}: not the recorded bytes"
             );
         }
+    }
+    // The trace of the replayed ECG: every sample the recorded blocks hold, at its stamp.
+    let mut recorded_samples: BTreeMap<u64, (u64, f64)> = BTreeMap::new();
+    for (stamp, hex) in recorded(&mcap, "/ecg") {
+        let bytes: Vec<u8> = (0..hex.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap())
+            .collect();
+        let block: sh_cardio::interfaces::Ecg = sh_cardio::interfaces::from_cdr(&bytes).unwrap();
+        for (k, mv) in block.samples_mv.iter().enumerate() {
+            let at = stamp + (k as f64 * 1e9 / block.sample_rate_hz).round() as u64;
+            recorded_samples.insert(block.first_sample_index + k as u64, (at, *mv));
+        }
+    }
+    // (a loop starts the stamps again: no order across the whole run)
+    let traced = result["websocket"]["/ecg/trace"].as_array().unwrap();
+    assert!(traced.len() >= 500, "{} trace samples", traced.len());
+    for m in traced {
+        let index = m["fields"]["sample_index"].as_u64().unwrap();
+        let (at, mv) = recorded_samples[&index];
+        assert_eq!(
+            m["stamp_ns"].as_u64(),
+            Some(at),
+            "trace sample {index}: stamp"
+        );
+        assert_eq!(m["fields"]["mv"].as_f64().unwrap().to_bits(), mv.to_bits());
     }
 }

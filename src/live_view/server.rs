@@ -144,11 +144,39 @@ impl ChannelFactory {
         schema_encoding: &str,
         schema_data: Vec<u8>,
     ) -> Result<LiveChannel, LiveViewError> {
+        self.raw_channel(
+            topic,
+            "cdr",
+            Schema::new(schema_name, schema_encoding, schema_data),
+        )
+    }
+
+    /// A JSON channel for `topic` whose messages follow the JSON Schema `json_schema` (named
+    /// `schema_name`): for what the live view adds beside the ROS topics (the ECG trace).
+    pub fn json_channel(
+        &self,
+        topic: &str,
+        schema_name: &str,
+        json_schema: Vec<u8>,
+    ) -> Result<LiveChannel, LiveViewError> {
+        self.raw_channel(
+            topic,
+            "json",
+            Schema::new(schema_name, "jsonschema", json_schema),
+        )
+    }
+
+    fn raw_channel(
+        &self,
+        topic: &str,
+        message_encoding: &str,
+        schema: Schema,
+    ) -> Result<LiveChannel, LiveViewError> {
         let raw = self
             .context
             .channel_builder(topic)
-            .message_encoding("cdr")
-            .schema(Schema::new(schema_name, schema_encoding, schema_data))
+            .message_encoding(message_encoding)
+            .schema(schema)
             .build_raw()
             .map_err(|source| LiveViewError::Channel {
                 topic: topic.to_string(),
@@ -185,8 +213,13 @@ impl LiveChannel {
     /// clients, logged at `log_time_ns` (ns since the Unix epoch: the message's stamp). Never
     /// waits: a client whose queue is full loses its oldest queued message.
     pub fn log_cdr(&self, cdr: &[u8], log_time_ns: u64) {
+        self.log_bytes(cdr, log_time_ns);
+    }
+
+    /// Sends one message of the channel's encoding, as [`Self::log_cdr`] does.
+    pub fn log_bytes(&self, message: &[u8], log_time_ns: u64) {
         self.raw
-            .log_with_meta(cdr, PartialMetadata::with_log_time(log_time_ns));
+            .log_with_meta(message, PartialMetadata::with_log_time(log_time_ns));
     }
 
     /// Serializes `message` to CDR and sends it, when a client is subscribed.

@@ -2,10 +2,11 @@
 //! [`MessageSink`] port the recorder takes them from, so the live view sees exactly what is
 //! published (every patient's topics in a ward, through its fan-in).
 
-use crate::interfaces::schema_by_ros_name;
-use crate::ports::{MessageSink, PublishedMessage, TopicInfo};
+use crate::interfaces::{schema_by_ros_name, Ecg, RosInterface};
+use crate::ports::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
 
 use super::server::{ChannelFactory, LiveChannel, LiveView};
+use super::trace::EcgTrace;
 
 /// A [`MessageSink`] that serves each advertised topic as a live-view channel.
 pub struct LiveViewSink {
@@ -15,6 +16,8 @@ pub struct LiveViewSink {
     /// a type without a schema (never the case for the node's own types) or a channel the SDK
     /// refused (logged).
     topics: Vec<Option<LiveChannel>>,
+    /// The trace of each advertised `ecg` topic, by the same index; `None` for other types.
+    traces: Vec<Option<EcgTrace>>,
 }
 
 impl LiveViewSink {
@@ -23,6 +26,7 @@ impl LiveViewSink {
         LiveViewSink {
             channels: view.channels(),
             topics: Vec::new(),
+            traces: Vec::new(),
         }
     }
 
@@ -42,19 +46,39 @@ impl LiveViewSink {
             .ok()
     }
 
+    /// The trace of `info`, if it is an `ecg` topic.
+    fn open_trace(&self, info: &TopicInfo) -> Option<EcgTrace> {
+        if info.type_name.ros_name() != Ecg::TYPE.ros_name() {
+            return None;
+        }
+        EcgTrace::open(&self.channels, &info.topic)
+            .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
+            .ok()
+    }
+
     fn channel(&self, topic_index: usize) -> Option<&LiveChannel> {
         self.topics.get(topic_index).and_then(Option::as_ref)
+    }
+
+    fn trace(&self, topic_index: usize) -> Option<&EcgTrace> {
+        self.traces.get(topic_index).and_then(Option::as_ref)
     }
 }
 
 impl MessageSink for LiveViewSink {
     fn advertise(&mut self, topics: &[TopicInfo]) {
         self.topics = topics.iter().map(|info| self.open(info)).collect();
+        self.traces = topics.iter().map(|info| self.open_trace(info)).collect();
     }
 
     /// Serializes and sends the message while a client watches its topic; its log time is
     /// its stamp (`publish_time_ns`), the sample's instant on ROS time.
     fn on_message(&mut self, message: PublishedMessage) {
+        if let (Some(trace), Outgoing::Ecg(block)) =
+            (self.trace(message.topic_index), &message.payload)
+        {
+            trace.log(block, message.publish_time_ns);
+        }
         let Some(channel) = self.channel(message.topic_index) else {
             return;
         };
@@ -73,5 +97,6 @@ impl MessageSink for LiveViewSink {
     fn wants(&self, topic_index: usize) -> bool {
         self.channel(topic_index)
             .is_some_and(LiveChannel::is_watched)
+            || self.trace(topic_index).is_some_and(EcgTrace::is_watched)
     }
 }

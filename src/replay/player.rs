@@ -18,8 +18,8 @@ use futures::FutureExt;
 use ros2_client::qos::WhenFull;
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher};
 
-use crate::interfaces::{Clock, RosInterface, Time};
-use crate::live_view::{ChannelFactory, LiveChannel, LiveViewBind};
+use crate::interfaces::{Clock, Ecg, RosInterface, Time};
+use crate::live_view::{ChannelFactory, EcgTrace, LiveChannel, LiveViewBind};
 use crate::ports::TopicQos;
 use crate::record::profile::{QosDurability, QosReliability};
 use crate::ros::host::{Ending, Host, Part};
@@ -206,6 +206,21 @@ fn live_channels(live: &ChannelFactory, recording: &Recording) -> Vec<Option<Liv
         .collect()
 }
 
+/// The live view's ECG trace of each recorded `ecg` channel (`None` for the others).
+fn ecg_traces(live: &ChannelFactory, recording: &Recording) -> Vec<Option<EcgTrace>> {
+    recording
+        .channels
+        .iter()
+        .map(|channel| {
+            // every replayed channel is CDR (`Recording` refuses the others)
+            (channel.type_name == Ecg::TYPE.ros_name())
+                .then(|| EcgTrace::open(live, &channel.topic))?
+                .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
+                .ok()
+        })
+        .collect()
+}
+
 /// The player's node and publishers.
 struct Player {
     node: Node,
@@ -213,6 +228,8 @@ struct Player {
     clock: Option<Publisher<Clock>>,
     /// The live view's channels, by recorded channel; empty without a live view.
     live: Vec<Option<LiveChannel>>,
+    /// The live view's ECG trace of each recorded `ecg` channel (CDR), by recorded channel.
+    traces: Vec<Option<EcgTrace>>,
 }
 
 impl Player {
@@ -277,14 +294,22 @@ impl Player {
     /// to the live view's channel, logged at its stamp).
     fn publish(&self, recording: &Recording, message: &ReplayMessage, report: &mut PlayReport) {
         let channel = &recording.channels[message.channel];
+        let stamp = if message.publish_time_ns > 0 {
+            message.publish_time_ns
+        } else {
+            message.log_time_ns
+        };
         if let Some(live) = self.live.get(message.channel).and_then(Option::as_ref) {
             if live.is_watched() {
-                let stamp = if message.publish_time_ns > 0 {
-                    message.publish_time_ns
-                } else {
-                    message.log_time_ns
-                };
                 live.log_cdr(&message.payload, stamp);
+            }
+        }
+        if let Some(trace) = self.traces.get(message.channel).and_then(Option::as_ref) {
+            if trace.is_watched() {
+                match crate::interfaces::from_cdr::<Ecg>(&message.payload) {
+                    Ok(block) => trace.log(&block, stamp),
+                    Err(e) => log::debug!("live view: an ecg message does not decode: {e}"),
+                }
             }
         }
         let (Some(publisher), Some(raw)) = (
@@ -387,7 +412,12 @@ async fn play_with(
         publishers,
         clock,
         live: live
-            .map(|factory| live_channels(&factory, recording))
+            .as_ref()
+            .map(|factory| live_channels(factory, recording))
+            .unwrap_or_default(),
+        traces: live
+            .as_ref()
+            .map(|factory| ecg_traces(factory, recording))
             .unwrap_or_default(),
     };
     let shutdown = shutdown.fuse();

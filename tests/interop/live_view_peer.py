@@ -1,7 +1,8 @@
 """A Foxglove WebSocket client of the node's live view, written against the protocol, not the
 node: Python `websockets` (RFC 6455) offering the `foxglove.sdk.v1` subprotocol, channels
 decoded from the schema the server advertises with `mcap-ros2-support`'s decoder factory (the
-ROS 2 `.msg` parser and CDR reader Foxglove's own MCAP tools use). Optionally also a Cyclone
+ROS 2 `.msg` parser and CDR reader Foxglove's own MCAP tools use); a `json` channel (the ECG
+trace) with Python's `json`. Optionally also a Cyclone
 DDS subscriber (the types of cyclone_peer.py, as rmw_cyclonedds puts them on the wire) on the
 same topics, so the Rust test can compare what the two transports delivered.
 
@@ -67,7 +68,9 @@ def plain(value):
 
 
 def stamp_ns(header):
-    return header["stamp"]["sec"] * 1_000_000_000 + header["stamp"]["nanosec"]
+    """A ROS header's stamp (`nanosec`), or a Foxglove JSON one's (`nsec`), in ns."""
+    stamp = header["stamp"]
+    return stamp["sec"] * 1_000_000_000 + stamp.get("nanosec", stamp.get("nsec", 0))
 
 
 def connect_when_listening(url, offered, deadline, **options):
@@ -195,8 +198,12 @@ def watch(args):
                     encoding=channel["schemaEncoding"],
                     data=channel["schema"].encode(),
                 )
-                decode = decoders.decoder_for(channel["encoding"], schema)
-                fields = plain(decode(payload))
+                if channel["encoding"] == "json":
+                    # the live view's own JSON channels (the ECG trace): plain JSON text
+                    fields = json.loads(payload.decode("utf-8"))
+                else:
+                    decode = decoders.decoder_for(channel["encoding"], schema)
+                    fields = plain(decode(payload))
                 received[channel["topic"]].append(
                     {
                         "log_time_ns": log_time,
