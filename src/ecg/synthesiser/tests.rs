@@ -308,3 +308,71 @@ fn a_refused_setting_changes_nothing() {
     assert_eq!(synth.next_index(), next);
     assert_eq!(synth.config(), &EcgConfig::default());
 }
+
+#[test]
+fn the_recurrence_stays_on_the_closed_form_of_every_wave() {
+    let morphology = Morphology::ecgsyn();
+    let mut worst: f64 = 0.0;
+    let mut compared = 0;
+    for rate_hz in [125.0, 500.0, 1000.0] {
+        for rr_s in [0.3, 1.0, 2.0] {
+            for (k, wave) in morphology.beat(rr_s).iter().enumerate() {
+                // an R peak off the grid, so no sample falls on a centre by construction
+                let t_r_s = 3.000_37;
+                let mut placed = PlacedWave::of(wave, t_r_s);
+                let mut nonzero = 0;
+                for index in 0..(6.0 * rate_hz) as u64 {
+                    let t_s = index as f64 / rate_hz;
+                    let closed = placed.closed_form(t_s);
+                    let recurred = placed.at(index, t_s, rate_hz);
+                    let error = (recurred - closed).abs() / wave.amplitude_mv.abs();
+                    assert!(
+                        error < 1e-10,
+                        "wave {k} at {rate_hz} Hz, RR {rr_s} s, sample {index}: {recurred} \
+                         against {closed}"
+                    );
+                    worst = worst.max(error);
+                    nonzero += usize::from(closed != 0.0);
+                }
+                assert!(nonzero > 3, "wave {k} at {rate_hz} Hz: {nonzero} samples");
+                compared += nonzero;
+            }
+        }
+    }
+    assert!(compared > 5_000, "{compared}");
+    assert!(worst > 0.0, "the recurrence was never used");
+    eprintln!("worst relative error of the recurrence: {worst:e} over {compared} samples");
+}
+
+#[test]
+fn a_wave_walked_over_a_skip_or_anchored_on_a_new_grid_has_the_unbroken_values() {
+    let wave = Morphology::ecgsyn().beat(1.0)[4]; // T: the longest support
+    let placed = PlacedWave::of(&wave, 1.0);
+    let grid = |rate_hz: f64, indices: &mut dyn Iterator<Item = u64>| -> Vec<(u64, u64)> {
+        let mut w = placed;
+        indices
+            .map(|i| (i, w.at(i, i as f64 / rate_hz, rate_hz).to_bits()))
+            .collect()
+    };
+    let whole = grid(500.0, &mut (0..1500));
+    let skipping = grid(500.0, &mut (0..1500).filter(|i| !(600..700).contains(i)));
+    let lookup: std::collections::BTreeMap<u64, u64> = whole.iter().copied().collect();
+    for (i, bits) in &skipping {
+        assert_eq!(lookup[i], *bits, "sample {i} after the skip");
+    }
+    // 500 Hz up to sample 600, then the grid of 1000 Hz: the values of a 1000-Hz wave
+    let mut switched = placed;
+    for i in 0..600u64 {
+        switched.at(i, i as f64 / 500.0, 500.0);
+    }
+    switched.forget_rate();
+    let fast = grid(1000.0, &mut (0..3000));
+    for i in 1200..3000u64 {
+        let v = switched.at(i, i as f64 / 1000.0, 1000.0);
+        assert_eq!(
+            v.to_bits(),
+            fast[i as usize].1,
+            "sample {i} at the new rate"
+        );
+    }
+}
