@@ -4,10 +4,14 @@
 //! The generator is PCG64 (`Lcg128Xsl64`, as the model's delay noise), on a stream of its own
 //! ([`ECG_STREAM`]) so that the ECG's noise never repeats the model's ξ draws for the same seed.
 //! Every draw is written out here, so results are bit-stable across crate versions: a uniform is
-//! `u = (next_u64 >> 11)·2⁻⁵³` in [0, 1); a normal pair comes from Marsaglia's polar method
-//! (`v₁, v₂ = 2u − 1` until `0 < s = v₁² + v₂² < 1`, then `vᵢ·√(−2 ln s / s)`, `ln` from the
-//! pure-Rust `libm` crate, as `exp`, `sin` and `cos` in this module's siblings: IEEE basic
-//! operations only, so the same bits on every machine), first value used first. Per sample, in this order: the white
+//! `u = (next_u64 >> 11)·2⁻⁵³` in [0, 1); a standard normal comes from the ziggurat of Marsaglia
+//! and Tsang (J. Stat. Softw. 5(8), 2000) in Doornik's ZIGNOR form (2005: 128 layers,
+//! `R = 3.442619855899`, `V = 9.91256303526217·10⁻³`, layer from the low 7 bits of the same draw,
+//! Marsaglia's tail method below the base), its table built with the pure-Rust `libm` `exp` and
+//! `ln`, as `exp`, `sin` and `cos` in this module's siblings: IEEE basic operations only, so the
+//! same bits on every machine. About 98.8 % of normals cost one draw and one multiplication (the
+//! polar method before it paid a `ln`, a `sqrt` and a division per pair, two thirds of the
+//! synthesiser's time with noise on). Per sample, in this order: the white
 //! value (if `noise_mv > 0`), the wander innovation (if `wander_mv > 0`). The sequence depends
 //! only on the seed, the configuration and the sample index, never on how samples are asked for.
 
@@ -28,11 +32,44 @@ pub const WANDER_CORNER_HZ: f64 = 0.3;
 /// `2⁻⁵³`.
 const UNIT_53: f64 = 1.0 / (1u64 << 53) as f64;
 
+/// Layers of the ziggurat.
+const ZIGNOR_LAYERS: usize = 128;
+/// Where the base layer's tail starts.
+const ZIGNOR_R: f64 = 3.442619855899;
+/// The area of each layer (of the unnormalised density `exp(−x²/2)`).
+const ZIGNOR_V: f64 = 9.91256303526217e-3;
+
+/// The ziggurat's table: `x[i]` the right edge of layer `i` (`x[0] = V/f(R)`, the base's width
+/// as a rectangle of area `V`; `x[1] = R`; `x[128] = 0`), `ratio[i] = x[i+1]/x[i]`.
+#[derive(Debug, Clone)]
+struct Ziggurat {
+    x: [f64; ZIGNOR_LAYERS + 1],
+    ratio: [f64; ZIGNOR_LAYERS],
+}
+
+impl Ziggurat {
+    fn new() -> Ziggurat {
+        let mut x = [0.0; ZIGNOR_LAYERS + 1];
+        let mut f = elementary::exp(-0.5 * ZIGNOR_R * ZIGNOR_R);
+        x[0] = ZIGNOR_V / f;
+        x[1] = ZIGNOR_R;
+        for i in 2..ZIGNOR_LAYERS {
+            x[i] = (-2.0 * libm::log(ZIGNOR_V / x[i - 1] + f)).sqrt();
+            f = elementary::exp(-0.5 * x[i] * x[i]);
+        }
+        let mut ratio = [0.0; ZIGNOR_LAYERS];
+        for (i, r) in ratio.iter_mut().enumerate() {
+            *r = x[i + 1] / x[i];
+        }
+        Ziggurat { x, ratio }
+    }
+}
+
 /// The noise source of one synthesiser.
 #[derive(Debug, Clone)]
 pub struct MeasurementNoise {
     rng: Pcg64,
-    spare: Option<f64>,
+    ziggurat: Ziggurat,
     white_mv: f64,
     wander_mv: f64,
     /// `a = exp(−2π f_c/f_s)`: the wander's pole.
@@ -53,7 +90,7 @@ impl MeasurementNoise {
             elementary::exp(-2.0 * std::f64::consts::PI * WANDER_CORNER_HZ / config.sample_rate_hz);
         MeasurementNoise {
             rng,
-            spare: None,
+            ziggurat: Ziggurat::new(),
             white_mv: config.noise_mv,
             wander_mv: config.wander_mv,
             wander_pole: pole,
@@ -69,20 +106,46 @@ impl MeasurementNoise {
         (self.rng.next_u64() >> 11) as f64 * UNIT_53
     }
 
-    /// One standard normal value.
+    /// A uniform in (0, 1]: the argument of a logarithm.
+    #[inline]
+    fn unit_open(&mut self) -> f64 {
+        ((self.rng.next_u64() >> 11) + 1) as f64 * UNIT_53
+    }
+
+    /// One standard normal value (ZIGNOR; see the module's note).
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
         loop {
-            let v1 = 2.0 * self.unit() - 1.0;
-            let v2 = 2.0 * self.unit() - 1.0;
-            let s = v1 * v1 + v2 * v2;
-            if s > 0.0 && s < 1.0 {
-                let m = (-2.0 * libm::log(s) / s).sqrt();
-                self.spare = Some(v2 * m);
-                return v1 * m;
+            let bits = self.rng.next_u64();
+            let z = &self.ziggurat;
+            let u = 2.0 * ((bits >> 11) as f64 * UNIT_53) - 1.0;
+            let layer = (bits & (ZIGNOR_LAYERS as u64 - 1)) as usize;
+            // inside the rectangle every layer shares with the one above
+            if u.abs() < z.ratio[layer] {
+                return u * z.x[layer];
+            }
+            if layer == 0 {
+                return self.normal_tail(u < 0.0);
+            }
+            // the wedge: accept under the density
+            let x = u * z.x[layer];
+            let f0 = elementary::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
+            let f1 = elementary::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
+            if f1 + self.unit() * (f0 - f1) < 1.0 {
+                return x;
+            }
+        }
+    }
+
+    /// A normal beyond `±ZIGNOR_R` (Marsaglia 1964): `x = ln(u₁)/R`, `y = ln(u₂)` until
+    /// `−2y ≥ x²`, then `R − x` (negated for the lower tail).
+    #[cold]
+    fn normal_tail(&mut self, negative: bool) -> f64 {
+        loop {
+            let x = libm::log(self.unit_open()) / ZIGNOR_R;
+            let y = libm::log(self.unit_open());
+            if -2.0 * y >= x * x {
+                return if negative { x - ZIGNOR_R } else { ZIGNOR_R - x };
             }
         }
     }
@@ -133,6 +196,54 @@ mod tests {
         // sd of the mean 0.05/√2e5 ≈ 1.1e-4 mV: 5 sd; sd of the variance estimate ≈ 0.3 %
         assert!(mean.abs() < 6e-4, "{mean}");
         assert!((var.sqrt() / 0.05 - 1.0).abs() < 0.015, "{}", var.sqrt());
+    }
+
+    /// `Φ(x)`, the standard normal CDF.
+    fn phi(x: f64) -> f64 {
+        0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+    }
+
+    #[test]
+    fn the_ziggurat_table_closes_on_the_constants() {
+        let z = Ziggurat::new();
+        let f = |x: f64| (-0.5 * x * x).exp();
+        // the base: rectangle R·f(R) plus the tail ∫_R^∞ f = √(π/2)·erfc(R/√2) makes V
+        let tail =
+            (std::f64::consts::PI / 2.0).sqrt() * libm::erfc(ZIGNOR_R / std::f64::consts::SQRT_2);
+        assert!((ZIGNOR_R * f(ZIGNOR_R) + tail - ZIGNOR_V).abs() < 1e-12);
+        // every layer has area V, the top one too (x[128] = 0, f(0) = 1); the published R and V
+        // carry 13 and 15 digits, and the recurrence walks their error up to 1.2e-9 at the top
+        for i in 1..ZIGNOR_LAYERS {
+            let area = z.x[i] * (f(z.x[i + 1]) - f(z.x[i]));
+            assert!((area / ZIGNOR_V - 1.0).abs() < 5e-9, "layer {i}: {area}");
+        }
+        assert!(z.x.windows(2).skip(1).all(|w| w[1] < w[0]));
+    }
+
+    #[test]
+    fn normals_pass_kolmogorov_smirnov_and_fill_the_tails() {
+        let mut noise = MeasurementNoise::new(&config(1.0, 0.0), 11);
+        let n = 1_000_000;
+        let mut values: Vec<f64> = (0..n).map(|_| noise.normal()).collect();
+        let beyond_r = values.iter().filter(|v| v.abs() > ZIGNOR_R).count();
+        values.sort_by(f64::total_cmp);
+        let d = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let cdf = phi(v);
+                (cdf - i as f64 / n as f64).max((i + 1) as f64 / n as f64 - cdf)
+            })
+            .fold(0.0, f64::max);
+        // the 0.1 % critical value of the KS statistic
+        assert!(d < 1.95 / (n as f64).sqrt(), "D = {d}");
+        // the tail beyond R, 2(1 − Φ(R)) = 5.8e-4: 576 expected, sd 24
+        let expected = 2.0 * (1.0 - phi(ZIGNOR_R)) * n as f64;
+        assert!(
+            (beyond_r as f64 - expected).abs() < 5.0 * expected.sqrt(),
+            "{beyond_r} vs {expected}"
+        );
+        assert!(values[n - 1] > 4.0 && values[0] < -4.0);
     }
 
     #[test]
