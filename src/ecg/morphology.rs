@@ -200,22 +200,74 @@ pub fn sum(waves: &[Wave; 5], dt_s: f64) -> f64 {
 
 /// Minimum and maximum of one isolated beat's waves, on a 10-µs grid over the QRS (where both
 /// extremes of ECGSYN's beat lie: the R peak and the S trough).
+///
+/// Found in two passes, because every patient's synthesiser makes one and a full scan (20 001
+/// points, five `exp` each) took about 1 ms: a coarse pass on every [`COARSE`]-th grid point,
+/// then the full grid for two coarse steps either side of the coarse extremes. The R peak and
+/// the S trough are far wider than a coarse step, so the fine pass holds the grid's true
+/// extremes and the result is the full scan's, to the bit (`extremes_equal_the_full_scan`).
 fn extremes(waves: &[Wave; 5]) -> (f64, f64) {
-    const GRID_S: f64 = 1e-5;
-    const SPAN_S: f64 = 0.1;
-    let n = (SPAN_S / GRID_S) as i64;
-    let (mut low, mut high) = (0.0f64, 0.0f64);
-    for k in -n..=n {
-        let v = sum(waves, k as f64 * GRID_S);
-        low = low.min(v);
-        high = high.max(v);
+    let value = |k: i64| sum(waves, k as f64 * EXTREMES_GRID_S);
+    let n = (EXTREMES_SPAN_S / EXTREMES_GRID_S) as i64;
+    let (mut k_low, mut k_high) = (0i64, 0i64);
+    let (mut coarse_low, mut coarse_high) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in (-n..=n).step_by(COARSE as usize) {
+        let v = value(k);
+        if v < coarse_low {
+            (coarse_low, k_low) = (v, k);
+        }
+        if v > coarse_high {
+            (coarse_high, k_high) = (v, k);
+        }
     }
+    let fine = |centre: i64| (centre - 2 * COARSE).max(-n)..=(centre + 2 * COARSE).min(n);
+    let low = fine(k_low).map(value).fold(0.0f64, f64::min);
+    let high = fine(k_high).map(value).fold(0.0f64, f64::max);
     (low, high)
 }
+
+/// The grid of [`extremes`], s.
+const EXTREMES_GRID_S: f64 = 1e-5;
+/// How far either side of R [`extremes`] looks, s.
+const EXTREMES_SPAN_S: f64 = 0.1;
+/// Grid points per step of [`extremes`]' coarse pass (1 ms).
+const COARSE: i64 = 100;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The single-pass scan [`extremes`] replaced.
+    fn full_scan(waves: &[Wave; 5]) -> (f64, f64) {
+        let n = (EXTREMES_SPAN_S / EXTREMES_GRID_S) as i64;
+        let (mut low, mut high) = (0.0f64, 0.0f64);
+        for k in -n..=n {
+            let v = sum(waves, k as f64 * EXTREMES_GRID_S);
+            low = low.min(v);
+            high = high.max(v);
+        }
+        (low, high)
+    }
+
+    #[test]
+    fn extremes_equal_the_full_scan() {
+        let morphology = Morphology::ecgsyn();
+        let unscaled = morphology.reference.map(|w| Wave {
+            amplitude_mv: w.amplitude_mv / morphology.scale_mv,
+            ..w
+        });
+        let mut cases = vec![morphology.reference, unscaled];
+        for rr_s in [0.3, 0.5, 0.8, 1.0, 1.3, 2.0] {
+            cases.push(morphology.beat(rr_s));
+        }
+        for waves in &cases {
+            let (low, high) = extremes(waves);
+            let (full_low, full_high) = full_scan(waves);
+            assert_eq!(low.to_bits(), full_low.to_bits(), "{waves:?}");
+            assert_eq!(high.to_bits(), full_high.to_bits(), "{waves:?}");
+            assert!(low < 0.0 && high > 0.0);
+        }
+    }
 
     fn peak_to_peak(waves: &[Wave; 5]) -> (f64, f64, f64) {
         // a fine scan over the whole beat, independent of `extremes`

@@ -62,6 +62,21 @@ struct Schedule {
     next_status: Instant,
 }
 
+impl Schedule {
+    /// The grids of a run that starts at `started`: its first tick one period later.
+    fn from(started: Instant, period: Duration, status_period: Duration) -> Schedule {
+        let status_grid = started + period / 2;
+        Schedule {
+            period,
+            tick_grid: started,
+            next_tick: started + period,
+            status_period,
+            status_grid,
+            next_status: status_grid + status_period,
+        }
+    }
+}
+
 /// The driver's state.
 pub struct Driver {
     sim: Simulation,
@@ -124,7 +139,6 @@ impl Driver {
     ) -> Driver {
         let period = Duration::from_secs_f64(1.0 / node_config.publish_rate_hz);
         let status_period = Duration::from_secs_f64(1.0 / node_config.status_rate_hz);
-        let status_grid = started + period / 2;
         let ecg = match EcgStream::new(
             node_config.ecg_settings(),
             sim.seed(),
@@ -138,14 +152,7 @@ impl Driver {
         };
         Driver {
             pacer: Pacer::new(sim.params().step_s, node_config.time_scale, started, 0),
-            schedule: Schedule {
-                period,
-                tick_grid: started,
-                next_tick: started + period,
-                status_period,
-                status_grid,
-                next_status: status_grid + status_period,
-            },
+            schedule: Schedule::from(started, period, status_period),
             stats: TickStats::new(1.0 / node_config.publish_rate_hz),
             sim,
             node_config,
@@ -162,6 +169,24 @@ impl Driver {
             clock: Box::new(Instant::now),
             ecg,
         }
+    }
+
+    /// Moves the first run's start to `started` (ROS time `origin_ns`), its first tick one
+    /// period later, as if the driver had been made then. Building a driver takes a while (its
+    /// ECG synthesiser, the model's state); a process that hosts many builds them all first and
+    /// then anchors each at one origin taken after the last, so that none starts out late by
+    /// the time the others took. Only meaningful before the first tick.
+    pub fn anchor(&mut self, started: Instant, origin_ns: i64) {
+        self.pacer = Pacer::new(
+            self.sim.params().step_s,
+            self.pacer.time_scale(),
+            started,
+            0,
+        );
+        self.schedule = Schedule::from(started, self.schedule.period, self.schedule.status_period);
+        self.started = started;
+        self.origin_ns = origin_ns;
+        self.status_prev = (started, 0.0);
     }
 
     /// Reads the time from `clock` instead of `Instant::now` (tests: a synthetic clock).
@@ -736,6 +761,28 @@ mod tests {
         assert_eq!(bench.out.stamps(TopicId::NeuralActivity).len(), 50);
         assert_eq!(bench.out.stamps(TopicId::Clock).len(), 0, "time_scale 1");
         assert_eq!(bench.driver.figures().late_ticks, 0);
+    }
+
+    #[test]
+    fn an_anchored_driver_runs_from_its_anchor_not_from_when_it_was_built() {
+        let mut bench = Bench::new(1.0);
+        // Built at t0; the other patients of a ward took 100 ms more to build, and then every
+        // driver is anchored at one origin.
+        let anchor = bench.t0 + ms(100);
+        bench.driver.anchor(anchor, ORIGIN_NS + 100 * STEP_NS);
+        assert_eq!(bench.driver.next_deadline(), anchor + ms(10));
+        bench.run_until(ms(600));
+        assert_eq!(
+            bench.driver.figures().late_ticks,
+            0,
+            "no tick owed before the anchor"
+        );
+        assert_eq!(bench.driver.total_steps(), 500);
+        let stamps = bench.out.stamps(TopicId::BloodPressure);
+        assert_eq!(stamps.len(), 50);
+        for (k, stamp) in stamps.iter().enumerate() {
+            assert_eq!(*stamp, ORIGIN_NS + (100 + (k as i64 + 1) * 10) * STEP_NS);
+        }
     }
 
     #[test]

@@ -225,39 +225,28 @@ impl TimeOrigin {
     }
 }
 
-/// A patient whose ROS side exists and is served, waiting for its time origin: the origin is
-/// taken once every patient of the process exists, so that none starts out late by the time
-/// the others took to create.
+/// A patient whose ROS side exists and is served, and whose driver is built, waiting for its
+/// time origin: the origin is taken once every patient of the process exists, so that none
+/// starts out late by the time the others took to create (a patient's driver, with its ECG
+/// synthesiser, is built here, not at [`Self::begin`], so the origin falls after that too).
 pub struct ReadyPatient {
-    config: NodeConfig,
-    sim: Simulation,
-    preset: String,
-    logger: Logger,
+    driver: Driver,
     outputs: super::entities::RosOutputs,
-    cohort_values: String,
 }
 
 impl ReadyPatient {
     /// The patient, its first run starting at `origin`.
-    pub fn begin(self, origin: TimeOrigin) -> Patient {
-        let mut driver = Driver::new(
-            self.sim,
-            self.config,
-            self.preset,
-            origin.started,
-            origin.origin_ns,
-            self.logger,
-        );
-        driver.set_cohort_values(self.cohort_values);
+    pub fn begin(mut self, origin: TimeOrigin) -> Patient {
+        self.driver.anchor(origin.started, origin.origin_ns);
         Patient {
-            driver,
+            driver: self.driver,
             outputs: Box::new(self.outputs),
         }
     }
 
     /// Its logger (stderr and `/rosout`).
     pub fn logger(&self) -> &Logger {
-        &self.logger
+        self.driver.logger()
     }
 }
 
@@ -321,13 +310,20 @@ pub fn start_patient(
         &sim,
     ));
     log_remaps(&config, &logger);
-    Ok(ReadyPatient {
-        config,
+    // Anchored again at `begin`; built now so the origin falls after the work.
+    let provisional = TimeOrigin::now();
+    let mut driver = Driver::new(
         sim,
+        config,
         preset,
+        provisional.started,
+        provisional.origin_ns,
         logger,
+    );
+    driver.set_cohort_values(cohort_values);
+    Ok(ReadyPatient {
+        driver,
         outputs: publishing.outputs(node, set_action),
-        cohort_values,
     })
 }
 
