@@ -5,6 +5,7 @@
 #
 #   bash scripts/bench-ward.sh [SECONDS] [N...]      (default 30 s; N = 1 10 50 100 200 500)
 #   COHORT_ARGS="--set node.ecg_enabled=false" bash scripts/bench-ward.sh 30 100
+#   PEER_NICE=19 bash scripts/bench-ward.sh 30 100     (the subscriber at a lower CPU priority)
 #
 # Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
 # getrusage of the whole process) as % of one core, per patient and per published sample;
@@ -49,16 +50,20 @@ ECG_FLAG=""
 if grep -q "class Ecg_" "$ROOT/tests/interop/cyclone_peer.py" && ! echo "${COHORT_ARGS:-}" | grep -q "ecg_enabled=false"; then
   ECG_FLAG="--ecg"
 fi
+# ecg messages per patient per second: one block per ecg_block_s (default 0.05 s), or one per
+# 100-Hz tick with ecg_block_s 0
+ECG_BLOCK_S="$(echo "${COHORT_ARGS:-}" | sed -n 's/.*node\.ecg_block_s=\([0-9.]*\).*/\1/p')"
+ECG_BLOCK_S="${ECG_BLOCK_S:-0.05}"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
-printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
-printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %s\n' N discovery_s cpu_% cpu_%/pat us/sample late_ticks dropped beats_lost RSS_MB/pat taken
+printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), ecg_block_s ${ECG_BLOCK_S}, subscriber nice ${PEER_NICE:-0}"
+printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %s\n' N discovery_s cpu_% cpu_%/pat us/message late_ticks dropped beats_lost RSS_MB/pat taken
 for N in "${NS[@]}"; do
   REPORT="$TMP/report-$N.json"
   # shellcheck disable=SC2086
   "$BIN" cohort --patients "$N" --graph-wait-s 0 --report "$REPORT" ${COHORT_ARGS:-} 2> "$TMP/ward-$N.err" &
   WARD=$!
-  "$PY" "$ROOT/tests/interop/ward_bench_peer.py" "$ROS_DOMAIN_ID" "$N" "$SECONDS_RUN" $ECG_FLAG > "$TMP/peer-$N.out" 2> "$TMP/peer-$N.err" || true
+  nice -n "${PEER_NICE:-0}" "$PY" "$ROOT/tests/interop/ward_bench_peer.py" "$ROS_DOMAIN_ID" "$N" "$SECONDS_RUN" $ECG_FLAG > "$TMP/peer-$N.out" 2> "$TMP/peer-$N.err" || true
   HWM_KB=$(awk '/VmHWM/ {print $2}' "/proc/$WARD/status" 2> /dev/null || echo 0)
   kill -INT "$WARD" 2> /dev/null || true
   wait "$WARD" || true
@@ -66,13 +71,15 @@ for N in "${NS[@]}"; do
     echo "N=$N: no figures"; tail -n 5 "$TMP/ward-$N.err" "$TMP/peer-$N.err"; continue
   fi
   tail -n1 "$TMP/peer-$N.out" > "$TMP/peer-$N.json"
-  python3 - "$N" "$REPORT" "$TMP/peer-$N.json" "$HWM_KB" << 'EOF'
+  python3 - "$N" "$REPORT" "$TMP/peer-$N.json" "$HWM_KB" "$ECG_BLOCK_S" << 'EOF'
 import json, sys
 n, report, peer, hwm_kb = int(sys.argv[1]), json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), int(sys.argv[4])
+block_s = float(sys.argv[5])
 wall, cpu = report["wall_s"], report["process_cpu_s"] or 0.0
-# Samples published per second at default rates: blood_pressure and neural_activity at 100 Hz,
-# ecg (when on) at 100 blocks/s, heartbeat about 1.2 Hz, status 1 Hz, per patient.
-rate = 100 + 100 + 1.2 + 1 + (100 if "ecg" in peer["samples"] else 0)
+# Messages published per second at default rates: blood_pressure and neural_activity at 100 Hz,
+# ecg (when on) one block per ecg_block_s (100/s at 0), heartbeat about 1.2 Hz, status 1 Hz, per patient.
+ecg_rate = (1.0 / block_s if block_s > 0 else 100.0) if "ecg" in peer["samples"] else 0.0
+rate = 100 + 100 + 1.2 + 1 + ecg_rate
 per_sample_us = cpu / (rate * n * wall) * 1e6 if wall else float("nan")
 taken = " ".join(f"{k}={v}" for k, v in peer["samples"].items())
 print(f"{n:<5} {peer['discovery_s']:<12.1f} {100*cpu/wall:<10.1f} {100*cpu/wall/n:<12.3f} {per_sample_us:<14.1f} "
