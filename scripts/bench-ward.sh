@@ -6,6 +6,7 @@
 #   bash scripts/bench-ward.sh [SECONDS] [N...]      (default 30 s; N = 1 10 50 100 200 500)
 #   COHORT_ARGS="--set node.ecg_enabled=false" bash scripts/bench-ward.sh 30 100
 #   PEER_NICE=19 bash scripts/bench-ward.sh 30 100     (the subscriber at a lower CPU priority)
+#   BENCH_KEEP=/tmp/ward-bench bash scripts/bench-ward.sh 30 100   (keep reports and logs)
 #
 # Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
 # getrusage of the whole process) as % of one core, per patient and per published sample;
@@ -55,7 +56,8 @@ fi
 ECG_BLOCK_S="$(echo "${COHORT_ARGS:-}" | sed -n 's/.*node\.ecg_block_s=\([0-9.]*\).*/\1/p')"
 ECG_BLOCK_S="${ECG_BLOCK_S:-0.05}"
 TMP="$(mktemp -d)"
-trap 'rm -rf "$TMP"' EXIT
+# BENCH_KEEP=DIR keeps the ward's reports and logs and the subscriber's output there
+trap 'if [ -n "${BENCH_KEEP:-}" ]; then mkdir -p "$BENCH_KEEP" && cp -r "$TMP"/. "$BENCH_KEEP"/; fi; rm -rf "$TMP"' EXIT
 printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), ecg_block_s ${ECG_BLOCK_S}, subscriber nice ${PEER_NICE:-0}"
 printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %s\n' N discovery_s cpu_% cpu_%/pat us/message late_ticks dropped beats_lost RSS_MB/pat taken
 for N in "${NS[@]}"; do
