@@ -329,16 +329,7 @@ fn a_recorded_ecg_exports_and_replays_as_the_batch_ecg() {
     let status = wait_with_timeout(&mut node, Duration::from_secs(60), "the recording node");
     assert!(status.success(), "{}", stderr_of(&mut node));
 
-    let csv_dir = dir.path().join("csv");
-    run_sh_cardio_ok(
-        &[
-            "export",
-            mcap.to_str().unwrap(),
-            "--csv",
-            csv_dir.to_str().unwrap(),
-        ],
-        "export",
-    );
+    let csv_dir = export_csv(&mcap, &dir.path().join("csv"));
     let exported = read_ecg_csv(
         &csv_dir.join("ecg.csv"),
         "log_time_ns,publish_time_ns,sample_index,stamp_ns,t_s,ecg_mv,r_peak_beat",
@@ -419,16 +410,7 @@ fn every_patient_of_a_ward_records_its_own_ecg() {
     );
     let status = wait_with_timeout(&mut ward, Duration::from_secs(60), "the ward");
     assert!(status.success(), "{}", stderr_of(&mut ward));
-    let csv_dir = dir.path().join("csv");
-    run_sh_cardio_ok(
-        &[
-            "export",
-            mcap.to_str().unwrap(),
-            "--csv",
-            csv_dir.to_str().unwrap(),
-        ],
-        "export",
-    );
+    let csv_dir = export_csv(&mcap, &dir.path().join("csv"));
     let header = "log_time_ns,publish_time_ns,sample_index,stamp_ns,t_s,ecg_mv,r_peak_beat";
     let patients: Vec<Vec<BatchSample>> = ["patient_000_ecg.csv", "patient_001_ecg.csv"]
         .iter()
@@ -570,4 +552,18 @@ fn ecg_parameters_refuse_bad_values_by_name_value_and_range_and_apply_good_ones(
         block.first_sample_index
     );
     node.stop();
+}
+
+/// `sh_cardio export MCAP --csv DIR`, which must succeed; returns `DIR`.
+fn export_csv(mcap: &std::path::Path, dir: &std::path::Path) -> std::path::PathBuf {
+    run_sh_cardio_ok(
+        &[
+            "export",
+            mcap.to_str().unwrap(),
+            "--csv",
+            dir.to_str().unwrap(),
+        ],
+        "export",
+    );
+    dir.to_path_buf()
 }

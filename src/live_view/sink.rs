@@ -2,7 +2,7 @@
 //! [`MessageSink`] port the recorder takes them from, so the live view sees exactly what is
 //! published (every patient's topics in a ward, through its fan-in).
 
-use crate::interfaces::{schema_by_ros_name, Ecg, RosInterface};
+use crate::interfaces::schema_by_ros_name;
 use crate::ports::{MessageSink, Outgoing, PublishedMessage, TopicInfo};
 
 use super::server::{ChannelFactory, LiveChannel, LiveView};
@@ -46,16 +46,6 @@ impl LiveViewSink {
             .ok()
     }
 
-    /// The trace of `info`, if it is an `ecg` topic.
-    fn open_trace(&self, info: &TopicInfo) -> Option<EcgTrace> {
-        if info.type_name.ros_name() != Ecg::TYPE.ros_name() {
-            return None;
-        }
-        EcgTrace::open(&self.channels, &info.topic)
-            .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
-            .ok()
-    }
-
     fn channel(&self, topic_index: usize) -> Option<&LiveChannel> {
         self.topics.get(topic_index).and_then(Option::as_ref)
     }
@@ -68,7 +58,12 @@ impl LiveViewSink {
 impl MessageSink for LiveViewSink {
     fn advertise(&mut self, topics: &[TopicInfo]) {
         self.topics = topics.iter().map(|info| self.open(info)).collect();
-        self.traces = topics.iter().map(|info| self.open_trace(info)).collect();
+        self.traces = topics
+            .iter()
+            .map(|info| {
+                EcgTrace::for_topic(&self.channels, &info.topic, &info.type_name.ros_name())
+            })
+            .collect();
     }
 
     /// Serializes and sends the message while a client watches its topic; its log time is

@@ -18,7 +18,7 @@
 //! block's stamp plus `k / sample_rate_hz`, rounded to the nanosecond. A sample's value is
 //! written with Rust's shortest round-trip formatting, so it parses back to the same `f64`.
 
-use crate::interfaces::Ecg;
+use crate::interfaces::{Ecg, RosInterface};
 
 use super::server::{ChannelFactory, LiveChannel, LiveViewError};
 
@@ -48,6 +48,17 @@ impl EcgTrace {
             JSON_SCHEMA.as_bytes().to_vec(),
         )?;
         Ok(EcgTrace { channel })
+    }
+
+    /// The trace of `topic` if its type (`ros_type`, e.g. `sh_cardio_msgs/msg/Ecg`) is `Ecg`;
+    /// `None` for other types, and when the live view refuses the channel (logged).
+    pub fn for_topic(factory: &ChannelFactory, topic: &str, ros_type: &str) -> Option<EcgTrace> {
+        if ros_type != Ecg::TYPE.ros_name() {
+            return None;
+        }
+        EcgTrace::open(factory, topic)
+            .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
+            .ok()
     }
 
     /// Whether a client is subscribed.

@@ -211,13 +211,8 @@ fn ecg_traces(live: &ChannelFactory, recording: &Recording) -> Vec<Option<EcgTra
     recording
         .channels
         .iter()
-        .map(|channel| {
-            // every replayed channel is CDR (`Recording` refuses the others)
-            (channel.type_name == Ecg::TYPE.ros_name())
-                .then(|| EcgTrace::open(live, &channel.topic))?
-                .map_err(|e| log::warn!("live view: {}", crate::error_text::one_line(&e)))
-                .ok()
-        })
+        // every replayed channel is CDR (`Recording` refuses the others)
+        .map(|channel| EcgTrace::for_topic(live, &channel.topic, &channel.type_name))
         .collect()
 }
 

@@ -105,14 +105,24 @@ impl EcgStream {
     /// The model is at `now_s` with every beat up to it pushed: the samples now final, as a
     /// block when the stream is on and there are any.
     pub fn take_block(&mut self, now_s: f64) -> Option<EcgBlock> {
-        if self.settings.enabled {
-            let rate = self.synth.config().sample_rate_hz;
-            let block_samples = (self.settings.block_s * rate).round().max(1.0) as u64;
-            EcgBlock::of(self.synth.ready_in_blocks(now_s, block_samples), rate)
-        } else {
+        self.release(now_s, true)
+    }
+
+    /// The samples final at `now_s` as one block (only whole blocks of `block_s` with
+    /// `whole_blocks`), or, with the stream off, passed over.
+    fn release(&mut self, now_s: f64, whole_blocks: bool) -> Option<EcgBlock> {
+        if !self.settings.enabled {
             self.synth.skip_to(now_s);
-            None
+            return None;
         }
+        let rate = self.synth.config().sample_rate_hz;
+        let ready = if whole_blocks {
+            let block_samples = (self.settings.block_s * rate).round().max(1.0) as u64;
+            self.synth.ready_in_blocks(now_s, block_samples)
+        } else {
+            self.synth.ready(now_s)
+        };
+        EcgBlock::of(ready, rate)
     }
 
     /// The model's respiration changed at `now_s`.
@@ -137,13 +147,7 @@ impl EcgStream {
     /// The run ended at `end_s` (a restart follows): its last samples, which no beat can
     /// change any more, as a block when the stream is on.
     pub fn finish_run(&mut self, end_s: f64) -> Option<EcgBlock> {
-        if self.settings.enabled {
-            let rate = self.synth.config().sample_rate_hz;
-            EcgBlock::of(self.synth.ready(end_s + LATENCY_S), rate)
-        } else {
-            self.synth.skip_to(end_s + LATENCY_S);
-            None
-        }
+        self.release(end_s + LATENCY_S, false)
     }
 
     /// A new run at t = 0, seeded `seed`, breathing as `respiration`.
