@@ -145,8 +145,11 @@ pub struct EcgCostFigure {
     pub simulated_s: f64,
     /// CPU time of the model's steps alone, s.
     pub model_cpu_s: f64,
-    /// CPU time of the synthesiser alone, fed the same beats step by step as a driver does, s.
+    /// CPU time of the synthesiser alone, fed the same beats as a driver does, s.
     pub ecg_cpu_s: f64,
+    /// Model steps between the calls that take the samples (10: `simulate`; 50: the node's
+    /// default 50-ms `ecg` blocks).
+    pub steps_per_call: u64,
     /// Samples produced.
     pub samples: u64,
 }
@@ -159,13 +162,16 @@ impl EcgCostFigure {
 }
 
 /// Steps the model for `simulated_s` (timed), then runs the synthesiser over its beats with
-/// the same step-by-step calls a driver makes (timed on its own).
+/// the calls a driver makes (timed on its own): the samples taken every `steps_per_call` steps
+/// (≥ 1), each beat pushed before the call that follows it.
 pub fn measure_ecg(
     label: &str,
     params: &Params,
     config: crate::ecg::EcgConfig,
     simulated_s: f64,
+    steps_per_call: u64,
 ) -> Result<EcgCostFigure, BatchError> {
+    let steps_per_call = steps_per_call.max(1);
     use crate::ecg::{EcgSynthesiser, Respiration};
     let mut sim = Simulation::new(params.clone(), 1)?;
     let steps = (simulated_s / params.step_s).round() as u64;
@@ -180,8 +186,10 @@ pub fn measure_ecg(
     let mut ecg = EcgSynthesiser::new(config, 1, Respiration::of(params))?;
     let (mut samples, mut sum) = (0u64, 0.0);
     let mut next = beats.iter().peekable();
+    // the calls alone (a division per step to find them would cost more than the samples)
+    let calls = (1..=steps.div_ceil(steps_per_call)).map(|c| (c * steps_per_call).min(steps));
     let cpu = thread_cpu_time_s();
-    for k in 1..=steps {
+    for k in calls {
         let now = k as f64 * params.step_s;
         while let Some(beat) = next.next_if(|b| b.t_s <= now) {
             ecg.push_beat(*beat)?;
@@ -198,6 +206,7 @@ pub fn measure_ecg(
         simulated_s,
         model_cpu_s,
         ecg_cpu_s,
+        steps_per_call,
         samples,
     })
 }

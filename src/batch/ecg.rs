@@ -74,11 +74,19 @@ struct Sinks {
     row: String,
 }
 
+/// Steps between the calls that take the final samples: the synthesiser computes what one call
+/// releases as one block, and a block of about 5 samples (10 steps at 1 ms and 500 Hz) costs
+/// a sample well under half what one sample a call does (`sh_cardio bench`). The samples are
+/// the same however they are taken.
+const TAKE_EVERY_STEPS: u64 = 10;
+
 /// Feeds the synthesiser from a running simulation and writes its samples.
 pub struct EcgRecorder {
     synth: EcgSynthesiser,
     first_index: u64,
     sinks: Sinks,
+    /// The simulation's time at the last step shown, s.
+    now_s: f64,
 }
 
 /// `DIR/NAME` split into the directory and the record name.
@@ -131,6 +139,7 @@ impl EcgRecorder {
                 },
                 row: String::with_capacity(64),
             },
+            now_s: 0.0,
         })
     }
 
@@ -176,8 +185,16 @@ impl EcgRecorder {
                 sink.next_abp += 1;
             }
         }
-        let now = sim.time_s();
-        for sample in self.synth.ready(now) {
+        self.now_s = sim.time_s();
+        if sim.steps().is_multiple_of(TAKE_EVERY_STEPS) {
+            self.take()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the samples final at the last step shown.
+    fn take(&mut self) -> Result<(), BatchError> {
+        for sample in self.synth.ready(self.now_s) {
             if sample.index >= self.first_index {
                 self.sinks.write(&sample)?;
             }
@@ -185,8 +202,10 @@ impl EcgRecorder {
         Ok(())
     }
 
-    /// Puts the outputs in place: the CSV, then the record.
-    pub fn finish(self) -> Result<EcgReport, BatchError> {
+    /// Writes what is final at the run's end, then puts the outputs in place: the CSV, then
+    /// the record.
+    pub fn finish(mut self) -> Result<EcgReport, BatchError> {
+        self.take()?;
         self.sinks.finish()
     }
 }

@@ -122,19 +122,26 @@ fn run_ecg_cases(args: &BenchArgs) -> anyhow::Result<()> {
         mains_mv: 0.02,
         ..EcgConfig::default()
     };
+    // taken every step, every 10 steps (`simulate`) and every 50 (the node's 25-sample
+    // blocks: `ecg_block_s` 0.05)
     for (label, config) in [
         ("noise off, respiration on", EcgConfig::default()),
         ("white + wander + mains, respiration on", noisy),
     ] {
-        let fig = bench::measure_ecg(label, &params, config, args.duration_s)?;
-        println!(
-            "  {:<40} {:>6.2} % of the model's CPU  (ECG {:.3} s, model {:.3} s CPU, {} samples)",
-            fig.label,
-            fig.percent_of_model(),
-            fig.ecg_cpu_s,
-            fig.model_cpu_s,
-            fig.samples
-        );
+        for steps_per_call in [1, 10, 50] {
+            let fig = bench::measure_ecg(label, &params, config, args.duration_s, steps_per_call)?;
+            println!(
+                "  {:<40} every {:>2} steps {:>6.2} % of the model's CPU  (ECG {:.3} s, model \
+                 {:.3} s CPU, {:.1} ns a sample, {} samples)",
+                fig.label,
+                fig.steps_per_call,
+                fig.percent_of_model(),
+                fig.ecg_cpu_s,
+                fig.model_cpu_s,
+                1e9 * fig.ecg_cpu_s / fig.samples as f64,
+                fig.samples
+            );
+        }
     }
     Ok(())
 }

@@ -40,6 +40,12 @@ pub const LATENCY_S: f64 = 0.5;
 /// shortest RR) without allocating.
 const BEAT_CAPACITY: usize = 16;
 
+/// Samples computed at a time, into a buffer of the synthesiser's own (no allocation): a caller
+/// that takes a block gets it computed wave by wave over the whole block (a tight loop of two
+/// multiplications and an addition per wave and sample) instead of sample by sample through
+/// every beat and wave.
+const CHUNK_SAMPLES: usize = 128;
+
 /// An `r_sample` no sample has.
 const NO_SAMPLE: u64 = u64::MAX;
 
@@ -108,6 +114,10 @@ struct PlacedWave {
     ratio: f64,
     /// `q`.
     ratio_step: f64,
+    /// The first and last sample (at the anchored rate) inside the support: `t_n` ≥ the
+    /// start (or n = 0) and `t_n` ≤ the end; valid while anchored.
+    first_index: u64,
+    last_index: u64,
 }
 
 impl PlacedWave {
@@ -122,32 +132,62 @@ impl PlacedWave {
             value_mv: 0.0,
             ratio: 0.0,
             ratio_step: 0.0,
+            first_index: 0,
+            last_index: 0,
         }
     }
 
-    /// The wave at sample `index` (at `t_s = index / rate_hz`), mV (0 outside its support).
-    /// Samples must come in increasing index order until [`Self::forget_rate`].
-    #[inline(always)]
-    fn at(&mut self, index: u64, t_s: f64, rate_hz: f64) -> f64 {
-        if t_s < self.start_s || t_s > self.end_s {
-            return 0.0;
-        }
+    /// Adds the wave to `clean_mv[k]`, the sample `from + k`, for every sample of the chunk
+    /// inside its support. Chunks must come in increasing index order until
+    /// [`Self::forget_rate`] (a chunk may start anywhere after the last: the recurrence walks
+    /// over the gap).
+    #[inline]
+    fn add_to(&mut self, from: u64, clean_mv: &mut [f64], rate_hz: f64) {
         if self.at_index == NO_SAMPLE {
             self.anchor(rate_hz);
         }
-        debug_assert!(self.at_index <= index, "samples out of order");
-        while self.at_index < index {
-            self.value_mv *= self.ratio;
-            self.ratio *= self.ratio_step;
-            self.at_index += 1;
+        let lo = self.first_index.max(from);
+        let hi = self.last_index.min(from + clean_mv.len() as u64 - 1);
+        if lo > hi {
+            return;
         }
-        self.value_mv
+        debug_assert!(self.at_index <= lo, "samples out of order");
+        while self.at_index < lo {
+            self.step();
+        }
+        let (mut value, mut ratio, step) = (self.value_mv, self.ratio, self.ratio_step);
+        let out = &mut clean_mv[(lo - from) as usize..=(hi - from) as usize];
+        out[0] += value;
+        for slot in &mut out[1..] {
+            value *= ratio;
+            ratio *= step;
+            *slot += value;
+        }
+        self.value_mv = value;
+        self.ratio = ratio;
+        self.at_index = hi;
+    }
+
+    /// One sample on.
+    #[inline]
+    fn step(&mut self) {
+        self.value_mv *= self.ratio;
+        self.ratio *= self.ratio_step;
+        self.at_index += 1;
     }
 
     /// Starts the recurrence at the first sample (at `rate_hz`) at or after the support's start.
     #[cold]
     fn anchor(&mut self, rate_hz: f64) {
         let index = first_index_at_or_after(self.start_s.max(0.0), rate_hz);
+        self.first_index = index;
+        // the last sample at or before the end: the one before the first after it (none when
+        // the support ends before sample `index`, which `add_to` then never reaches)
+        self.last_index = first_index_after(self.end_s, rate_hz).saturating_sub(1);
+        if self.last_index < index {
+            self.last_index = 0;
+            self.first_index = 1;
+        }
         let t_s = index as f64 / rate_hz;
         let x = (t_s - self.centre_s) * self.inv_width_per_s;
         let d = self.inv_width_per_s / rate_hz;
@@ -160,6 +200,14 @@ impl PlacedWave {
     /// The sample grid changed: anchor again at the next sample.
     fn forget_rate(&mut self) {
         self.at_index = NO_SAMPLE;
+    }
+
+    /// The wave at sample `index` alone, mV (0 outside its support), for the tests.
+    #[cfg(test)]
+    fn at(&mut self, index: u64, rate_hz: f64) -> f64 {
+        let mut value = [0.0];
+        self.add_to(index, &mut value, rate_hz);
+        value[0]
     }
 
     /// The closed form at `t_s`, mV: what the recurrence computes, for the tests.
@@ -181,6 +229,20 @@ fn first_index_at_or_after(t_s: f64, rate_hz: f64) -> u64 {
         n -= 1;
     }
     while time(n) < t_s {
+        n += 1;
+    }
+    n
+}
+
+/// The first sample index (at `rate_hz`) whose time `index / rate_hz` is after `t_s`.
+fn first_index_after(t_s: f64, rate_hz: f64) -> u64 {
+    let time = |n: u64| n as f64 / rate_hz;
+    // `as` truncates toward 0 and takes negatives to 0: the floor here, without a call
+    let mut n = (t_s * rate_hz) as u64;
+    while n > 0 && time(n - 1) > t_s {
+        n -= 1;
+    }
+    while time(n) <= t_s {
         n += 1;
     }
     n
@@ -226,6 +288,37 @@ impl Breathing {
     }
 }
 
+/// Samples computed and not yet yielded: `ecg_mv[k]` is sample `from + k`, for `k < len`.
+#[derive(Debug, Clone)]
+struct Chunk {
+    from: u64,
+    len: usize,
+    ecg_mv: [f64; CHUNK_SAMPLES],
+    r_peak_beat: [Option<u64>; CHUNK_SAMPLES],
+}
+
+impl Chunk {
+    fn empty() -> Chunk {
+        Chunk {
+            from: 0,
+            len: 0,
+            ecg_mv: [0.0; CHUNK_SAMPLES],
+            r_peak_beat: [None; CHUNK_SAMPLES],
+        }
+    }
+
+    /// One past the last sample computed.
+    fn end(&self) -> u64 {
+        self.from + self.len as u64
+    }
+
+    /// Forgets the samples computed (they will be computed again if asked for).
+    fn clear(&mut self) {
+        self.from = 0;
+        self.len = 0;
+    }
+}
+
 /// The synthesiser of one lead. See the [module docs](self).
 #[derive(Debug, Clone)]
 pub struct EcgSynthesiser {
@@ -243,6 +336,8 @@ pub struct EcgSynthesiser {
     noise: MeasurementNoise,
     /// Seed of `noise`, kept to restart it on [`Self::reconfigure`].
     seed: u64,
+    /// Samples from `next_index` on computed ahead by [`Ready`] (all of them final).
+    chunk: Chunk,
 }
 
 impl EcgSynthesiser {
@@ -266,6 +361,7 @@ impl EcgSynthesiser {
             known_s: 0.0,
             next_index: 0,
             seed,
+            chunk: Chunk::empty(),
         })
     }
 
@@ -359,11 +455,10 @@ impl EcgSynthesiser {
         if now_s > self.known_s {
             self.known_s = now_s;
         }
-        let until_s = self.known_s - LATENCY_S;
+        let end_index = self.final_end();
         Ready {
             synth: self,
-            until_s,
-            end_index: u64::MAX,
+            end_index,
         }
     }
 
@@ -375,13 +470,11 @@ impl EcgSynthesiser {
         if now_s > self.known_s {
             self.known_s = now_s;
         }
-        let until_s = self.known_s - LATENCY_S;
-        let end = self.first_index_after(until_s);
+        let end = self.final_end();
         let block_samples = block_samples.max(1);
         Ready {
             end_index: end - end % block_samples,
             synth: self,
-            until_s,
         }
     }
 
@@ -400,6 +493,7 @@ impl EcgSynthesiser {
         }
         let skipped = next - self.next_index;
         self.next_index = next;
+        self.chunk.clear();
         self.forget_before(self.sample_time_s(next));
         skipped
     }
@@ -421,6 +515,7 @@ impl EcgSynthesiser {
         }
         self.config = config;
         self.next_index = self.first_index_at_or_after(from_s);
+        self.chunk.clear();
         for wave in self.beats.iter_mut().flat_map(|b| b.waves.iter_mut()) {
             wave.forget_rate();
         }
@@ -433,16 +528,22 @@ impl EcgSynthesiser {
         Ok(())
     }
 
-    /// The first sample index whose time is after `t_s` (what [`Ready`] compares with).
+    /// One past the last final sample: the first index after `known_s − LATENCY_S`.
+    #[inline]
+    fn final_end(&self) -> u64 {
+        let until_s = self.known_s - LATENCY_S;
+        // the samples computed ahead are final already; a driver calling every few ms finds a
+        // few more (none on half the calls of one that calls every 1-ms step at 500 Hz): walk
+        // to them, a division each, rather than search from the time
+        let from = self.next_index.max(self.chunk.end());
+        (from..from + 8)
+            .find(|&n| self.sample_time_s(n) > until_s)
+            .unwrap_or_else(|| self.first_index_after(until_s))
+    }
+
+    /// The first sample index whose time is after `t_s`.
     fn first_index_after(&self, t_s: f64) -> u64 {
-        let mut n = (t_s * self.config.sample_rate_hz).floor().max(0.0) as u64;
-        while n > 0 && self.sample_time_s(n - 1) > t_s {
-            n -= 1;
-        }
-        while self.sample_time_s(n) <= t_s {
-            n += 1;
-        }
-        n
+        first_index_after(t_s, self.config.sample_rate_hz)
     }
 
     /// The first sample index whose time is at or after `t_s`.
@@ -466,47 +567,71 @@ impl EcgSynthesiser {
         }
     }
 
-    /// Computes sample `next_index` and moves on.
-    fn emit(&mut self) -> EcgSample {
-        let index = self.next_index;
-        let t_s = self.sample_time_s(index);
-        self.forget_before(t_s);
+    /// Computes samples `from..to` (`from` = `next_index`, at most [`CHUNK_SAMPLES`], all
+    /// final) into the chunk, stopping early at a respiration change. Each sample gets exactly
+    /// the operations, in the order, a sample-by-sample evaluation gives it: the waves of every
+    /// beat, beat by beat and P to T, summed onto 0, then `(1 + m ρ) · clean + b ρ + noise`.
+    fn render(&mut self, from: u64, to: u64) {
+        debug_assert!(from == self.next_index && from < to);
+        let t_from_s = self.sample_time_s(from);
+        self.forget_before(t_from_s);
+        // a respiration change due within the chunk ends it there
+        let to = match self.pending_respiration.front() {
+            Some(&(change_s, _)) => to.min(self.first_index_at_or_after(change_s).max(from + 1)),
+            None => to,
+        };
+        let t_last_s = self.sample_time_s(to - 1);
         let rate_hz = self.config.sample_rate_hz;
-        let mut clean_mv = 0.0;
-        let mut r_peak_beat = None;
+        let (modulation, baseline_mv) = (
+            self.config.respiratory_modulation,
+            self.config.respiratory_baseline_mv,
+        );
+        let len = (to - from) as usize;
+        let chunk = &mut self.chunk;
+        chunk.from = from;
+        chunk.len = len;
+        let clean_mv = &mut chunk.ecg_mv[..len];
+        clean_mv.fill(0.0);
+        chunk.r_peak_beat[..len].fill(None);
         for beat in &mut self.beats {
-            if t_s < beat.start_s {
+            if t_last_s < beat.start_s {
                 break; // this beat and every later one start later
             }
-            if t_s <= beat.end_s {
-                for wave in &mut beat.waves {
-                    clean_mv += wave.at(index, t_s, rate_hz);
-                }
+            for wave in &mut beat.waves {
+                wave.add_to(from, clean_mv, rate_hz);
             }
-            if beat.r_sample == index {
-                r_peak_beat = Some(beat.index);
+            if (from..to).contains(&beat.r_sample) {
+                chunk.r_peak_beat[(beat.r_sample - from) as usize] = Some(beat.index);
             }
         }
-        let rho = self.breathing.rho(index);
-        let ecg_mv = (1.0 + self.config.respiratory_modulation * rho) * clean_mv
-            + self.config.respiratory_baseline_mv * rho
-            + self.noise.next(index);
+        for (index, value) in (from..to).zip(clean_mv.iter_mut()) {
+            let rho = self.breathing.rho(index);
+            *value = (1.0 + modulation * rho) * *value + baseline_mv * rho + self.noise.next(index);
+        }
+    }
+
+    /// Yields sample `next_index` from the chunk and moves on.
+    #[inline]
+    fn take(&mut self) -> EcgSample {
+        let index = self.next_index;
+        let k = (index - self.chunk.from) as usize;
         self.next_index += 1;
         EcgSample {
             index,
-            t_s,
-            ecg_mv,
-            r_peak_beat,
+            t_s: self.sample_time_s(index),
+            ecg_mv: self.chunk.ecg_mv[k],
+            r_peak_beat: self.chunk.r_peak_beat[k],
         }
     }
 }
 
 /// The samples [`EcgSynthesiser::ready`] releases, in index order.
+///
+/// Dropped before it is exhausted, it leaves the rest for a later call (samples it computed
+/// ahead are kept and yielded then).
 pub struct Ready<'a> {
     synth: &'a mut EcgSynthesiser,
-    /// Release samples at or before this time, s.
-    until_s: f64,
-    /// And before this index.
+    /// Release the samples before this index (all final).
     end_index: u64,
 }
 
@@ -515,12 +640,16 @@ impl Iterator for Ready<'_> {
 
     #[inline]
     fn next(&mut self) -> Option<EcgSample> {
-        let index = self.synth.next_index;
-        if index < self.end_index && self.synth.sample_time_s(index) <= self.until_s {
-            Some(self.synth.emit())
-        } else {
-            None
+        let synth = &mut *self.synth;
+        let index = synth.next_index;
+        if index >= self.end_index {
+            return None;
         }
+        if index >= synth.chunk.end() {
+            let to = self.end_index.min(index + CHUNK_SAMPLES as u64);
+            synth.render(index, to);
+        }
+        Some(synth.take())
     }
 }
 

@@ -86,10 +86,13 @@ fn the_samples_do_not_depend_on_how_the_stream_is_stepped() {
     let fine = stream(noisy(), &beats, 1e-3, 30.0);
     let coarse = stream(noisy(), &beats, 0.1, 30.0);
     let odd = stream(noisy(), &beats, 0.0137, 30.0);
-    let n = fine.len().min(coarse.len()).min(odd.len());
+    // whole seconds: 500 samples a call, computed in several chunks
+    let long = stream(noisy(), &beats, 1.0, 30.0);
+    let n = fine.len().min(coarse.len()).min(odd.len()).min(long.len());
     assert!(n > 14_000, "{n}");
     assert_eq!(fine[..n], coarse[..n]);
     assert_eq!(fine[..n], odd[..n]);
+    assert_eq!(fine[..n], long[..n]);
     assert!(fine.iter().enumerate().all(|(i, s)| s.index == i as u64));
 }
 
@@ -170,6 +173,80 @@ fn breathing_moves_the_baseline_and_switching_it_off_takes_effect_at_its_time() 
         assert!((s.ecg_mv - expected).abs() < 1e-12, "{} s", s.t_s);
     }
     assert!(synth.set_respiration(5.0, on).is_err());
+}
+
+#[test]
+fn a_release_dropped_early_leaves_the_rest_for_the_next_call() {
+    let beats = beats(20);
+    let whole = stream(noisy(), &beats, 0.1, 15.0);
+    let mut synth = EcgSynthesiser::new(noisy(), 7, breathing_at_0()).unwrap();
+    for b in beats.iter().filter(|b| b.t_s <= 15.0) {
+        synth.push_beat(*b).unwrap();
+    }
+    // a few samples at a time, each call dropped after three (its chunk computed further)
+    let mut parts = Vec::new();
+    while parts.len() < whole.len() {
+        let before = parts.len();
+        parts.extend(synth.ready(15.0).take(3));
+        assert!(parts.len() > before, "stuck at {before}");
+    }
+    assert_eq!(parts, whole);
+    assert_eq!(synth.ready(15.0).count(), 0);
+}
+
+#[test]
+fn a_respiration_change_inside_a_long_release_takes_effect_on_its_sample() {
+    let beats = beats(30);
+    let run = |step_s: f64| {
+        let mut synth = EcgSynthesiser::new(noisy(), 3, breathing()).unwrap();
+        // off from 7.3 s (inside a chunk at any step), on again from 12.1 s
+        synth.set_respiration(7.3, Respiration::off()).unwrap();
+        synth.set_respiration(12.1, breathing()).unwrap();
+        let mut out = Vec::new();
+        let mut next = beats.iter().peekable();
+        for k in 1..=(25.0 / step_s).round() as u64 {
+            let now = k as f64 * step_s;
+            while let Some(b) = next.next_if(|b| b.t_s <= now) {
+                synth.push_beat(*b).unwrap();
+            }
+            out.extend(synth.ready(now));
+        }
+        out
+    };
+    let fine = run(1e-3); // a sample at a time
+    let chunked = run(5.0); // 2,500 samples a call
+    assert_eq!(fine.len(), chunked.len());
+    assert!(fine.len() > 12_000, "{}", fine.len());
+    assert_eq!(fine, chunked);
+    // and the change is in force from its sample: against a stream that never breathes, the
+    // ECG is equal (bit for bit) from 7.3 s to 12.1 s only
+    let mut never = EcgSynthesiser::new(noisy(), 3, Respiration::off()).unwrap();
+    for b in beats.iter().filter(|b| b.t_s <= 25.0) {
+        never.push_beat(*b).unwrap();
+    }
+    let never: Vec<_> = never.ready(25.0).collect();
+    let same: Vec<bool> = fine
+        .iter()
+        .zip(&never)
+        .map(|(a, b)| a.ecg_mv.to_bits() == b.ecg_mv.to_bits())
+        .collect();
+    let first = same.iter().position(|&s| s).unwrap();
+    let last = same.iter().rposition(|&s| s).unwrap();
+    assert_eq!(fine[first].index, 3650); // 7.3 s at 500 Hz
+    assert!(
+        (fine[last].t_s - 12.1).abs() < 1.5 / 500.0,
+        "{}",
+        fine[last].t_s
+    );
+    assert!(same[first..=last].iter().all(|&s| s));
+}
+
+fn breathing_at_0() -> Respiration {
+    Respiration {
+        on: true,
+        hz: 0.2,
+        phase_rad: 0.0,
+    }
 }
 
 /// Steps a synthesiser over `beats` at 10 ms, running `switch` on it at `switch_s` and
@@ -324,7 +401,7 @@ fn the_recurrence_stays_on_the_closed_form_of_every_wave() {
                 for index in 0..(6.0 * rate_hz) as u64 {
                     let t_s = index as f64 / rate_hz;
                     let closed = placed.closed_form(t_s);
-                    let recurred = placed.at(index, t_s, rate_hz);
+                    let recurred = placed.at(index, rate_hz);
                     let error = (recurred - closed).abs() / wave.amplitude_mv.abs();
                     assert!(
                         error < 1e-10,
@@ -350,9 +427,7 @@ fn a_wave_walked_over_a_skip_or_anchored_on_a_new_grid_has_the_unbroken_values()
     let placed = PlacedWave::of(&wave, 1.0);
     let grid = |rate_hz: f64, indices: &mut dyn Iterator<Item = u64>| -> Vec<(u64, u64)> {
         let mut w = placed;
-        indices
-            .map(|i| (i, w.at(i, i as f64 / rate_hz, rate_hz).to_bits()))
-            .collect()
+        indices.map(|i| (i, w.at(i, rate_hz).to_bits())).collect()
     };
     let whole = grid(500.0, &mut (0..1500));
     let skipping = grid(500.0, &mut (0..1500).filter(|i| !(600..700).contains(i)));
@@ -363,12 +438,12 @@ fn a_wave_walked_over_a_skip_or_anchored_on_a_new_grid_has_the_unbroken_values()
     // 500 Hz up to sample 600, then the grid of 1000 Hz: the values of a 1000-Hz wave
     let mut switched = placed;
     for i in 0..600u64 {
-        switched.at(i, i as f64 / 500.0, 500.0);
+        switched.at(i, 500.0);
     }
     switched.forget_rate();
     let fast = grid(1000.0, &mut (0..3000));
     for i in 1200..3000u64 {
-        let v = switched.at(i, i as f64 / 1000.0, 1000.0);
+        let v = switched.at(i, 1000.0);
         assert_eq!(
             v.to_bits(),
             fast[i as usize].1,
