@@ -1,6 +1,6 @@
 use std::{
   cmp::max,
-  collections::BTreeMap,
+  collections::VecDeque,
   sync::{Arc, Condvar, Mutex},
   time::{Duration as StdDuration, Instant},
 };
@@ -30,10 +30,14 @@ pub(crate) enum Admission {
 // waiter) might be able to make progress.
 struct Inner {
   // --- the send buffer proper (replaces the old HistoryBuffer) ---
-  // Keyed by SequenceNumber, which is allocated here under the lock and is thus
-  // strictly monotonic and unique. This is the single source of truth for the
-  // Writer's outgoing samples (send, repair, fragmentation, eviction).
-  changes: BTreeMap<SequenceNumber, CacheChange>,
+  // In SequenceNumber order. Numbers are allocated here under the lock, one
+  // more than the last, and samples leave only from the oldest end, so the
+  // retained ones are a contiguous run: `changes[i]` holds the front's number
+  // plus i. (sh_cardio patch: a BTreeMap keyed by number before; its inserts at
+  // the end and removals at the front moved whole CacheChanges within nodes
+  // and allocated nodes, on every write.) This is the single source of truth
+  // for the Writer's outgoing samples (send, repair, fragmentation, eviction).
+  changes: VecDeque<CacheChange>,
   first_seq: SequenceNumber, // oldest still retained (default 1)
   last_seq: SequenceNumber,  // latest allocated (default 0 == nothing yet)
 
@@ -121,7 +125,7 @@ impl WriterSendBuffer {
     Self {
       shared: Arc::new(Shared {
         inner: Mutex::new(Inner {
-          changes: BTreeMap::new(),
+          changes: VecDeque::new(),
           first_seq: SequenceNumber::new(1),
           last_seq: SequenceNumber::new(0),
           window_limit: window_limit.max(1),
@@ -269,7 +273,11 @@ impl WriterSendBuffer {
   ) -> SequenceNumber {
     let seq = inner.last_seq.plus_1();
     let cc = CacheChange::new(shared.writer_guid, seq, write_options, data);
-    inner.changes.insert(seq, cc);
+    debug_assert!(inner
+      .changes
+      .back()
+      .is_none_or(|last| last.sequence_number.plus_1() == seq));
+    inner.changes.push_back(cc);
     inner.last_seq = seq;
 
     // KeepLast "newest wins" bound. Applied on insert for:
@@ -293,12 +301,11 @@ impl WriterSendBuffer {
         || (shared.reliable_writer && shared.volatile && !inner.reliable_readers_present));
     if trim_keep_last {
       while inner.changes.len() > inner.max_retain {
-        // BTreeMap keeps keys sorted, so the first entry is the oldest SN.
-        let oldest = match inner.changes.keys().next().copied() {
-          Some(sn) => sn,
+        // the front is the oldest SN
+        let oldest = match inner.changes.pop_front() {
+          Some(cc) => cc.sequence_number,
           None => break,
         };
-        inner.changes.remove(&oldest);
         inner.first_seq = oldest.plus_1();
       }
     }
@@ -372,7 +379,10 @@ impl WriterSendBuffer {
   /// Returns an owned `CacheChange` (a cheap `Bytes`-backed clone) so the
   /// caller can serialize and transmit without holding the lock.
   pub fn get_by_sn(&self, sn: SequenceNumber) -> Option<CacheChange> {
-    self.shared.inner.lock().unwrap().changes.get(&sn).cloned()
+    let inner = self.shared.inner.lock().unwrap();
+    let front = inner.changes.front()?.sequence_number;
+    let offset = usize::try_from(i64::from(sn) - i64::from(front)).ok()?;
+    inner.changes.get(offset).cloned()
   }
 
   /// Evict all samples with sequence number strictly less than `remove_before`.
@@ -380,7 +390,11 @@ impl WriterSendBuffer {
     let shared = &*self.shared;
     let mut inner = shared.inner.lock().unwrap();
     let count_before = inner.changes.len();
-    inner.changes = inner.changes.split_off(&remove_before);
+    if let Some(front) = inner.changes.front() {
+      let before = i64::from(remove_before) - i64::from(front.sequence_number);
+      let n = usize::try_from(before).unwrap_or(0).min(count_before);
+      inner.changes.drain(..n);
+    }
     if remove_before > inner.first_seq {
       inner.first_seq = remove_before;
     }
@@ -662,5 +676,52 @@ mod tests {
       assert!(admit_now(&buf, WriteOptions::default()));
     }
     assert_eq!(buf.retained_len(), max_retain + 10);
+  }
+
+  // sh_cardio patch: the retained samples are a run in a VecDeque indexed from
+  // its front's sequence number. Lookups before, inside and after the run, after
+  // removals from the front (by the ack frontier and by KeepLast trimming) and a
+  // removal point past the end, all find exactly the retained sample.
+  #[test]
+  fn lookups_by_sequence_number_follow_removals_from_the_front() {
+    let buf = WriterSendBuffer::new(
+      GUID::GUID_UNKNOWN,
+      "t".to_string(),
+      /* reliable_writer */ false,
+      /* is_builtin */ false,
+      /* volatile */ true,
+      /* window_limit */ 1000,
+      /* backlog_limit */ 1000,
+      /* max_retain */ 50,
+    );
+    let sn = SequenceNumber::new;
+    let retained = |buf: &WriterSendBuffer| -> Vec<i64> {
+      (-2..=80)
+        .filter_map(|n| buf.get_by_sn(sn(n)).map(|cc| (n, cc)))
+        .map(|(n, cc)| {
+          assert_eq!(cc.sequence_number, sn(n));
+          n
+        })
+        .collect()
+    };
+    assert_eq!(retained(&buf), Vec::<i64>::new());
+    for _ in 0..30 {
+      assert!(admit_now(&buf, WriteOptions::default()));
+    }
+    assert_eq!(retained(&buf), (1..=30).collect::<Vec<_>>());
+    buf.remove_changes_before(sn(11));
+    assert_eq!(retained(&buf), (11..=30).collect::<Vec<_>>());
+    assert_eq!(buf.first_change_sequence_number(), sn(11));
+    buf.remove_changes_before(sn(5)); // already gone: nothing changes
+    assert_eq!(retained(&buf), (11..=30).collect::<Vec<_>>());
+    for _ in 0..40 {
+      assert!(admit_now(&buf, WriteOptions::default())); // up to 70, keep 50
+    }
+    assert_eq!(retained(&buf), (21..=70).collect::<Vec<_>>());
+    assert_eq!(buf.first_change_sequence_number(), sn(21));
+    buf.remove_changes_before(sn(1000)); // past the end: everything
+    assert_eq!(retained(&buf), Vec::<i64>::new());
+    assert!(admit_now(&buf, WriteOptions::default()));
+    assert_eq!(retained(&buf), vec![71]);
   }
 }
