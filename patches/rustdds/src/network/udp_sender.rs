@@ -38,6 +38,108 @@ pub struct UDPSender {
   // sent immediately. Drained on write readiness by `flush_control`.
   // (see src/rtps/nonblocking_transmit_design.md)
   control_queues: RefCell<HashMap<SocketId, ControlQueue>>,
+
+  // sh_cardio patch (change 3): unicast datagrams coalesced per destination
+  // while the event loop works through one wake-up; see `Coalescer`.
+  coalescer: RefCell<Coalescer>,
+}
+
+/// The largest coalesced datagram, bytes: an Ethernet MTU less the IPv4 and UDP
+/// headers, so coalescing never makes a datagram that needs IP fragmentation
+/// (the size RustDDS itself keeps its messages under: it warns past 1500).
+pub(crate) const COALESCE_MAX_BYTES: usize = 1472;
+
+/// The RTPS message header: "RTPS", protocol version, vendor id, GUID prefix.
+const RTPS_HEADER_BYTES: usize = 20;
+
+/// What goes between a coalesced message and the submessages of the next one
+/// appended to it (whose header is dropped): INFO_TS with its invalidate flag
+/// (id 0x09, flags E|I, no body), so that no DATA of the appended message
+/// inherits the timestamp of one before it. The other state a message's
+/// submessages set for later ones (RTPS 2.5, 8.3.4) is handled by what may be
+/// appended at all (`Scan`): the header's source, version and vendor are the
+/// same for every message (checked); a message is appended after one that
+/// named a destination participant (INFO_DST) only if it names its own first,
+/// and never after INFO_SRC or INFO_REPLY. (No INFO_DST with the unknown prefix
+/// is used to reset the destination, so nothing depends on how a receiver reads
+/// one.)
+const TIMESTAMP_RESET: [u8; 4] = [0x09, 0x03, 0, 0];
+
+/// What the submessages of one RTPS message leave behind for submessages
+/// appended after them, and what they need from before.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Scan {
+  /// The first submessage is an INFO_DST naming a participant.
+  starts_with_named_destination: bool,
+  /// Some INFO_DST names a participant.
+  names_destination: bool,
+  /// INFO_SRC or INFO_REPLY: state nothing appended may inherit.
+  sets_other_state: bool,
+}
+
+impl Scan {
+  /// Walks the submessages of `message` (after its header). None when one
+  /// runs to the end of the message (octetsToNextHeader 0, which only the last
+  /// submessage may use) or the lengths do not add up: such a message is sent
+  /// alone.
+  fn of(message: &[u8]) -> Option<Scan> {
+    const INFO_TS: u8 = 0x09;
+    const PAD: u8 = 0x01;
+    const INFO_SRC: u8 = 0x0c;
+    const INFO_REPLY_IP4: u8 = 0x0d;
+    const INFO_DST: u8 = 0x0e;
+    const INFO_REPLY: u8 = 0x0f;
+    let mut scan = Scan::default();
+    let mut at = RTPS_HEADER_BYTES;
+    let mut first = true;
+    while at < message.len() {
+      let header = message.get(at..at + 4)?;
+      let (kind, little_endian) = (header[0], header[1] & 0x01 != 0);
+      let length = if little_endian {
+        u16::from_le_bytes([header[2], header[3]])
+      } else {
+        u16::from_be_bytes([header[2], header[3]])
+      } as usize;
+      if length == 0 && kind != PAD && kind != INFO_TS {
+        return None;
+      }
+      let body = message.get(at + 4..at + 4 + length)?;
+      match kind {
+        INFO_DST => {
+          let named = body.get(..12).is_some_and(|p| p.iter().any(|&b| b != 0));
+          scan.names_destination |= named;
+          scan.starts_with_named_destination |= first && named;
+        }
+        INFO_SRC | INFO_REPLY | INFO_REPLY_IP4 => scan.sets_other_state = true,
+        _ => {}
+      }
+      first = false;
+      at += 4 + length;
+    }
+    (at == message.len()).then_some(scan)
+  }
+}
+
+/// sh_cardio patch (change 3): while enabled, a unicast RTPS message is not
+/// sent at once but appended to a message in progress for its destination
+/// (its submessages after a `TIMESTAMP_RESET`, when `Scan` allows), up to
+/// `COALESCE_MAX_BYTES`; the event loop sends what it holds with
+/// `UDPSender::flush_coalesced` before it polls again. RustDDS otherwise sends
+/// one datagram per sample per destination: a process with many writers (a
+/// ward of patients, each with its topics) sends a burst of small datagrams to
+/// the same subscriber every tick, and each costs a `sendto` and the kernel's
+/// UDP path (on loopback the receiver's too). Order per destination is kept
+/// (everything to one destination goes through its message in progress, and a
+/// multicast send, or a message that cannot be appended, flushes first).
+#[derive(Debug, Default)]
+struct Coalescer {
+  enabled: bool,
+  /// One message in progress per destination, with what its submessages left
+  /// behind; emptied, not dropped, on flush (the buffers are reused).
+  pending: Vec<(SocketAddr, Vec<u8>, Scan)>,
+  /// Messages taken and datagrams sent for them since the start.
+  messages: u64,
+  datagrams: u64,
 }
 
 impl UDPSender {
@@ -160,6 +262,7 @@ impl UDPSender {
       unicast_socket,
       multicast_sockets,
       control_queues: RefCell::new(HashMap::new()),
+      coalescer: RefCell::new(Coalescer::default()),
     };
     info!("UDPSender::new() --> {sender:?}");
     Ok(sender)
@@ -327,6 +430,106 @@ impl UDPSender {
       .collect()
   }
 
+  // --- sh_cardio patch (change 3): coalescing -------------------------------
+
+  /// Turns coalescing on or off (off sends what is held first).
+  pub(crate) fn set_coalescing(&self, enabled: bool) {
+    if !enabled {
+      self.flush_coalesced();
+    }
+    self.coalescer.borrow_mut().enabled = enabled;
+  }
+
+  /// (messages coalesced, datagrams sent for them) since the start.
+  #[cfg(test)]
+  pub(crate) fn coalescing_counts(&self) -> (u64, u64) {
+    let c = self.coalescer.borrow();
+    (c.messages, c.datagrams)
+  }
+
+  /// Sends every message in progress, each as one datagram (on the control
+  /// path: queued, never dropped, if the socket is congested).
+  pub(crate) fn flush_coalesced(&self) {
+    let mut c = self.coalescer.borrow_mut();
+    let mut sent = 0;
+    for (addr, bytes, _) in c.pending.iter_mut().filter(|(_, b, _)| !b.is_empty()) {
+      self.control_send_one(SocketId::Unicast, *addr, bytes);
+      bytes.clear();
+      sent += 1;
+    }
+    c.datagrams += sent;
+  }
+
+  /// Sends the message in progress for `addr`, if any.
+  fn flush_coalesced_to(&self, c: &mut Coalescer, addr: SocketAddr) {
+    if let Some((_, bytes, _)) = c
+      .pending
+      .iter_mut()
+      .find(|(a, b, _)| *a == addr && !b.is_empty())
+    {
+      self.control_send_one(SocketId::Unicast, addr, bytes);
+      bytes.clear();
+      c.datagrams += 1;
+    }
+  }
+
+  /// Takes `buffer` (an RTPS message to unicast `addr`) into the message in
+  /// progress for `addr`. False when not coalescing, or `buffer` is not an
+  /// RTPS message or too large to share a datagram: the caller sends it itself
+  /// (after what was held for `addr`, which this has sent).
+  fn coalesce(&self, addr: SocketAddr, buffer: &[u8]) -> bool {
+    let mut c = self.coalescer.borrow_mut();
+    if !c.enabled {
+      return false;
+    }
+    let scan = if buffer.len() > RTPS_HEADER_BYTES
+      && buffer.len() <= COALESCE_MAX_BYTES
+      && buffer[..4] == *b"RTPS"
+      && self.socket_can_reach(SocketId::Unicast, addr)
+    {
+      Scan::of(buffer)
+    } else {
+      None
+    };
+    let Some(scan) = scan else {
+      self.flush_coalesced_to(&mut c, addr);
+      return false;
+    };
+    c.messages += 1;
+    let index = match c.pending.iter().position(|(a, _, _)| *a == addr) {
+      Some(i) => i,
+      None => {
+        c.pending.push((
+          addr,
+          Vec::with_capacity(COALESCE_MAX_BYTES),
+          Scan::default(),
+        ));
+        c.pending.len() - 1
+      }
+    };
+    let (_, held, left) = &c.pending[index];
+    let appendable = !held.is_empty()
+      && held[..RTPS_HEADER_BYTES] == buffer[..RTPS_HEADER_BYTES]
+      && held.len() + TIMESTAMP_RESET.len() + buffer.len() - RTPS_HEADER_BYTES
+        <= COALESCE_MAX_BYTES
+      && !left.sets_other_state
+      && (!left.names_destination || scan.starts_with_named_destination);
+    if !held.is_empty() && !appendable {
+      self.flush_coalesced_to(&mut c, addr);
+    }
+    let (_, held, left) = &mut c.pending[index];
+    if held.is_empty() {
+      held.extend_from_slice(buffer);
+      *left = scan;
+    } else {
+      held.extend_from_slice(&TIMESTAMP_RESET);
+      held.extend_from_slice(&buffer[RTPS_HEADER_BYTES..]);
+      left.names_destination |= scan.names_destination;
+      left.sets_other_state |= scan.sets_other_state;
+    }
+    true
+  }
+
   fn locator_socket_addr(&self, locator: &Locator, ctx: &str) -> Option<SocketAddr> {
     match locator {
       Locator::UdpV4(sa) => Some(SocketAddr::from(*sa)),
@@ -360,10 +563,11 @@ impl UDPSender {
       return;
     };
     if socket_address.ip().is_multicast() {
+      self.flush_coalesced();
       for id in 0..self.multicast_sockets.len() {
         self.control_send_one(SocketId::Multicast(id), socket_address, buffer);
       }
-    } else {
+    } else if !self.coalesce(socket_address, buffer) {
       self.control_send_one(SocketId::Unicast, socket_address, buffer);
     }
   }
@@ -408,9 +612,12 @@ impl UDPSender {
 
     if !socket_address.ip().is_multicast() {
       // Not a multicast destination; treat as a plain unicast send.
-      self.control_send_one(SocketId::Unicast, socket_address, buffer);
+      if !self.coalesce(socket_address, buffer) {
+        self.control_send_one(SocketId::Unicast, socket_address, buffer);
+      }
       return;
     }
+    self.flush_coalesced();
 
     match self.multicast_socket_id_for(interface) {
       Some(id) => self.control_send_one(id, socket_address, buffer),
@@ -446,17 +653,28 @@ impl UDPSender {
       return blocked;
     };
     if socket_address.ip().is_multicast() {
+      self.flush_coalesced();
       for id in (0..self.multicast_sockets.len()).map(SocketId::Multicast) {
         if self.bulk_send_one(id, socket_address, buffer) == SendOutcome::WouldBlock {
           blocked.push(id);
         }
       }
-    } else if self.bulk_send_one(SocketId::Unicast, socket_address, buffer)
-      == SendOutcome::WouldBlock
-    {
+    } else if self.try_send_unicast(socket_address, buffer) == SendOutcome::WouldBlock {
       blocked.push(SocketId::Unicast);
     }
     blocked
+  }
+
+  /// A bulk unicast send: coalesced when coalescing is on and the socket has
+  /// no queued control (which has priority: the writer backs off as before).
+  fn try_send_unicast(&self, addr: SocketAddr, buffer: &[u8]) -> SendOutcome {
+    if self.control_queue_nonempty(SocketId::Unicast) {
+      return SendOutcome::WouldBlock;
+    }
+    if self.coalesce(addr, buffer) {
+      return SendOutcome::Sent;
+    }
+    self.bulk_send_one(SocketId::Unicast, addr, buffer)
   }
 
   /// Bulk multicast send out of a single interface (fallback: all). Returns the
@@ -480,11 +698,12 @@ impl UDPSender {
       return blocked;
     };
     if !socket_address.ip().is_multicast() {
-      if self.bulk_send_one(SocketId::Unicast, socket_address, buffer) == SendOutcome::WouldBlock {
+      if self.try_send_unicast(socket_address, buffer) == SendOutcome::WouldBlock {
         blocked.push(SocketId::Unicast);
       }
       return blocked;
     }
+    self.flush_coalesced();
     let ids: Vec<SocketId> = match self.multicast_socket_id_for(interface) {
       Some(id) => vec![id],
       None => (0..self.multicast_sockets.len())
@@ -601,5 +820,181 @@ mod tests {
       sender.raw_send(SocketId::Unicast, v6_dest, &[0u8; 4]),
       SendOutcome::Dropped
     );
+  }
+
+  // --- sh_cardio patch (change 3): coalescing -----------------------------
+
+  /// A real RTPS message (INFO_DST, INFO_TS, DATA, HEARTBEAT; 128 bytes),
+  /// captured from the shapes demo (the bytes of `rtps::message`'s test).
+  fn shapes_message() -> Vec<u8> {
+    vec![
+      0x52, 0x54, 0x50, 0x53, 0x02, 0x03, 0x01, 0x0f, 0x01, 0x0f, 0x99, 0x06, 0x78, 0x34, 0x00,
+      0x00, 0x01, 0x00, 0x00, 0x00, 0x0e, 0x01, 0x0c, 0x00, 0x01, 0x03, 0x00, 0x0c, 0x29, 0x2d,
+      0x31, 0xa2, 0x28, 0x20, 0x02, 0x08, 0x09, 0x01, 0x08, 0x00, 0x1a, 0x15, 0xf3, 0x5e, 0x00,
+      0xcc, 0xfb, 0x13, 0x15, 0x05, 0x2c, 0x00, 0x00, 0x00, 0x10, 0x00, 0x00, 0x00, 0x00, 0x07,
+      0x00, 0x00, 0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x5b, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00,
+      0x00, 0x04, 0x00, 0x00, 0x00, 0x52, 0x45, 0x44, 0x00, 0x69, 0x00, 0x00, 0x00, 0x17, 0x00,
+      0x00, 0x00, 0x1e, 0x00, 0x00, 0x00, 0x07, 0x01, 0x1c, 0x00, 0x00, 0x00, 0x00, 0x07, 0x00,
+      0x00, 0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x5b, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+      0x5b, 0x00, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x00,
+    ]
+  }
+
+  fn waiting(listener: &mut UDPListener) -> Vec<Vec<u8>> {
+    listener
+      .messages_bounded(usize::MAX)
+      .into_iter()
+      .map(|(b, _)| b.to_vec())
+      .collect()
+  }
+
+  #[test]
+  fn coalesced_messages_share_one_datagram_and_parse_as_their_submessages() {
+    use bytes::Bytes;
+
+    use crate::{
+      messages::submessages::submessages::{InterpreterSubmessage, WriterSubmessage},
+      rtps::{Message, Submessage, SubmessageBody},
+    };
+    let mut listener = UDPListener::new_unicast("127.0.0.1", 10411).unwrap();
+    let sender = UDPSender::new(11411).unwrap();
+    sender.set_coalescing(true);
+    let to = Locator::from(SocketAddr::new("127.0.0.1".parse().unwrap(), 10411));
+    let m = shapes_message();
+    let single = Message::read_from_buffer(&Bytes::from(m.clone())).unwrap();
+    sender.send_to_locator(&m, &to); // control path
+    sender.send_to_locator(&m, &to);
+    assert!(sender.try_send_to_locator(&m, &to).is_empty()); // bulk path
+    assert!(waiting(&mut listener).is_empty(), "sent before the flush");
+    sender.flush_coalesced();
+    let got = waiting(&mut listener);
+    assert_eq!(got.len(), 1);
+    // each appended header (20 bytes) became the 4-byte timestamp reset
+    let appended = m.len() - 20 + 4;
+    assert_eq!(got[0].len(), m.len() + 2 * appended);
+    assert_eq!(got[0][..m.len()], m[..]);
+    assert_eq!(got[0][m.len()..m.len() + 4], TIMESTAMP_RESET[..]);
+    assert_eq!(got[0][m.len() + 4..m.len() + appended], m[20..]);
+    let parsed = Message::read_from_buffer(&Bytes::from(got[0].clone())).unwrap();
+    assert_eq!(parsed.header, single.header);
+    assert_eq!(
+      parsed.submessages.len(),
+      3 * single.submessages.len() + 2
+    );
+    let kinds = |subs: &[Submessage]| -> Vec<&'static str> {
+      subs
+        .iter()
+        .map(|s| match &s.body {
+          SubmessageBody::Writer(WriterSubmessage::Data(..)) => "DATA",
+          SubmessageBody::Writer(WriterSubmessage::Heartbeat(..)) => "HEARTBEAT",
+          SubmessageBody::Interpreter(InterpreterSubmessage::InfoDestination(d, _)) => {
+            if d.guid_prefix == crate::structure::guid::GuidPrefix::UNKNOWN {
+              "INFO_DST(unknown)"
+            } else {
+              "INFO_DST"
+            }
+          }
+          SubmessageBody::Interpreter(InterpreterSubmessage::InfoTimestamp(t, _)) => {
+            if t.timestamp.is_none() {
+              "INFO_TS(invalidate)"
+            } else {
+              "INFO_TS"
+            }
+          }
+          _ => "other",
+        })
+        .collect()
+    };
+    let one = kinds(&single.submessages);
+    let three = kinds(&parsed.submessages);
+    // the first message as it was, then each further one behind INFO_DST + INFO_TS
+    assert_eq!(three[..one.len()], one[..]);
+    assert_eq!(one, ["INFO_DST", "INFO_TS", "DATA", "HEARTBEAT"]);
+    assert_eq!(three[one.len()], "INFO_TS(invalidate)");
+    assert_eq!(three[one.len() + 1..2 * one.len() + 1], one[..]);
+    assert_eq!(sender.coalescing_counts(), (3, 1));
+    sender.flush_coalesced(); // nothing held: nothing sent
+    assert!(waiting(&mut listener).is_empty());
+  }
+
+  #[test]
+  fn coalescing_keeps_datagrams_under_the_limit_and_the_order_of_what_it_cannot_take() {
+    let mut listener = UDPListener::new_unicast("127.0.0.1", 10412).unwrap();
+    let sender = UDPSender::new(11412).unwrap();
+    sender.set_coalescing(true);
+    let to = Locator::from(SocketAddr::new("127.0.0.1".parse().unwrap(), 10412));
+    let m = shapes_message();
+    // the first whole, each further one 20 bytes of header shorter and 4 of
+    // timestamp reset longer: 13 of these 128-byte messages in 1472 bytes
+    let per_datagram = 1 + (COALESCE_MAX_BYTES - m.len()) / (m.len() - 16);
+    assert_eq!(per_datagram, 13);
+    for _ in 0..per_datagram + 1 {
+      sender.send_to_locator(&m, &to);
+    }
+    // too large to share a datagram: what is held goes first, then it
+    let mut big = m.clone();
+    big.resize(COALESCE_MAX_BYTES + 1, 0);
+    sender.send_to_locator(&big, &to);
+    // not RTPS: sent as it is, in order
+    sender.send_to_locator(&[1, 2, 3], &to);
+    sender.send_to_locator(&m, &to);
+    sender.flush_coalesced();
+    let got: Vec<usize> = waiting(&mut listener).iter().map(Vec::len).collect();
+    let full = m.len() + (per_datagram - 1) * (m.len() - 16);
+    assert_eq!(
+      got,
+      [full, m.len(), big.len(), 3, m.len()],
+      "datagram sizes in arrival order"
+    );
+    assert!(got.iter().filter(|&&n| n != big.len()).all(|&n| n <= COALESCE_MAX_BYTES));
+    // off: one datagram per message, at once
+    sender.set_coalescing(false);
+    sender.send_to_locator(&m, &to);
+    sender.send_to_locator(&m, &to);
+    assert_eq!(waiting(&mut listener).len(), 2);
+  }
+
+  /// The shapes message without its INFO_DST: a message for every reader
+  /// behind the locator.
+  fn undirected_message() -> Vec<u8> {
+    let m = shapes_message();
+    [&m[..20], &m[36..]].concat()
+  }
+
+  #[test]
+  fn a_message_without_its_own_destination_never_follows_one_that_named_one() {
+    let mut listener = UDPListener::new_unicast("127.0.0.1", 10413).unwrap();
+    let sender = UDPSender::new(11413).unwrap();
+    sender.set_coalescing(true);
+    let to = Locator::from(SocketAddr::new("127.0.0.1".parse().unwrap(), 10413));
+    let (directed, undirected) = (shapes_message(), undirected_message());
+    assert_eq!(
+      Scan::of(&directed),
+      Some(Scan {
+        starts_with_named_destination: true,
+        names_destination: true,
+        sets_other_state: false
+      })
+    );
+    assert_eq!(Scan::of(&undirected), Some(Scan::default()));
+    // undirected ones share a datagram, and a directed one may join them
+    sender.send_to_locator(&undirected, &to);
+    sender.send_to_locator(&undirected, &to);
+    sender.send_to_locator(&directed, &to);
+    // an undirected one after it would read as directed: a datagram of its own
+    sender.send_to_locator(&undirected, &to);
+    // a directed one names its own destination first: it may follow anything
+    sender.send_to_locator(&directed, &to);
+    sender.flush_coalesced();
+    let sizes: Vec<usize> = waiting(&mut listener).iter().map(Vec::len).collect();
+    let u = undirected.len();
+    let d = directed.len();
+    assert_eq!(sizes, [u + (u - 16) + (d - 16), u + (d - 16)]);
+    // a submessage that runs to the end of its message cannot be followed
+    let mut to_end = undirected.clone();
+    let last = to_end.len() - 32; // the HEARTBEAT: header, 28 bytes
+    to_end[last + 2] = 0;
+    to_end[last + 3] = 0;
+    assert_eq!(Scan::of(&to_end), None);
   }
 }

@@ -215,6 +215,12 @@ impl DPEventLoop {
       UDPSender::new_with_networks(0, only_networks.as_deref(), socket_send_buffer_size),
       "UDPSender construction fail"
     );
+    // sh_cardio patch (change 3): the loop coalesces its unicast datagrams per
+    // destination for the length of one wake-up (`UDPSender::coalesce`);
+    // RUSTDDS_COALESCE_DATAGRAMS=0 sends one datagram per message, as upstream.
+    udp_sender.set_coalescing(coalescing_wanted(
+      std::env::var("RUSTDDS_COALESCE_DATAGRAMS").ok().as_deref(),
+    ));
 
     #[cfg(not(feature = "security"))]
     let security_plugins_opt = security_plugins_opt.and(None); // make sure it is None an consume value
@@ -283,6 +289,7 @@ impl DPEventLoop {
       &mut writers_to_remove,
       &mut preparing_to_stop,
     ) {
+      ev_wrapper.udp_sender.flush_coalesced();
       return;
     }
     for reader_guid in readers_to_remove.drain(..) {
@@ -380,6 +387,7 @@ impl DPEventLoop {
         &mut writers_to_remove,
         &mut preparing_to_stop,
       ) {
+        ev_wrapper.udp_sender.flush_coalesced();
         return;
       }
       // Removals wait until commands queued in this same wake have run.
@@ -389,6 +397,10 @@ impl DPEventLoop {
       for writer_guid in writers_to_remove.drain(..) {
         ev_wrapper.remove_local_writer(&writer_guid);
       }
+
+      // sh_cardio patch (change 3): what this wake-up coalesced goes out now,
+      // before the outbound queues are serviced and the loop sleeps.
+      ev_wrapper.udp_sender.flush_coalesced();
 
       // nonblocking-transmit: service the per-socket outbound queues and keep
       // write-readiness interest in sync with what is pending.
@@ -570,6 +582,9 @@ impl DPEventLoop {
         break;
       }
     }
+    // sh_cardio patch (change 3): this also runs after the loop's own flush
+    // (from `reconcile_writable_interest`): send what the writers coalesced.
+    self.udp_sender.flush_coalesced();
   }
 
   fn service_outbound(&mut self) {
@@ -1254,6 +1269,16 @@ fn check_are_endpoints_securities_compatible(
 // -----------------------------------------------------------
 // -----------------------------------------------------------
 // -----------------------------------------------------------
+
+
+/// sh_cardio patch (change 3): coalescing is on unless
+/// `RUSTDDS_COALESCE_DATAGRAMS` is `0`, `false`, `off` or `no`.
+fn coalescing_wanted(setting: Option<&str>) -> bool {
+  !matches!(
+    setting.map(|s| s.trim().to_ascii_lowercase()).as_deref(),
+    Some("0" | "false" | "off" | "no")
+  )
+}
 
 #[cfg(test)]
 mod tests {
