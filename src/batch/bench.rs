@@ -171,8 +171,8 @@ pub fn measure_ecg(
     simulated_s: f64,
     steps_per_call: u64,
 ) -> Result<EcgCostFigure, BatchError> {
-    let steps_per_call = steps_per_call.max(1);
     use crate::ecg::{EcgSynthesiser, Respiration};
+    let steps_per_call = steps_per_call.max(1);
     let mut sim = Simulation::new(params.clone(), 1)?;
     let steps = (simulated_s / params.step_s).round() as u64;
     let mut beats = Vec::with_capacity((simulated_s / 0.3) as usize);

@@ -907,7 +907,7 @@ mod tests {
     };
     let one = kinds(&single.submessages);
     let three = kinds(&parsed.submessages);
-    // the first message as it was, then each further one behind INFO_DST + INFO_TS
+    // the first message as it was, then each further one behind an INFO_TS invalidate
     assert_eq!(three[..one.len()], one[..]);
     assert_eq!(one, ["INFO_DST", "INFO_TS", "DATA", "HEARTBEAT"]);
     assert_eq!(three[one.len()], "INFO_TS(invalidate)");

@@ -1270,7 +1270,6 @@ fn check_are_endpoints_securities_compatible(
 // -----------------------------------------------------------
 // -----------------------------------------------------------
 
-
 /// sh_cardio patch (change 3): coalescing is on unless
 /// `RUSTDDS_COALESCE_DATAGRAMS` is `0`, `false`, `off` or `no`.
 fn coalescing_wanted(setting: Option<&str>) -> bool {
