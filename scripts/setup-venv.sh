@@ -2,7 +2,7 @@
 # Creates the Python virtual environment of the Cyclone DDS and MCAP interoperability tests:
 # Eclipse Cyclone DDS's Python binding, the independent MCAP readers, ROS 2's .msg parser and
 # PyYAML, NeuroKit2 and pyHRV (the HRV references), pyarrow and polars (the Parquet readers),
-# wfdb (the WFDB reader and XQRS), websockets (the live view's Foxglove WebSocket client), at
+# wfdb (the WFDB reader and XQRS), pyedflib and edfio (the EDF+ readers), websockets (the live view's Foxglove WebSocket client), at
 # the versions pinned in tests/requirements.txt and tests/requirements-nodeps.txt (installed
 # without their declared dependencies; that file says why).
 #
@@ -29,7 +29,7 @@ echo "[$((SECONDS - started)) s] pip install --no-deps -r tests/requirements-nod
 import importlib
 for name in ("cyclonedds", "mcap", "mcap_ros2", "rosbags", "rosidl_adapter", "yaml", "neurokit2", "wfdb",
              "pyhrv.time_domain", "pyhrv.frequency_domain", "pyhrv.nonlinear", "pyarrow.parquet",
-             "polars", "websockets.sync.client"):
+             "polars", "websockets.sync.client", "pyedflib", "edfio"):
     try:
         importlib.import_module(name)
         print(f"  {name}: ok")

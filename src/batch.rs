@@ -62,6 +62,9 @@ pub enum BatchError {
     /// A WFDB record could not be written (or exists already).
     #[error(transparent)]
     Wfdb(#[from] crate::wfdb::WfdbError),
+    /// An EDF+ file could not be written (or exists already).
+    #[error(transparent)]
+    Edf(#[from] crate::edf::EdfError),
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),

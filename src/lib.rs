@@ -24,6 +24,8 @@
 //! | [`record`] | the MCAP recorder (ROS 2 profile), `mcap recover`/`info`, CSV export |
 //! | [`live_view`] | the live view: the node's topics as CDR with their `ros2msg` schemas over the Foxglove WebSocket protocol (Foxglove, Lichtblick), one server per process, beside the recorder |
 //! | [`wfdb`] | PhysioNet WFDB records (header, format-16 signals, multi-frequency, MIT annotations), never overwriting a record |
+//! | [`edf`] | EDF+ files (the European Data Format with annotations) of the same signals and beats, never overwriting a file |
+//! | [`new_file`] | output files linked into place when complete, never over an existing file |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
 //! The core is driven the same way by every caller: build a [`model::Simulation`] from
@@ -34,12 +36,14 @@ pub mod batch;
 pub mod cohort;
 pub mod config;
 pub mod ecg;
+pub mod edf;
 pub mod error_text;
 pub mod hrv;
 pub mod hrv_files;
 pub mod interfaces;
 pub mod live_view;
 pub mod model;
+pub mod new_file;
 pub mod plot;
 pub mod ports;
 pub mod record;

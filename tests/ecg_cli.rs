@@ -1,7 +1,8 @@
-//! `sh_cardio simulate --ecg/--wfdb` from the command line: bad settings refused with name,
-//! value and range before anything is written; a WFDB record never written over an existing
-//! one (the old bytes stay); the same seed giving the same bytes; and the ECG a function of the
-//! model's beats alone, whatever the step its synthesiser is driven at.
+//! `sh_cardio simulate --ecg/--wfdb/--edf` from the command line: bad settings refused with
+//! name, value and range before anything is written; a WFDB record or EDF+ file never written
+//! over an existing one (the old bytes stay, nothing else is left); the same seed giving the
+//! same bytes; and the ECG a function of the model's beats alone, whatever the step its
+//! synthesiser is driven at.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -72,11 +73,11 @@ fn bad_ecg_settings_are_refused_with_name_value_and_range_and_nothing_is_written
 
 #[test]
 fn a_wfdb_record_that_exists_is_refused_by_name_and_its_bytes_are_untouched() {
-    for existing in ["rec.hea", "rec.dat", "rec.atr"] {
+    for existing in ["rec.hea", "rec.dat", "rec.atr", "run.edf"] {
         let dir = tempfile::tempdir().unwrap();
         let old = b"an earlier record's file\n";
         std::fs::write(dir.path().join(existing), old).unwrap();
-        let out = simulate(dir.path(), &["--wfdb", "rec"]);
+        let out = simulate(dir.path(), &["--wfdb", "rec", "--edf", "run.edf"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success());
         assert!(
@@ -99,6 +100,8 @@ fn the_same_seed_gives_the_same_bytes_and_another_seed_other_noise() {
                 "ecg.csv",
                 "--wfdb",
                 "rec",
+                "--edf",
+                "run.edf",
                 "--ecg-noise-mv",
                 "0.05",
                 "--ecg-wander-mv",
@@ -118,11 +121,17 @@ fn the_same_seed_gives_the_same_bytes_and_another_seed_other_noise() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        ["ecg.csv", "rec.hea", "rec.dat", "rec.atr"]
+        ["ecg.csv", "rec.hea", "rec.dat", "rec.atr", "run.edf"]
             .map(|f| std::fs::read(dir.path().join(f)).unwrap())
     };
     let (a, b, c) = (run("5"), run("5"), run("6"));
     assert_eq!(a, b);
+    assert_ne!(a[4], c[4], "the EDF+ file's ECG follows the ECG seed too");
+    assert_eq!(
+        a[4][..256 * 3],
+        c[4][..256 * 3],
+        "its header does not (the run seed names the patient)"
+    );
     assert!(a[0].len() > 14_000 * 20);
     assert_ne!(a[0], c[0], "the noise follows the ECG seed");
     assert_eq!(

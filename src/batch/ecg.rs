@@ -1,16 +1,21 @@
-//! The ECG of a batch run, written as the run goes: `ecg.csv` (`t_s,ecg_mv,r_peak_beat`) and/or
-//! a WFDB record (ECG, arterial pressure at its own rate, an `N` annotation at every model beat).
+//! The ECG of a batch run, written as the run goes: `ecg.csv` (`t_s,ecg_mv,r_peak_beat`), a
+//! WFDB record and an EDF+ file (both: ECG, arterial pressure at its own rate, an `N`
+//! annotation at every model beat), any of them.
 //!
 //! [`EcgRecorder::observe`] is shown the simulation after every step (transient included, so
 //! the stream is causal from t = 0); it feeds the [`EcgSynthesiser`] and writes what it
 //! releases from the end of the transient on, so memory stays bounded however long the run.
 //! The record starts at the first frame boundary at or after the transient; arterial pressure
-//! is taken at the integration step nearest each of its sample times (within h/2).
+//! is taken at the integration step nearest each of its sample times (within h/2). The EDF+
+//! file holds the same samples from the same start (its data records are whole seconds, so it
+//! ends at the last whole second the WFDB record holds).
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::ecg::{EcgConfig, EcgSample, EcgSynthesiser, Respiration};
+use crate::edf::writer::EdfIdentity;
+use crate::edf::{EdfWriter, WrittenEdf};
 use crate::model::{Beat, Simulation};
 use crate::record::atomic_file::AtomicFile;
 use crate::wfdb::writer::samples_per_frame;
@@ -33,11 +38,15 @@ pub struct EcgSpec {
     pub csv: Option<PathBuf>,
     /// The WFDB record as `DIR/NAME`, if wanted.
     pub wfdb: Option<PathBuf>,
-    /// Arterial pressure's rate in the record, Hz: the record's frame rate (the ECG's rate must
-    /// be a whole multiple of it).
+    /// The EDF+ file, if wanted.
+    pub edf: Option<PathBuf>,
+    /// Arterial pressure's rate in the WFDB record and the EDF+ file, Hz: the record's frame rate
+    /// (the ECG's rate must be a whole multiple of it).
     pub abp_rate_hz: f64,
     /// Info lines for the record's header.
     pub comments: Vec<String>,
+    /// The EDF+ header's patient name and equipment subfields.
+    pub edf_identity: EdfIdentity,
 }
 
 /// What the ECG outputs hold at the end.
@@ -52,11 +61,14 @@ pub struct EcgReport {
     pub last_sample_s: f64,
     /// The WFDB record, if one was written.
     pub record: Option<WrittenRecord>,
+    /// The EDF+ file, if one was written.
+    pub edf: Option<WrittenEdf>,
 }
 
-/// The WFDB side of a run.
-struct WfdbSink {
-    writer: RecordWriter,
+/// The waveform files of a run (a WFDB record, an EDF+ file or both): one layout, one feed.
+struct WaveformSink {
+    wfdb: Option<RecordWriter>,
+    edf: Option<EdfWriter>,
     /// First ECG sample index of the record.
     first_ecg_index: u64,
     /// Model time of the record's sample 0, s.
@@ -69,7 +81,7 @@ struct WfdbSink {
 /// Where the samples go.
 struct Sinks {
     csv: Option<(PathBuf, BufWriter<AtomicFile>)>,
-    wfdb: Option<WfdbSink>,
+    waveforms: Option<WaveformSink>,
     report: EcgReport,
     row: String,
 }
@@ -117,25 +129,25 @@ impl EcgRecorder {
             None => None,
         };
         let mut first_index = (run.transient_s * ecg_rate).ceil() as u64;
-        let wfdb = match &spec.wfdb {
-            Some(path) => {
-                let sink = Self::open_record(spec, run, path)?;
-                first_index = sink.first_ecg_index;
-                Some(sink)
-            }
-            None => None,
+        let waveforms = if spec.wfdb.is_some() || spec.edf.is_some() {
+            let sink = Self::open_waveforms(spec, run)?;
+            first_index = sink.first_ecg_index;
+            Some(sink)
+        } else {
+            None
         };
         Ok(EcgRecorder {
             synth,
             first_index,
             sinks: Sinks {
                 csv,
-                wfdb,
+                waveforms,
                 report: EcgReport {
                     samples: 0,
                     r_peaks: 0,
                     last_sample_s: f64::NAN,
                     record: None,
+                    edf: None,
                 },
                 row: String::with_capacity(64),
             },
@@ -143,11 +155,15 @@ impl EcgRecorder {
         })
     }
 
-    fn open_record(spec: &EcgSpec, run: &RunSpec, path: &Path) -> Result<WfdbSink, BatchError> {
+    /// Opens the WFDB record and/or the EDF+ file (neither is in place until the end).
+    fn open_waveforms(spec: &EcgSpec, run: &RunSpec) -> Result<WaveformSink, BatchError> {
         let ecg_rate = spec.config.sample_rate_hz;
         let frame_rate = spec.abp_rate_hz;
         let spf = samples_per_frame("ECG", ecg_rate, frame_rate)?;
-        let (dir, name) = record_path(path);
+        let (dir, name) = match &spec.wfdb {
+            Some(path) => record_path(path),
+            None => (PathBuf::from("."), "edf".to_string()),
+        };
         let first_frame = (run.transient_s * frame_rate).ceil() as u64;
         let first_frame_s = first_frame as f64 / frame_rate;
         let mut comments = spec.comments.clone();
@@ -161,8 +177,22 @@ impl EcgRecorder {
             signals: vec![SignalSpec::ecg_mv(spf), SignalSpec::abp_mmhg(1)],
             comments,
         };
-        Ok(WfdbSink {
-            writer: RecordWriter::create(&dir, record, ecg_rate)?,
+        let edf = match &spec.edf {
+            Some(path) => Some(EdfWriter::create(
+                path,
+                &record,
+                ecg_rate,
+                &spec.edf_identity,
+            )?),
+            None => None,
+        };
+        let wfdb = match &spec.wfdb {
+            Some(_) => Some(RecordWriter::create(&dir, record, ecg_rate)?),
+            None => None,
+        };
+        Ok(WaveformSink {
+            wfdb,
+            edf,
             first_ecg_index: first_frame * spf as u64,
             first_frame_s,
             abp_rate_hz: frame_rate,
@@ -175,13 +205,13 @@ impl EcgRecorder {
         if let Some(beat) = beat {
             self.synth.push_beat(beat.into())?;
         }
-        if let Some(sink) = &mut self.sinks.wfdb {
+        if let Some(sink) = &mut self.sinks.waveforms {
             let h = sim.params().step_s;
-            let due =
-                |k: u64| ((sink.first_frame_s + k as f64 / sink.abp_rate_hz) / h).round() as u64;
+            let (first_frame_s, abp_rate_hz) = (sink.first_frame_s, sink.abp_rate_hz);
+            let due = |k: u64| ((first_frame_s + k as f64 / abp_rate_hz) / h).round() as u64;
             // every sample due by now, from this step (the one nearest it when h ≤ 1/rate)
             while due(sink.next_abp) <= sim.steps() {
-                sink.writer.push(1, sim.sample().pressure_mmhg)?;
+                sink.push(1, sim.sample().pressure_mmhg)?;
                 sink.next_abp += 1;
             }
         }
@@ -210,6 +240,19 @@ impl EcgRecorder {
     }
 }
 
+impl WaveformSink {
+    /// One sample of signal `signal` (0 the ECG, 1 the pressure) to every file.
+    fn push(&mut self, signal: usize, value: f64) -> Result<(), BatchError> {
+        if let Some(w) = &mut self.wfdb {
+            w.push(signal, value)?;
+        }
+        if let Some(w) = &mut self.edf {
+            w.push(signal, value)?;
+        }
+        Ok(())
+    }
+}
+
 impl Sinks {
     fn write(&mut self, sample: &EcgSample) -> Result<(), BatchError> {
         self.report.samples += 1;
@@ -225,11 +268,16 @@ impl Sinks {
             out.write_all(self.row.as_bytes())
                 .map_err(BatchError::io(path.as_path()))?;
         }
-        if let Some(sink) = &mut self.wfdb {
-            sink.writer.push(0, sample.ecg_mv)?;
+        if let Some(sink) = &mut self.waveforms {
+            sink.push(0, sample.ecg_mv)?;
             if sample.r_peak_beat.is_some() {
                 let tick = sample.index - sink.first_ecg_index;
-                sink.writer.annotate(tick, AnnotationCode::Normal)?;
+                if let Some(w) = &mut sink.wfdb {
+                    w.annotate(tick, AnnotationCode::Normal)?;
+                }
+                if let Some(w) = &mut sink.edf {
+                    w.annotate(tick)?;
+                }
             }
         }
         self.report.r_peaks += u64::from(sample.r_peak_beat.is_some());
@@ -243,8 +291,24 @@ impl Sinks {
                 .map_err(|e| BatchError::io(path.as_path())(e.into_error()))?;
             file.commit().map_err(BatchError::io(path.as_path()))?;
         }
-        if let Some(sink) = self.wfdb.take() {
-            self.report.record = Some(sink.writer.finish()?);
+        if let Some(sink) = self.waveforms.take() {
+            // the EDF+ file first: a record that cannot be put in place then takes it back
+            let edf = match sink.edf {
+                Some(w) => Some(w.finish()?),
+                None => None,
+            };
+            if let Some(w) = sink.wfdb {
+                match w.finish() {
+                    Ok(record) => self.report.record = Some(record),
+                    Err(err) => {
+                        if let Some(edf) = &edf {
+                            let _ = std::fs::remove_file(&edf.path);
+                        }
+                        return Err(err.into());
+                    }
+                }
+            }
+            self.report.edf = edf;
         }
         Ok(self.report)
     }

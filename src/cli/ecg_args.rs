@@ -1,10 +1,11 @@
-//! The ECG options of `sh_cardio simulate`: `--ecg FILE`, `--wfdb DIR/NAME` and the
-//! synthesiser's settings (docs/ECG.md).
+//! The ECG options of `sh_cardio simulate`: `--ecg FILE`, `--wfdb DIR/NAME`, `--edf FILE` and
+//! the synthesiser's settings (docs/ECG.md).
 
 use std::path::PathBuf;
 
 use sh_cardio::batch::ecg::EcgSpec;
 use sh_cardio::ecg::EcgConfig;
+use sh_cardio::edf::writer::EdfIdentity;
 
 use super::limits;
 
@@ -21,6 +22,10 @@ pub struct EcgArgs {
     /// An existing record is never overwritten.
     #[arg(long, value_name = "DIR/NAME")]
     wfdb: Option<PathBuf>,
+    /// Write an EDF+ file (e.g. run.edf): the same ECG and arterial pressure as --wfdb, in
+    /// 1-s data records, and an N annotation at every model beat. Never over an existing file.
+    #[arg(long, value_name = "FILE")]
+    edf: Option<PathBuf>,
     #[arg(long, value_name = "R", default_value_t = EcgConfig::default().sample_rate_hz,
         value_parser = limits::ECG_RATE_HZ, help = limits::ECG_RATE_HZ.help("ECG sample rate, Hz."))]
     ecg_rate_hz: f64,
@@ -40,14 +45,14 @@ pub struct EcgArgs {
         help = limits::SEED.help("Seed of the ECG noise (default: the run's seed; the ECG has its own stream either way)."))]
     ecg_seed: Option<u64>,
     #[arg(long, value_name = "R", default_value_t = 125.0, value_parser = limits::WFDB_ABP_RATE_HZ,
-        help = limits::WFDB_ABP_RATE_HZ.help("Arterial pressure's rate in the WFDB record, Hz (the ECG rate must be a whole multiple)."))]
+        help = limits::WFDB_ABP_RATE_HZ.help("Arterial pressure's rate in the WFDB record and the EDF+ file, Hz (the ECG rate must be a whole multiple)."))]
     wfdb_abp_rate_hz: f64,
 }
 
 impl EcgArgs {
     /// What to write, if anything was asked for.
     pub fn spec(&self, run_seed: u64, comments: Vec<String>) -> Option<EcgSpec> {
-        if self.ecg.is_none() && self.wfdb.is_none() {
+        if self.ecg.is_none() && self.wfdb.is_none() && self.edf.is_none() {
             return None;
         }
         Some(EcgSpec {
@@ -62,8 +67,17 @@ impl EcgArgs {
             seed: self.ecg_seed.unwrap_or(run_seed),
             csv: self.ecg.clone(),
             wfdb: self.wfdb.clone(),
+            edf: self.edf.clone(),
             abp_rate_hz: self.wfdb_abp_rate_hz,
             comments,
+            edf_identity: EdfIdentity {
+                patient: format!("simulated_seed_{run_seed}"),
+                equipment: format!("sh_cardio_{}", env!("CARGO_PKG_VERSION")),
+                transducers: vec![
+                    "synthetic ECG (sh_cardio, ECGSYN waves on the model's beats)".to_string(),
+                    "Seidel-Herzel model arterial pressure".to_string(),
+                ],
+            },
         })
     }
 }

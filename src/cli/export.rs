@@ -1,11 +1,14 @@
 //! `sh_cardio export FILE --csv DIR`: one CSV per topic (see docs/RECORDING.md); and/or
-//! `--wfdb DIR/NAME`: a WFDB record of the ECG, the pressure and the beats (docs/ECG.md).
+//! `--wfdb DIR/NAME`: a WFDB record of the ECG, the pressure and the beats; and/or `--edf FILE`:
+//! the same as an EDF+ file (docs/ECG.md).
 
 use std::path::PathBuf;
 
 use sh_cardio::record::export::{export_csv, Decoders};
 use sh_cardio::record::export_wfdb::assembler::RecordEnd;
-use sh_cardio::record::export_wfdb::{export_wfdb, WfdbExport};
+use sh_cardio::record::export_wfdb::{export_wfdb, ExportTargets, WfdbExport};
+
+use super::simulate::edf_summary;
 
 /// Arguments of `sh_cardio export`.
 #[derive(Debug, clap::Args)]
@@ -13,23 +16,31 @@ pub struct ExportArgs {
     /// The MCAP recording (this project's or rosbag2's, for the same types).
     file: PathBuf,
     /// Directory for the CSV files (created if missing): one `<topic>.csv` per topic.
-    #[arg(long, value_name = "DIR", required_unless_present = "wfdb")]
+    #[arg(long, value_name = "DIR", required_unless_present_any = ["wfdb", "edf"])]
     csv: Option<PathBuf>,
     /// Write a PhysioNet WFDB record DIR/NAME: the ECG from `ecg` at its rate (if recorded),
     /// arterial pressure from `blood_pressure` at its publish rate, an N annotation at every R
     /// peak the ECG marks (at every `heartbeat` without an ECG). Never over an existing record.
     #[arg(long, value_name = "DIR/NAME")]
     wfdb: Option<PathBuf>,
+    /// Write an EDF+ file (e.g. run.edf) of the same signals and beats as --wfdb, in 1-s data
+    /// records (with --wfdb or alone). Never over an existing file.
+    #[arg(long, value_name = "FILE")]
+    edf: Option<PathBuf>,
     /// Only these topics (relative or absolute names); default: all.
     #[arg(long, num_args = 1..)]
     topics: Vec<String>,
 }
 
 pub fn run(args: ExportArgs) -> anyhow::Result<()> {
-    if let Some(record) = &args.wfdb {
+    if args.wfdb.is_some() || args.edf.is_some() {
         let comments = vec![format!("sh_cardio export of {}", args.file.display())];
-        let out = export_wfdb(&args.file, record, comments)?;
-        print_wfdb_export(record, &out);
+        let targets = ExportTargets {
+            wfdb: args.wfdb.as_deref(),
+            edf: args.edf.as_deref(),
+        };
+        let out = export_wfdb(&args.file, targets, comments)?;
+        print_wfdb_export(args.wfdb.as_deref(), &out);
     }
     let Some(csv) = &args.csv else {
         return Ok(());
@@ -51,9 +62,8 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What `export --wfdb` wrote, and where the record ends early.
-fn print_wfdb_export(record: &std::path::Path, out: &WfdbExport) {
-    let frames = out.record.frames;
+/// What `export --wfdb`/`--edf` wrote, and where the record ends early.
+fn print_wfdb_export(record: Option<&std::path::Path>, out: &WfdbExport) {
     let ecg = match out.ecg {
         Some(ecg) => format!(
             "ECG {} Hz from ecg sample {}, {} samples ({} missing); ",
@@ -66,16 +76,24 @@ fn print_wfdb_export(record: &std::path::Path, out: &WfdbExport) {
     } else {
         "beats"
     };
-    println!(
-        "wrote WFDB record {} ({ecg}ABP {} Hz from model time {} s, {frames} samples, {} \
-         missing, {} left out; {} {marks})",
-        record.display(),
-        out.rate_hz,
-        out.start_s,
-        out.missing_samples,
-        out.tally.pressure_left_out,
-        out.beats
+    let source = format!(
+        "{ecg}ABP {} Hz from model time {} s, {} missing, {} left out",
+        out.rate_hz, out.start_s, out.missing_samples, out.tally.pressure_left_out,
     );
+    if let (Some(path), Some(written)) = (record, &out.record) {
+        println!(
+            "wrote WFDB record {} ({source}; {} frames; {} {marks})",
+            path.display(),
+            written.frames,
+            out.beats
+        );
+    }
+    if let Some(edf) = &out.edf {
+        println!("wrote EDF+ file {}", edf_summary(edf));
+        if out.record.is_none() {
+            println!("  from the recording's {source}");
+        }
+    }
     if out.end != RecordEnd::EndOfRecording {
         eprintln!("note: the record ends {}", out.end);
     }

@@ -67,7 +67,8 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         config.preset,
         config.seed
     )];
-    // The ECG's files first: a WFDB record that exists is refused before beats.csv is made.
+    // The ECG's files first: a WFDB record or EDF+ file that exists is refused before
+    // beats.csv is made.
     let ecg = args
         .ecg
         .spec(config.seed, comments)
@@ -248,4 +249,25 @@ fn print_ecg(report: &EcgReport) {
             record.annotations
         );
     }
+    if let Some(edf) = &report.edf {
+        println!("wrote EDF+ file {}", edf_summary(edf));
+    }
+}
+
+/// What an EDF+ file holds, for the line that names it.
+pub fn edf_summary(edf: &sh_cardio::edf::WrittenEdf) -> String {
+    let mut text = format!(
+        "{} ({} data records of {} s, {} beat annotations",
+        edf.path.display(),
+        edf.records,
+        edf.record_duration_s,
+        edf.annotations
+    );
+    if edf.left_out_s > 0.0 || edf.annotations_left_out > 0 {
+        text += &format!(
+            "; the last {:.3} s and {} beats after it fill no whole record: left out",
+            edf.left_out_s, edf.annotations_left_out
+        );
+    }
+    text + ")"
 }

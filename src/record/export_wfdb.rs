@@ -15,8 +15,12 @@
 //! | [`layout`] | the record's time base from the recording's first messages: rates, sample 0, signals |
 //! | [`assembler`] | each message's place in the record: frames, gaps, annotations, where it ends |
 //!
+//! `--edf FILE` writes the same signals and beats as an EDF+ file ([`crate::edf`]), with or
+//! without the WFDB record, from the same scan: the same samples from the same sample 0, in
+//! whole-second data records.
+//!
 //! This file is the shell: two scans of the input (the first messages, then all of them), the
-//! record writer, and the errors with the input's name.
+//! writers, and the errors with the input's name.
 
 pub mod assembler;
 pub mod layout;
@@ -26,6 +30,8 @@ use std::convert::Infallible;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use crate::edf::writer::EdfIdentity;
+use crate::edf::{EdfError, EdfWriter, WrittenEdf};
 use crate::interfaces::{BloodPressure, Ecg, Heartbeat, RosInterface};
 use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, WfdbError, WrittenRecord};
 
@@ -37,7 +43,8 @@ use super::topic_matches;
 
 pub use self::layout::Signal;
 
-/// Why a recording could not be exported. No file of the record is left behind.
+/// Why a recording could not be exported. No file of the record (or the EDF+ file) is left
+/// behind.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportWfdbError {
     /// The input could not be opened or is not MCAP.
@@ -63,6 +70,9 @@ pub enum ExportWfdbError {
     /// The record could not be written (or exists already).
     #[error(transparent)]
     Wfdb(#[from] WfdbError),
+    /// The EDF+ file could not be written (or exists already).
+    #[error(transparent)]
+    Edf(#[from] EdfError),
 }
 
 /// The ECG part of an export.
@@ -77,7 +87,10 @@ pub struct EcgExport {
 /// What an export wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WfdbExport {
-    pub record: WrittenRecord,
+    /// The WFDB record, if one was asked for.
+    pub record: Option<WrittenRecord>,
+    /// The EDF+ file, if one was asked for.
+    pub edf: Option<WrittenEdf>,
     /// Pressure rate (the frame rate), Hz.
     pub rate_hz: f64,
     /// Model time of sample 0, s.
@@ -88,7 +101,8 @@ pub struct WfdbExport {
     pub tally: Tally,
     /// Pressure samples the recording lacked, written as invalid.
     pub missing_samples: u64,
-    /// Beats annotated (R peaks with an ECG, heartbeats without).
+    /// Beats annotated (R peaks with an ECG, heartbeats without), in the WFDB record if one
+    /// was written, else in the EDF+ file.
     pub beats: u64,
     /// Where and why the record ends.
     pub end: RecordEnd,
@@ -257,14 +271,82 @@ fn probe(input: &Path) -> Result<(RecordingStart, Channels), ExportWfdbError> {
     Ok((start, channels))
 }
 
-/// The record writer as the assembler's sink.
-impl RecordSink for RecordWriter {
-    fn push(&mut self, position: usize, value: f64) -> Result<(), WfdbError> {
-        RecordWriter::push(self, position, value)
+/// The files being written: the assembler's sink.
+struct Writers {
+    wfdb: Option<RecordWriter>,
+    edf: Option<EdfWriter>,
+}
+
+impl RecordSink for Writers {
+    type Error = ExportWfdbError;
+
+    fn push(&mut self, position: usize, value: f64) -> Result<(), ExportWfdbError> {
+        if let Some(w) = &mut self.wfdb {
+            w.push(position, value)?;
+        }
+        if let Some(w) = &mut self.edf {
+            w.push(position, value)?;
+        }
+        Ok(())
     }
 
-    fn annotate(&mut self, tick: u64) -> Result<(), WfdbError> {
-        RecordWriter::annotate(self, tick, AnnotationCode::Normal)
+    fn annotate(&mut self, tick: u64) -> Result<(), ExportWfdbError> {
+        if let Some(w) = &mut self.wfdb {
+            w.annotate(tick, AnnotationCode::Normal)?;
+        }
+        if let Some(w) = &mut self.edf {
+            w.annotate(tick)?;
+        }
+        Ok(())
+    }
+}
+
+impl Writers {
+    /// Puts the files in place, the EDF+ file first; if the record then fails, the EDF+ file
+    /// just linked is taken back, so an export writes everything asked for or nothing.
+    fn finish(self) -> Result<(Option<WrittenRecord>, Option<WrittenEdf>), ExportWfdbError> {
+        let edf = self.edf.map(EdfWriter::finish).transpose()?;
+        let record = match self.wfdb.map(RecordWriter::finish).transpose() {
+            Ok(record) => record,
+            Err(err) => {
+                if let Some(edf) = &edf {
+                    let _ = std::fs::remove_file(&edf.path);
+                }
+                return Err(err.into());
+            }
+        };
+        Ok((record, edf))
+    }
+}
+
+/// Where an export writes: a WFDB record `DIR/NAME`, an EDF+ file, or both.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ExportTargets<'a> {
+    pub wfdb: Option<&'a Path>,
+    pub edf: Option<&'a Path>,
+}
+
+/// The EDF+ header's identification: the patient's namespace (`patient_007`, or `sh_cardio_node`
+/// for a node in the root namespace) and where each signal comes from.
+fn edf_identity(channels: &Channels, layout: &Layout) -> EdfIdentity {
+    let namespace = channels
+        .namespace
+        .as_deref()
+        .unwrap_or_default()
+        .trim_matches('/');
+    let mut transducers = Vec::with_capacity(2);
+    if layout.ecg.is_some() {
+        transducers.push("synthetic ECG from the recording's ecg topic".to_string());
+    }
+    transducers.push("model arterial pressure from blood_pressure".to_string());
+    EdfIdentity {
+        patient: if namespace.is_empty() {
+            "sh_cardio_node".to_string()
+        } else {
+            namespace.replace('/', "_")
+        },
+        equipment: format!("sh_cardio_{}", env!("CARGO_PKG_VERSION")),
+        transducers,
     }
 }
 
@@ -286,10 +368,10 @@ fn provenance(layout: &Layout) -> String {
     }
 }
 
-/// Writes the record `record` (`DIR/NAME`) from the recording `input`.
+/// Writes the WFDB record and/or the EDF+ file of `targets` from the recording `input`.
 pub fn export_wfdb(
     input: &Path,
-    record: &Path,
+    targets: ExportTargets<'_>,
     comments: Vec<String>,
 ) -> Result<WfdbExport, ExportWfdbError> {
     let (start, channels) = probe(input)?;
@@ -303,8 +385,14 @@ pub fn export_wfdb(
             source,
         },
     })?;
-    let dir = record.parent().filter(|d| !d.as_os_str().is_empty());
-    let name = record.file_name().unwrap_or_default().to_string_lossy();
+    let dir = targets
+        .wfdb
+        .and_then(Path::parent)
+        .filter(|d| !d.as_os_str().is_empty());
+    let name = targets
+        .wfdb
+        .map(|r| r.file_name().unwrap_or_default().to_string_lossy())
+        .unwrap_or_else(|| "edf".into());
     let mut comments = comments;
     comments.push(provenance(&layout));
     let spec = RecordSpec {
@@ -313,18 +401,37 @@ pub fn export_wfdb(
         signals: layout.signal_specs(),
         comments,
     };
-    let mut writer = RecordWriter::create(
-        dir.unwrap_or(Path::new(".")),
-        spec,
-        layout.annotation_ticks_per_s(),
-    )?;
+    let edf = match targets.edf {
+        Some(path) => Some(EdfWriter::create(
+            path,
+            &spec,
+            layout.annotation_ticks_per_s(),
+            &edf_identity(&channels, &layout),
+        )?),
+        None => None,
+    };
+    let wfdb = match targets.wfdb {
+        Some(_) => Some(RecordWriter::create(
+            dir.unwrap_or(Path::new(".")),
+            spec,
+            layout.annotation_ticks_per_s(),
+        )?),
+        None => None,
+    };
+    let mut writers = Writers { wfdb, edf };
     let mut assembler = Assembler::new(layout);
-    read(input, |reading| Ok(assembler.take(reading, &mut writer)?))?;
+    read(input, |reading| assembler.take(reading, &mut writers))?;
     let (tally, end) = assembler.finish();
-    let record = writer.finish()?;
+    let (record, edf) = writers.finish()?;
+    let beats = match (&record, &edf) {
+        (Some(record), _) => record.annotations,
+        (None, Some(edf)) => edf.annotations,
+        (None, None) => 0,
+    };
     Ok(WfdbExport {
-        beats: record.annotations,
+        beats,
         record,
+        edf,
         rate_hz: layout.frame_rate_hz,
         start_s: layout.start_s,
         ecg: layout.ecg.map(|ecg| EcgExport {

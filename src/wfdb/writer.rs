@@ -3,11 +3,10 @@
 //! Linking (not renaming) never replaces a file: a record that exists, or appears meanwhile, is
 //! refused by name and left as it was; a record that fails half-way leaves nothing.
 
-use std::fs::{File, OpenOptions};
-use std::io::{self, Write};
-use std::os::unix::fs::OpenOptionsExt;
+use std::io;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::new_file::{occupied, NewFile};
 
 use super::annotation::{AnnotationCode, AnnotationEncoder};
 use super::header::{header_text, is_record_name, RecordSpec};
@@ -45,78 +44,39 @@ pub enum WfdbError {
     },
 }
 
-/// Distinguishes the temporary files of one process.
-static NEXT_TEMP: AtomicU64 = AtomicU64::new(0);
-
 /// One file of the record, under a temporary name until [`PendingFile::link`].
-struct PendingFile {
-    file: io::BufWriter<File>,
-    temp: PathBuf,
-    target: PathBuf,
-}
+struct PendingFile(NewFile);
 
 impl PendingFile {
     fn create(target: PathBuf) -> Result<PendingFile, WfdbError> {
-        let dir = target.parent().unwrap_or(Path::new("."));
-        let name = target.file_name().unwrap_or_default().to_string_lossy();
-        loop {
-            let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
-            let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
-            let opened = OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-                .open(&temp);
-            match opened {
-                Ok(file) => {
-                    return Ok(PendingFile {
-                        file: io::BufWriter::new(file),
-                        temp,
-                        target,
-                    })
-                }
-                Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
-                Err(source) => return Err(WfdbError::Io { path: temp, source }),
-            }
-        }
+        NewFile::create(target.clone())
+            .map(PendingFile)
+            .map_err(|source| WfdbError::Io {
+                path: target,
+                source,
+            })
     }
 
     fn write(&mut self, bytes: &[u8]) -> Result<(), WfdbError> {
-        self.file.write_all(bytes).map_err(|source| WfdbError::Io {
-            path: self.target.clone(),
+        self.0.write(bytes).map_err(|source| WfdbError::Io {
+            path: self.0.target().to_path_buf(),
             source,
         })
     }
 
     /// Makes the content durable and links it at its target, which must not exist.
-    fn link(mut self) -> Result<PathBuf, WfdbError> {
-        let io_error = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| WfdbError::Io { path, source }
-        };
-        self.file.flush().map_err(io_error(&self.target))?;
-        self.file
-            .get_ref()
-            .sync_all()
-            .map_err(io_error(&self.target))?;
-        match std::fs::hard_link(&self.temp, &self.target) {
-            Ok(()) => Ok(self.target.clone()),
-            Err(err) if err.kind() == io::ErrorKind::AlreadyExists => {
-                Err(WfdbError::RecordExists {
-                    path: self.target.clone(),
-                })
+    fn link(self) -> Result<PathBuf, WfdbError> {
+        let target = self.0.target().to_path_buf();
+        self.0.link().map_err(|source| {
+            if source.kind() == io::ErrorKind::AlreadyExists {
+                WfdbError::RecordExists { path: target }
+            } else {
+                WfdbError::Io {
+                    path: target,
+                    source,
+                }
             }
-            Err(source) => Err(WfdbError::Io {
-                path: self.target.clone(),
-                source,
-            }),
-        }
-    }
-}
-
-impl Drop for PendingFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.temp);
+        })
     }
 }
 
@@ -164,7 +124,7 @@ impl RecordWriter {
         let path = |ext: &str| dir.join(format!("{}.{ext}", spec.name));
         for ext in ["hea", "dat", "atr"] {
             let target = path(ext);
-            if std::fs::symlink_metadata(&target).is_ok() {
+            if occupied(&target) {
                 return Err(WfdbError::RecordExists { path: target });
             }
         }

@@ -11,6 +11,8 @@ use serde_json::Value;
 use sh_cardio::batch::ecg::{EcgRecorder, EcgSpec};
 use sh_cardio::batch::run::{run_observed, RunOutput, RunSpec};
 use sh_cardio::ecg::EcgConfig;
+use sh_cardio::edf::writer::EdfIdentity;
+use sh_cardio::edf::WrittenEdf;
 use sh_cardio::model::{Beat, Params};
 
 /// Kept after the paper's 500-s transient: 10 minutes.
@@ -50,6 +52,8 @@ pub struct Case {
     pub noise_mv: f64,
     /// `DIR/NAME` of the record.
     pub record: PathBuf,
+    /// The EDF+ file beside it, if one was asked for, and what the writer said of it.
+    pub edf: Option<(PathBuf, WrittenEdf)>,
     /// The ECG as CSV, beside it.
     pub csv: PathBuf,
     /// Beats with an annotation in the record (after the transient, before the ECG's end).
@@ -85,9 +89,22 @@ pub fn make_case(
     rate_hz: f64,
     noise_mv: f64,
 ) -> Case {
+    make_case_with(dir, regime, params, rate_hz, noise_mv, false)
+}
+
+/// [`make_case`], and `dir/NAME.edf` as well if `edf`.
+pub fn make_case_with(
+    dir: &Path,
+    regime: &'static str,
+    params: &Params,
+    rate_hz: f64,
+    noise_mv: f64,
+    edf: bool,
+) -> Case {
     let name = format!("{regime}_{}hz_{}uv", rate_hz, (noise_mv * 1000.0).round());
     let record_path = dir.join(&name);
     let csv = dir.join(format!("{name}.csv"));
+    let edf = edf.then(|| dir.join(format!("{name}.edf")));
     let run = RunSpec {
         params: params.clone(),
         seed: 1,
@@ -104,8 +121,14 @@ pub fn make_case(
         seed: 1,
         csv: Some(csv.clone()),
         wfdb: Some(record_path.clone()),
+        edf: edf.clone(),
         abp_rate_hz: ABP_RATE_HZ,
         comments: vec![format!("test case {name}")],
+        edf_identity: EdfIdentity {
+            patient: format!("test case {name}"),
+            equipment: "sh_cardio_tests".to_string(),
+            transducers: vec!["synthetic ECG".to_string(), "model ABP".to_string()],
+        },
     };
     let mut recorder = EcgRecorder::new(&spec, &run).unwrap();
     let out = run_observed(&run, &mut |_| {}, &mut |sim, beat| {
@@ -129,6 +152,7 @@ pub fn make_case(
         rate_hz,
         noise_mv,
         record: record_path,
+        edf: edf.map(|path| (path, report.edf.clone().unwrap())),
         csv,
         beats,
         beats_after_end,

@@ -1,6 +1,7 @@
 //! Where each recorded value goes in the record: a state machine fed the recording's
 //! messages in file order ([`Reading`]) that pushes samples and annotations into a
-//! [`RecordSink`] (the record writer, or a vector in the tests). No I/O of its own.
+//! [`RecordSink`] (the WFDB record writer, the EDF+ writer, both, or a vector in the tests). No
+//! I/O of its own.
 //!
 //! * **Pressure**: each message to the frame nearest its model time. A frame no message
 //!   reached (a dropped publication, a skipped tick) is WFDB's invalid sample; a message that
@@ -16,7 +17,6 @@
 //!   (only a damaged file does that; filling it would write gigabytes of invalid samples).
 
 use crate::interfaces::Ecg;
-use crate::wfdb::WfdbError;
 
 use super::layout::{Layout, Signal};
 
@@ -25,10 +25,12 @@ pub const MAX_JUMP_S: f64 = 86_400.0;
 
 /// Where the samples and annotations go.
 pub trait RecordSink {
+    /// Why a sample or annotation could not be taken (the writer's error).
+    type Error;
     /// One sample of the signal at `position` (physical units; NaN: invalid).
-    fn push(&mut self, position: usize, value: f64) -> Result<(), WfdbError>;
+    fn push(&mut self, position: usize, value: f64) -> Result<(), Self::Error>;
     /// An `N` annotation at `tick` (annotation ticks since sample 0, non-decreasing).
-    fn annotate(&mut self, tick: u64) -> Result<(), WfdbError>;
+    fn annotate(&mut self, tick: u64) -> Result<(), Self::Error>;
 }
 
 /// One decoded message of the recording.
@@ -130,11 +132,11 @@ impl Assembler {
     }
 
     /// Takes the next message; `Ok(false)` once the record has ended (read no further).
-    pub fn take(
+    pub fn take<S: RecordSink>(
         &mut self,
         reading: Reading<'_>,
-        sink: &mut impl RecordSink,
-    ) -> Result<bool, WfdbError> {
+        sink: &mut S,
+    ) -> Result<bool, S::Error> {
         if self.end.is_some() {
             return Ok(false);
         }
@@ -152,12 +154,12 @@ impl Assembler {
         (self.tally, self.end.unwrap_or(RecordEnd::EndOfRecording))
     }
 
-    fn pressure(
+    fn pressure<S: RecordSink>(
         &mut self,
         t_s: f64,
         mmhg: f64,
-        sink: &mut impl RecordSink,
-    ) -> Result<(), WfdbError> {
+        sink: &mut S,
+    ) -> Result<(), S::Error> {
         if !t_s.is_finite() {
             self.tally.pressure_left_out += 1;
             return Ok(());
@@ -192,7 +194,7 @@ impl Assembler {
         Ok(())
     }
 
-    fn beat(&mut self, t_s: f64, sink: &mut impl RecordSink) -> Result<(), WfdbError> {
+    fn beat<S: RecordSink>(&mut self, t_s: f64, sink: &mut S) -> Result<(), S::Error> {
         let tick = ((t_s - self.layout.start_s) * self.layout.annotation_ticks_per_s()).round();
         if tick >= 0.0 && self.last_tick.is_none_or(|last| tick as u64 > last) {
             sink.annotate(tick as u64)?;
@@ -201,7 +203,7 @@ impl Assembler {
         Ok(())
     }
 
-    fn ecg(&mut self, block: &Ecg, sink: &mut impl RecordSink) -> Result<(), WfdbError> {
+    fn ecg<S: RecordSink>(&mut self, block: &Ecg, sink: &mut S) -> Result<(), S::Error> {
         let (Some(layout), Some(at)) = (self.layout.ecg, self.ecg_at) else {
             return Ok(());
         };
@@ -265,11 +267,12 @@ mod tests {
     }
 
     impl RecordSink for Collected {
-        fn push(&mut self, position: usize, value: f64) -> Result<(), WfdbError> {
+        type Error = std::convert::Infallible;
+        fn push(&mut self, position: usize, value: f64) -> Result<(), Self::Error> {
             self.samples[position].push(value);
             Ok(())
         }
-        fn annotate(&mut self, tick: u64) -> Result<(), WfdbError> {
+        fn annotate(&mut self, tick: u64) -> Result<(), Self::Error> {
             self.ticks.push(tick);
             Ok(())
         }
