@@ -407,6 +407,122 @@ fn a_recorded_ecg_is_exported_at_its_rate_with_its_r_peaks_until_the_model_resta
     );
 }
 
+/// `sh_cardio export ARGS…` in `dir`.
+fn export_with(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
+        .current_dir(dir)
+        .arg("export")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_export_as_edf_plus_holds_the_records_samples_and_beats_in_two_readers() {
+    let dir = tempfile::tempdir().unwrap();
+    write_ecg_recording(&dir.path().join("run.mcap"), Ending::Restart);
+    let both = export_with(
+        dir.path(),
+        &["run.mcap", "--wfdb", "run", "--edf", "both.edf"],
+    );
+    let stdout = String::from_utf8_lossy(&both.stdout);
+    assert!(
+        both.status.success(),
+        "{}",
+        String::from_utf8_lossy(&both.stderr)
+    );
+    assert!(
+        stdout.contains("wrote EDF+ file both.edf (60 data records of 1 s"),
+        "{stdout}"
+    );
+    let alone = export_with(dir.path(), &["run.mcap", "--edf", "alone.edf"]);
+    assert!(alone.status.success());
+    let bytes = std::fs::read(dir.path().join("both.edf")).unwrap();
+    assert_eq!(
+        bytes,
+        std::fs::read(dir.path().join("alone.edf")).unwrap(),
+        "the EDF+ file is the same with or without the record"
+    );
+    let record = dir.path().join("run").display().to_string();
+    let wfdb = &python(
+        "tests/interop/ecg_wfdb_read.py",
+        &json!({ "records": [record] }),
+    )[0];
+    let file = dir.path().join("both.edf").display().to_string();
+    let edf = &python("tests/interop/ecg_edf_read.py", &json!({ "files": [file] }))[0];
+    assert_eq!(edf["pyedflib"]["filetype"], "EDF+");
+    assert_eq!(edf["edfio"]["patient_name"], "sh_cardio_node");
+    // 30,001 ECG samples from sample 0 (60.002 s), 6000 pressure frames: 60 whole records
+    let records = 60;
+    for reader in ["pyedflib", "edfio"] {
+        let read = &edf[reader];
+        assert_eq!(read["labels"], json!(["ECG", "ABP"]), "{reader}");
+        assert_eq!(read["rates_hz"], json!([ECG_HZ, RATE_HZ]), "{reader}");
+        assert_eq!(read["records"].as_u64(), Some(records), "{reader}");
+        // each sample is the record's; WFDB's invalid ones are EDF's digital minimum
+        for (k, invalid) in [(0, -32.768), (1, -77.68)] {
+            let in_edf: Vec<f64> = serde_json::from_value(read["signals"][k].clone()).unwrap();
+            let in_wfdb = signal(wfdb, k);
+            let rate = [ECG_HZ, RATE_HZ][k];
+            assert_eq!(in_edf.len() as f64, records as f64 * rate, "{reader} {k}");
+            let mut invalids = 0;
+            for (i, (e, w)) in in_edf.iter().zip(&in_wfdb).enumerate() {
+                let want = w.unwrap_or(invalid);
+                invalids += usize::from(w.is_none());
+                assert!(
+                    (e - want).abs() < 1e-9,
+                    "{reader} signal {k} sample {i}: {e} vs {want}"
+                );
+            }
+            assert!(
+                invalids >= 1,
+                "{reader} signal {k}: the dropped samples are in the file"
+            );
+        }
+        let onsets: Vec<f64> =
+            serde_json::from_value(read["annotations"]["onset_s"].clone()).unwrap();
+        let ticks: Vec<i64> = onsets.iter().map(|t| (t * ECG_HZ).round() as i64).collect();
+        let expected: Vec<i64> = ints(&wfdb["ann_sample"])
+            .into_iter()
+            .filter(|&s| (s as f64) < records as f64 * ECG_HZ)
+            .collect();
+        assert!(expected.len() > 55, "{} beats", expected.len());
+        assert_eq!(
+            ticks, expected,
+            "{reader}: an N at every R peak the record annotates"
+        );
+    }
+
+    // an export onto the EDF+ file is refused by name: the file stays, no record is made
+    let again = export_with(
+        dir.path(),
+        &["run.mcap", "--wfdb", "other", "--edf", "both.edf"],
+    );
+    assert!(!again.status.success());
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        stderr.contains("both.edf exists: an EDF+ file is never overwritten"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(dir.path().join("both.edf")).unwrap(), bytes);
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "alone.edf",
+            "both.edf",
+            "run.atr",
+            "run.dat",
+            "run.hea",
+            "run.mcap"
+        ]
+    );
+}
+
 #[test]
 fn the_record_ends_where_the_ecg_rate_changes_and_says_so() {
     let dir = tempfile::tempdir().unwrap();

@@ -265,7 +265,7 @@ pub fn edf_summary(edf: &sh_cardio::edf::WrittenEdf) -> String {
     );
     if edf.left_out_s > 0.0 || edf.annotations_left_out > 0 {
         text += &format!(
-            "; the last {:.3} s and {} beats after it fill no whole record: left out",
+            "; left out: the last {:.3} s, less than a record, with {} beat annotations",
             edf.left_out_s, edf.annotations_left_out
         );
     }

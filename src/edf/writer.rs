@@ -5,10 +5,13 @@
 //!
 //! Data records last a whole number of seconds, the fewest in which every signal has a whole
 //! number of samples (1 s for the whole-number rates this crate writes). Samples that do not
-//! fill a last record are left out (counted), as are annotations after the last record. Each
-//! record's annotation signal has room for its time keeping and ten beats a second; a beat that
-//! does not fit goes in the next record with its own onset (EDF+ allows an annotation in any
-//! record), so none is lost however fast the heart.
+//! fill a last record are left out (counted), as are annotations after the last record. A
+//! record is written once every signal has filled the record after it as well (or at the end),
+//! so an annotation that comes after its samples (an exported ECG block's R peaks follow its
+//! samples) still goes in its own record. Each record's annotation signal has room for its time
+//! keeping and ten beats a second; a beat that does not fit, or comes more than a record late,
+//! goes in the next record with its own onset (EDF+ allows an annotation in any record), so
+//! none is lost however fast the heart.
 
 use std::collections::VecDeque;
 use std::io;
@@ -245,8 +248,8 @@ impl EdfWriter {
         channel.pending.push_back(adu);
         channel.samples += 1;
         channel.clipped += u64::from(clipped);
-        if channel.pending.len() >= channel.per_record {
-            self.write_complete_records()?;
+        if channel.pending.len() >= 2 * channel.per_record {
+            self.write_complete_records(1)?;
         }
         Ok(())
     }
@@ -263,12 +266,12 @@ impl EdfWriter {
         Ok(())
     }
 
-    /// Encodes every record all signals have the samples for.
-    fn write_complete_records(&mut self) -> Result<(), EdfError> {
+    /// Encodes every record all signals have the samples for, and `hold` more after it.
+    fn write_complete_records(&mut self, hold: usize) -> Result<(), EdfError> {
         while self
             .channels
             .iter()
-            .all(|c| c.pending.len() >= c.per_record)
+            .all(|c| c.pending.len() >= (1 + hold) * c.per_record)
         {
             for c in &mut self.channels {
                 for adu in c.pending.drain(..c.per_record) {
@@ -305,7 +308,7 @@ impl EdfWriter {
 
     /// Writes what is left and the header, and links the file into place.
     pub fn finish(mut self) -> Result<WrittenEdf, EdfError> {
-        self.write_complete_records()?;
+        self.write_complete_records(0)?;
         let error = self.io_error();
         self.file.write(&self.buffer).map_err(error)?;
         let header = self.header.encode()?;
@@ -394,17 +397,30 @@ mod tests {
             w.push(1, 100.0 + k as f64).unwrap();
         }
         w.annotate(3).unwrap();
-        w.annotate(9).unwrap();
         for k in 0..8 {
             w.push(0, k as f64 * 0.001).unwrap();
         }
-        assert_eq!(w.header().records, 1, "a record once both signals fill it");
         for k in 0..9 {
             w.push(0, 1.0 + k as f64).unwrap();
         }
-        for k in 0..5 {
+        assert_eq!(
+            w.header().records,
+            0,
+            "held while the pressure has no second record"
+        );
+        for k in 0..3 {
             w.push(1, 50.0 + k as f64).unwrap();
         }
+        // late: after the samples of its record and of the next
+        w.annotate(7).unwrap();
+        w.annotate(9).unwrap();
+        w.push(1, 53.0).unwrap();
+        assert_eq!(
+            w.header().records,
+            1,
+            "once both signals fill the record after it"
+        );
+        w.push(1, 54.0).unwrap();
         let written = w.finish().unwrap();
         assert_eq!(written.records, 2);
         assert_eq!(written.samples, [16, 8]);
@@ -414,7 +430,7 @@ mod tests {
             "an ECG sample at 8 Hz, an ABP sample at 4"
         );
         assert_eq!(written.clipped, [0, 0]);
-        assert_eq!((written.annotations, written.annotations_left_out), (2, 0));
+        assert_eq!((written.annotations, written.annotations_left_out), (3, 0));
 
         let bytes = std::fs::read(&path).unwrap();
         let header_bytes = 256 * 4;
@@ -434,13 +450,16 @@ mod tests {
         );
         let tal = &first[24..];
         assert!(
-            tal.starts_with(b"+0\x14\x14\x00+0.375\x14N\x14\x00\x00"),
+            tal.starts_with(b"+0\x14\x14\x00+0.375\x14N\x14\x00+0.875\x14N\x14\x00"),
             "{tal:?}"
         );
-        assert!(tal[17..].iter().all(|&b| b == 0));
+        assert!(tal[25..].iter().all(|&b| b == 0));
         let second = &bytes[header_bytes + record..];
         assert_eq!(words(&second[..4]), [1000, 2000]);
-        assert!(second[24..].starts_with(b"+1\x14\x14\x00+1.125\x14N\x14\x00"));
+        assert!(
+            second[24..].starts_with(b"+1\x14\x14\x00+1.125\x14N\x14\x00\x00"),
+            "the late beats in their own records"
+        );
         assert!(std::fs::read_dir(dir.path()).unwrap().count() == 1);
     }
 
