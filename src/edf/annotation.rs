@@ -13,7 +13,7 @@ pub const ONSET_DECIMALS: u32 = 7;
 /// done in integers, so the onset is the tick's exact time rounded to the last place.
 pub fn onset(tick: u64, ticks_per_s: f64) -> String {
     let scale = 10u128.pow(ONSET_DECIMALS);
-    let units = if ticks_per_s.fract() == 0.0 && ticks_per_s >= 1.0 && ticks_per_s < 1e12 {
+    let units = if ticks_per_s.fract() == 0.0 && (1.0..1e12).contains(&ticks_per_s) {
         let rate = ticks_per_s as u128;
         (tick as u128 * scale * 2 + rate) / (rate * 2)
     } else {
