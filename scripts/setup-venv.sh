@@ -2,9 +2,10 @@
 # Creates the Python virtual environment of the Cyclone DDS and MCAP interoperability tests:
 # Eclipse Cyclone DDS's Python binding, the independent MCAP readers, ROS 2's .msg parser and
 # PyYAML, NeuroKit2 and pyHRV (the HRV references), pyarrow and polars (the Parquet readers),
-# wfdb (the WFDB reader and XQRS), pyedflib and edfio (the EDF+ readers), websockets (the live view's Foxglove WebSocket client), at
-# the versions pinned in tests/requirements.txt and tests/requirements-nodeps.txt (installed
-# without their declared dependencies; that file says why).
+# wfdb (the WFDB reader and XQRS), pyedflib and edfio (the EDF+ readers), websockets (the live
+# view's Foxglove WebSocket client), at the versions pinned in tests/requirements.txt and
+# tests/requirements-nodeps.txt (installed without their declared dependencies; that file says
+# why).
 #
 #   bash scripts/setup-venv.sh [DIR]     (DIR defaults to .venv at the repository root)
 #

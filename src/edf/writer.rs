@@ -53,7 +53,7 @@ pub enum EdfError {
     #[error("annotation at tick {tick} comes before the previous one at {previous}")]
     AnnotationOutOfOrder { tick: u64, previous: u64 },
     /// The file could not be created or written (permissions, full disk).
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -204,7 +204,8 @@ impl EdfWriter {
         let header = EdfHeader {
             patient: format!("X X X {}", subfield(&identity.patient)),
             recording: format!("Startdate X X X {}", subfield(&identity.equipment)),
-            // no calendar date: a simulation has none (EDF+ asks for 01.01.85 when unknown)
+            // a simulation has no calendar date ("Startdate X" above): a fixed one, the earliest
+            // the two-digit year holds, so that the same run gives the same bytes
             start_date: "01.01.85".to_string(),
             start_time: "00.00.00".to_string(),
             records: 0,

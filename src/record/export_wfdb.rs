@@ -61,7 +61,7 @@ pub enum ExportWfdbError {
     /// The recording's rates do not make a record: the pressure not at a steady whole-number
     /// rate, or the ECG's rate not a whole multiple of it. Not recoverable for this file
     /// (export it `--csv`).
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Layout {
         path: PathBuf,
         #[source]

@@ -36,7 +36,7 @@ pub enum WfdbError {
     #[error("annotation at tick {tick} comes before the previous one at {previous}")]
     AnnotationOutOfOrder { tick: u64, previous: u64 },
     /// A file could not be created or written (permissions, full disk).
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]

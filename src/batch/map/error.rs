@@ -82,7 +82,7 @@ pub enum MapError {
         shard_count: u32,
     },
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
