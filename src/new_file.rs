@@ -22,36 +22,15 @@ pub struct NewFile {
 }
 
 impl NewFile {
-    /// Creates the temporary file `.NAME.PID.N.partial` beside `target` (never opening an
-    /// existing file or following a symlink). Does not look at `target` itself.
+    /// Creates the temporary file beside `target` ([`create_beside`]). Does not look at
+    /// `target` itself.
     pub fn create(target: PathBuf) -> io::Result<NewFile> {
-        let dir = target.parent().unwrap_or(Path::new("."));
-        let dir = if dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            dir
-        };
-        let name = target.file_name().unwrap_or_default().to_string_lossy();
-        loop {
-            let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
-            let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
-            let opened = OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-                .open(&temp);
-            match opened {
-                Ok(file) => {
-                    return Ok(NewFile {
-                        file: io::BufWriter::new(file),
-                        temp,
-                        target,
-                    })
-                }
-                Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
-                Err(err) => return Err(err),
-            }
-        }
+        let (file, temp) = create_beside(&target)?;
+        Ok(NewFile {
+            file: io::BufWriter::new(file),
+            temp,
+            target,
+        })
     }
 
     /// Where the file goes.
@@ -87,6 +66,36 @@ impl NewFile {
         self.file.get_ref().sync_all()?;
         std::fs::hard_link(&self.temp, &self.target)?;
         Ok(self.target.clone())
+    }
+}
+
+/// Creates a new file beside `target` under a name no other file has
+/// (`.NAME.PID.N.partial`), in `target`'s own directory so that renaming it onto `target` is
+/// atomic. Never opens an existing file or follows a symlink (`O_EXCL | O_NOFOLLOW`).
+pub fn create_beside(target: &Path) -> io::Result<(File, PathBuf)> {
+    let dir = match target.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = target
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the output has no name"))?
+        .to_string_lossy()
+        .into_owned();
+    loop {
+        let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
+        let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
+        let opened = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+            .open(&temp);
+        match opened {
+            Ok(file) => return Ok((file, temp)),
+            // Left by an earlier run of a process with the same id, or taken meanwhile.
+            Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(err) => return Err(err),
+        }
     }
 }
 

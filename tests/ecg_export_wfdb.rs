@@ -407,6 +407,16 @@ fn a_recorded_ecg_is_exported_at_its_rate_with_its_r_peaks_until_the_model_resta
     );
 }
 
+/// The names in `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// `sh_cardio export ARGS…` in `dir`.
 fn export_with(dir: &Path, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sh_cardio"))
@@ -505,11 +515,7 @@ fn the_export_as_edf_plus_holds_the_records_samples_and_beats_in_two_readers() {
         "{stderr}"
     );
     assert_eq!(std::fs::read(dir.path().join("both.edf")).unwrap(), bytes);
-    let mut names: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = names(dir.path());
     assert_eq!(
         names,
         [
@@ -562,11 +568,7 @@ fn an_ecg_rate_that_is_no_multiple_of_the_pressures_is_refused_and_nothing_is_wr
         stderr.contains("ECG at 250 Hz is not a whole multiple of the frame rate 100 Hz"),
         "{stderr}"
     );
-    let mut names: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = names(dir.path());
     assert_eq!(
         names,
         ["run.mcap"],

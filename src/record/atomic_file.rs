@@ -17,9 +17,8 @@
 
 use std::fs::{File, Metadata, OpenOptions};
 use std::io;
-use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Device and inode of a file: what makes two paths the same file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,9 +51,6 @@ pub fn identity(path: &Path) -> io::Result<Option<FileIdentity>> {
 pub fn same_file(input: FileIdentity, path: &Path) -> io::Result<bool> {
     Ok(identity(path)? == Some(input))
 }
-
-/// Distinguishes the temporary files of one process.
-static NEXT_TEMP: AtomicU64 = AtomicU64::new(0);
 
 /// A file written under a temporary name and moved onto its target when complete.
 ///
@@ -134,35 +130,7 @@ impl AtomicFile {
     }
 }
 
-/// Creates a new file beside `target` under a name no other file has
-/// (`.NAME.PID.N.partial`), in `target`'s own directory so that renaming it onto `target` is
-/// atomic. Never opens an existing file or follows a symlink (`O_EXCL | O_NOFOLLOW`).
-pub fn create_beside(target: &Path) -> io::Result<(File, PathBuf)> {
-    let dir = match target.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = target
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the output has no name"))?
-        .to_string_lossy()
-        .into_owned();
-    loop {
-        let n = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
-        let temp = dir.join(format!(".{name}.{}.{n}.partial", std::process::id()));
-        let opened = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-            .open(&temp);
-        match opened {
-            Ok(file) => return Ok((file, temp)),
-            // Left by an earlier run of a process with the same id, or taken meanwhile.
-            Err(err) if err.kind() == io::ErrorKind::AlreadyExists => continue,
-            Err(err) => return Err(err),
-        }
-    }
-}
+pub use crate::new_file::create_beside;
 
 /// Makes `file` (open on `temp`) durable and renames `temp` onto `target`, so that a crash at
 /// any point leaves either the old `target` or the complete new one.
