@@ -10,6 +10,8 @@
 //!   nearest samples; the record ends where the model restarts, or where the ECG's rate
 //!   changes, and says so; an ECG rate that is no whole multiple of the pressure's is refused
 //!   with both rates, nothing written;
+//! * a ward's recording (two patients' namespaces): `--namespace` exports the one asked for
+//!   (the first without it), one it lacks is refused by name;
 //! * a real node recorded at `time_scale` 10 (over DDS, in the sandbox, domain 80): the
 //!   exported ECG is `simulate --wfdb`'s for the same seed and settings, sample for sample in
 //!   the record's integers, with the same annotations.
@@ -527,6 +529,144 @@ fn the_export_as_edf_plus_holds_the_records_samples_and_beats_in_two_readers() {
             "run.mcap"
         ]
     );
+}
+
+/// A ward's recording: `/patient_000` and `/patient_001` (the printed defaults, and
+/// θ_cNa = 3 s), `blood_pressure` and `heartbeat` each, 30 s at 100 Hz, interleaved tick by
+/// tick as the ward's recorder writes them. Returns each patient's (pressures, beats).
+fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
+    let mut writer = Ros2Writer::new(
+        std::fs::File::create(path).unwrap(),
+        WriterOptions::default(),
+    )
+    .unwrap();
+    let mut channels = Vec::new();
+    let mut sims = Vec::new();
+    for (k, theta) in [(0, 2.0), (1, 3.0)] {
+        let ns = format!("/patient_{k:03}");
+        let mut topic = |name: &str, ty: String, schema: String| {
+            writer
+                .add_topic(&TopicSpec::new(
+                    &format!("{ns}/{name}"),
+                    ty,
+                    schema,
+                    QosProfile::default(),
+                ))
+                .unwrap()
+        };
+        let bp = topic(
+            "blood_pressure",
+            BloodPressure::TYPE.ros_name(),
+            ros2msg_schema::<BloodPressure>(),
+        );
+        let hb = topic(
+            "heartbeat",
+            Heartbeat::TYPE.ros_name(),
+            ros2msg_schema::<Heartbeat>(),
+        );
+        channels.push((bp, hb));
+        let params = Params {
+            theta_cna_s: theta,
+            ..Params::default()
+        };
+        sims.push(Simulation::new(params, 1 + k).unwrap());
+    }
+    let mut out = vec![(Vec::new(), Vec::new()); 2];
+    for step in 1..=30_000u64 {
+        let ns = step * 1_000_000;
+        for (k, sim) in sims.iter_mut().enumerate() {
+            let (bp, hb) = channels[k];
+            if let Some(beat) = sim.step().unwrap() {
+                let msg = serialize_cdr(&convert::heartbeat(&beat, ns as i64)).unwrap();
+                writer.write(hb, ns, ns, &msg).unwrap();
+                out[k].1.push(beat.t_s);
+            }
+            if step % 10 == 0 {
+                let sample = sim.sample();
+                let msg = serialize_cdr(&convert::blood_pressure(&sample, ns as i64)).unwrap();
+                writer.write(bp, ns, ns, &msg).unwrap();
+                out[k].0.push((sample.t_s, sample.pressure_mmhg));
+            }
+        }
+    }
+    writer.finish().unwrap();
+    out
+}
+
+#[test]
+fn a_wards_recording_exports_the_patient_asked_for_and_refuses_one_it_lacks() {
+    let dir = tempfile::tempdir().unwrap();
+    let patients = write_ward_recording(&dir.path().join("ward.mcap"));
+    assert_ne!(patients[0].1, patients[1].1, "the patients differ");
+    let read = |record: &str| {
+        let path = dir.path().join(record).display().to_string();
+        python(
+            "tests/interop/ecg_wfdb_read.py",
+            &json!({ "records": [path] }),
+        )[0]
+        .clone()
+    };
+    for (args, k) in [
+        (&["--wfdb", "first"][..], 0),
+        (&["--wfdb", "second", "--namespace", "/patient_001"][..], 1),
+        (
+            &["--wfdb", "second_again", "--namespace", "patient_001/"][..],
+            1,
+        ),
+    ] {
+        let mut all = vec!["ward.mcap"];
+        all.extend_from_slice(args);
+        let out = export_with(dir.path(), &all);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let record = read(args[1]);
+        let (pressures, beats) = &patients[k];
+        let abp = signal(&record, 0);
+        assert_eq!(abp.len(), pressures.len(), "{args:?}");
+        for (i, (v, (_, mmhg))) in abp.iter().zip(pressures).enumerate() {
+            let v = v.unwrap_or_else(|| panic!("{args:?}: sample {i} invalid"));
+            assert!(
+                (v - mmhg).abs() <= ABP_HALF_UNIT_MMHG + SLACK,
+                "{args:?} {i}"
+            );
+        }
+        let start = pressures[0].0;
+        let expected: Vec<i64> = beats
+            .iter()
+            .filter(|&&t| t >= start && t < pressures.last().unwrap().0 + 0.01)
+            .map(|t| ((t - start) * 1000.0).round() as i64)
+            .collect();
+        assert!(expected.len() > 20, "{args:?}");
+        assert_eq!(
+            ints(&record["ann_sample"]),
+            expected,
+            "{args:?}: the patient's own beats"
+        );
+    }
+    let missing = export_with(
+        dir.path(),
+        &["ward.mcap", "--edf", "x.edf", "--namespace", "/patient_009"],
+    );
+    assert!(!missing.status.success());
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        stderr.contains(
+            "no blood_pressure topic with two messages or more in namespace /patient_009"
+        ) && stderr.contains("/patient_001/blood_pressure"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("x.edf").exists());
+    let csv_only = export_with(
+        dir.path(),
+        &["ward.mcap", "--csv", "csv", "--namespace", "/patient_001"],
+    );
+    assert!(!csv_only.status.success());
+    assert!(String::from_utf8_lossy(&csv_only.stderr)
+        .contains("--namespace chooses the patient of --wfdb/--edf"));
+    assert!(!dir.path().join("csv").exists());
 }
 
 #[test]

@@ -27,17 +27,27 @@ pub struct ExportArgs {
     /// records (with --wfdb or alone). Never over an existing file.
     #[arg(long, value_name = "FILE")]
     edf: Option<PathBuf>,
+    /// With --wfdb/--edf: the patient whose topics to export, e.g. /patient_007 (a ward's
+    /// recording holds every patient's; default: the first blood_pressure topic's namespace).
+    #[arg(long, value_name = "NS")]
+    namespace: Option<String>,
     /// Only these topics (relative or absolute names); default: all.
     #[arg(long, num_args = 1..)]
     topics: Vec<String>,
 }
 
 pub fn run(args: ExportArgs) -> anyhow::Result<()> {
+    if args.namespace.is_some() && args.wfdb.is_none() && args.edf.is_none() {
+        anyhow::bail!(
+            "--namespace chooses the patient of --wfdb/--edf; for --csv, choose topics with --topics"
+        );
+    }
     if args.wfdb.is_some() || args.edf.is_some() {
         let comments = vec![format!("sh_cardio export of {}", args.file.display())];
         let targets = ExportTargets {
             wfdb: args.wfdb.as_deref(),
             edf: args.edf.as_deref(),
+            namespace: args.namespace.as_deref(),
         };
         let out = export_wfdb(&args.file, targets, comments)?;
         print_wfdb_export(args.wfdb.as_deref(), &out);

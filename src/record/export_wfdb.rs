@@ -58,6 +58,16 @@ pub enum ExportWfdbError {
     /// of its messages.
     #[error("{path} has no blood_pressure topic with two messages or more (topics: {topics})")]
     NoPressure { path: PathBuf, topics: String },
+    /// The namespace asked for has no such `blood_pressure` topic.
+    #[error(
+        "{path} has no blood_pressure topic with two messages or more in namespace /{namespace} \
+         (topics: {topics})"
+    )]
+    NoPressureInNamespace {
+        path: PathBuf,
+        namespace: String,
+        topics: String,
+    },
     /// The recording's rates do not make a record: the pressure not at a steady whole-number
     /// rate, or the ECG's rate not a whole multiple of it. Not recoverable for this file
     /// (export it `--csv`).
@@ -108,9 +118,12 @@ pub struct WfdbExport {
     pub end: RecordEnd,
 }
 
-/// The topics an export reads: those of the first `blood_pressure` channel's namespace.
+/// The topics an export reads: those of the first `blood_pressure` channel's namespace, or of
+/// the namespace asked for.
 #[derive(Default)]
 struct Channels {
+    /// The namespace asked for (`patient_007/`, empty for the root), if one was.
+    wanted: Option<String>,
     /// Every channel: `topic (schema)`, for the error that finds no pressure.
     topics: Vec<String>,
     /// Channel id → what it carries.
@@ -145,8 +158,28 @@ impl Kind {
 }
 
 impl Channels {
-    /// Takes a channel: the first pressure channel fixes the namespace; a heartbeat or ecg
-    /// channel counts only in it (a ward's recording holds every patient's).
+    /// The channels of the namespace `wanted` (`/patient_007`, `patient_007/`; `/` the root),
+    /// or of the first pressure channel's if `None`.
+    fn new(wanted: Option<&str>) -> Channels {
+        Channels {
+            wanted: wanted.map(|ns| match ns.trim_matches('/') {
+                "" => String::new(),
+                ns => format!("{ns}/"),
+            }),
+            ..Channels::default()
+        }
+    }
+
+    /// The namespace asked for, as `/NS` (for errors).
+    fn wanted_name(&self) -> Option<String> {
+        self.wanted
+            .as_deref()
+            .map(|ns| ns.trim_end_matches('/').to_string())
+    }
+
+    /// Takes a channel: the first pressure channel (of the wanted namespace, if one was asked
+    /// for) fixes the namespace; a heartbeat or ecg channel counts only in it (a ward's
+    /// recording holds every patient's).
     fn add(&mut self, id: u16, topic: &str, schema: &str) {
         self.topics.push(format!("{topic} ({schema})"));
         let Some((kind, name)) = Kind::ALL
@@ -162,6 +195,9 @@ impl Channels {
                 self.add_in_namespace(id, kind, bare);
             }
         } else if kind == Kind::Pressure {
+            if self.wanted.as_deref().is_some_and(|w| w != namespace) {
+                return;
+            }
             self.namespace = Some(namespace.to_string());
             self.used.insert(id, kind);
             for (id, kind, topic) in std::mem::take(&mut self.waiting) {
@@ -187,6 +223,7 @@ impl Channels {
 /// until it returns `false`; returns the channels found.
 fn read(
     input: &Path,
+    namespace: Option<&str>,
     mut visit: impl FnMut(Reading<'_>) -> Result<bool, ExportWfdbError>,
 ) -> Result<Channels, ExportWfdbError> {
     let read_error = |source| ExportWfdbError::Read {
@@ -195,7 +232,7 @@ fn read(
     };
     let file = std::fs::File::open(input).map_err(|e| read_error(ScanError::Io(e)))?;
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    let mut channels = Channels::default();
+    let mut channels = Channels::new(namespace);
     let mut done = false;
     let result = scan(BufReader::new(file), BadCrcPolicy::Drop, |event| {
         match event {
@@ -240,10 +277,13 @@ fn read(
 
 /// The recording's first pressure times and first ECG block (the first scan: it stops once it
 /// has both, or reads to the end for an ECG that never comes).
-fn probe(input: &Path) -> Result<(RecordingStart, Channels), ExportWfdbError> {
+fn probe(
+    input: &Path,
+    namespace: Option<&str>,
+) -> Result<(RecordingStart, Channels), ExportWfdbError> {
     let mut start = RecordingStart::default();
     let mut pressure_done = false;
-    let channels = read(input, |reading| {
+    let channels = read(input, namespace, |reading| {
         match reading {
             Reading::Pressure { t_s, .. } if !pressure_done => {
                 let goes_back = start
@@ -319,11 +359,14 @@ impl Writers {
     }
 }
 
-/// Where an export writes: a WFDB record `DIR/NAME`, an EDF+ file, or both.
+/// Where an export writes (a WFDB record `DIR/NAME`, an EDF+ file, or both), and whose topics.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ExportTargets<'a> {
     pub wfdb: Option<&'a Path>,
     pub edf: Option<&'a Path>,
+    /// The patient's namespace in a ward's recording (`/patient_007`; `/` the root); `None`:
+    /// the first `blood_pressure` topic's.
+    pub namespace: Option<&'a str>,
 }
 
 /// The EDF+ header's identification: the patient's namespace (`patient_007`, or `sh_cardio_node`
@@ -374,11 +417,18 @@ pub fn export_wfdb(
     targets: ExportTargets<'_>,
     comments: Vec<String>,
 ) -> Result<WfdbExport, ExportWfdbError> {
-    let (start, channels) = probe(input)?;
+    let (start, channels) = probe(input, targets.namespace)?;
     let layout = Layout::plan(&start).map_err(|source| match source {
-        LayoutError::NoPressure => ExportWfdbError::NoPressure {
-            path: input.to_path_buf(),
-            topics: channels.topics.join(", "),
+        LayoutError::NoPressure => match channels.wanted_name() {
+            Some(namespace) => ExportWfdbError::NoPressureInNamespace {
+                path: input.to_path_buf(),
+                namespace,
+                topics: channels.topics.join(", "),
+            },
+            None => ExportWfdbError::NoPressure {
+                path: input.to_path_buf(),
+                topics: channels.topics.join(", "),
+            },
         },
         source => ExportWfdbError::Layout {
             path: input.to_path_buf(),
@@ -420,7 +470,9 @@ pub fn export_wfdb(
     };
     let mut writers = Writers { wfdb, edf };
     let mut assembler = Assembler::new(layout);
-    read(input, |reading| assembler.take(reading, &mut writers))?;
+    read(input, targets.namespace, |reading| {
+        assembler.take(reading, &mut writers)
+    })?;
     let (tally, end) = assembler.finish();
     let (record, edf) = writers.finish()?;
     let beats = match (&record, &edf) {
