@@ -531,10 +531,17 @@ fn the_export_as_edf_plus_holds_the_records_samples_and_beats_in_two_readers() {
     );
 }
 
+/// One patient of [`write_ward_recording`]: (model time s, mmHg) per tick, beat times s.
+#[derive(Clone, Default)]
+struct PatientRun {
+    pressures: Vec<(f64, f64)>,
+    beats: Vec<f64>,
+}
+
 /// A ward's recording: `/patient_000` and `/patient_001` (the printed defaults, and
 /// θ_cNa = 3 s), `blood_pressure` and `heartbeat` each, 30 s at 100 Hz, interleaved tick by
-/// tick as the ward's recorder writes them. Returns each patient's (pressures, beats).
-fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
+/// tick as the ward's recorder writes them. Returns what each patient's topics hold.
+fn write_ward_recording(path: &Path) -> Vec<PatientRun> {
     let mut writer = Ros2Writer::new(
         std::fs::File::create(path).unwrap(),
         WriterOptions::default(),
@@ -547,7 +554,7 @@ fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
         let mut topic = |name: &str, ty: String, schema: String| {
             writer
                 .add_topic(&TopicSpec::new(
-                    &format!("{ns}/{name}"),
+                    format!("{ns}/{name}"),
                     ty,
                     schema,
                     QosProfile::default(),
@@ -571,7 +578,7 @@ fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
         };
         sims.push(Simulation::new(params, 1 + k).unwrap());
     }
-    let mut out = vec![(Vec::new(), Vec::new()); 2];
+    let mut out = vec![PatientRun::default(); 2];
     for step in 1..=30_000u64 {
         let ns = step * 1_000_000;
         for (k, sim) in sims.iter_mut().enumerate() {
@@ -579,13 +586,13 @@ fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
             if let Some(beat) = sim.step().unwrap() {
                 let msg = serialize_cdr(&convert::heartbeat(&beat, ns as i64)).unwrap();
                 writer.write(hb, ns, ns, &msg).unwrap();
-                out[k].1.push(beat.t_s);
+                out[k].beats.push(beat.t_s);
             }
             if step % 10 == 0 {
                 let sample = sim.sample();
                 let msg = serialize_cdr(&convert::blood_pressure(&sample, ns as i64)).unwrap();
                 writer.write(bp, ns, ns, &msg).unwrap();
-                out[k].0.push((sample.t_s, sample.pressure_mmhg));
+                out[k].pressures.push((sample.t_s, sample.pressure_mmhg));
             }
         }
     }
@@ -597,7 +604,7 @@ fn write_ward_recording(path: &Path) -> Vec<(Vec<(f64, f64)>, Vec<f64>)> {
 fn a_wards_recording_exports_the_patient_asked_for_and_refuses_one_it_lacks() {
     let dir = tempfile::tempdir().unwrap();
     let patients = write_ward_recording(&dir.path().join("ward.mcap"));
-    assert_ne!(patients[0].1, patients[1].1, "the patients differ");
+    assert_ne!(patients[0].beats, patients[1].beats, "the patients differ");
     let read = |record: &str| {
         let path = dir.path().join(record).display().to_string();
         python(
@@ -623,7 +630,7 @@ fn a_wards_recording_exports_the_patient_asked_for_and_refuses_one_it_lacks() {
             String::from_utf8_lossy(&out.stderr)
         );
         let record = read(args[1]);
-        let (pressures, beats) = &patients[k];
+        let PatientRun { pressures, beats } = &patients[k];
         let abp = signal(&record, 0);
         assert_eq!(abp.len(), pressures.len(), "{args:?}");
         for (i, (v, (_, mmhg))) in abp.iter().zip(pressures).enumerate() {
