@@ -166,6 +166,12 @@ mod tests {
 
         let _ = discovery.0.send(());
         discovery.1.join().unwrap();
+        // `join` returns when the thread has finished, which can be a moment before the kernel
+        // removes it from /proc/self/task: wait for that (the watch polls, too), then assert.
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        while threads.check().is_ok() && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         assert_eq!(
             threads.check(),
             Err(DdsThreadsDied {
