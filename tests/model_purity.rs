@@ -110,13 +110,53 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
     );
 }
 
-/// The layers, bottom up: the pure cores (`model`, `hrv`), the wire types (`interfaces`), the
+/// The layers, bottom up: the pure cores (`model`, `hrv`), the file formats (`wfdb`, `edf`:
+/// encoders and no-clobber writers, beside the cores), the wire types (`interfaces`), the
 /// ports every adapter shares (`ports`), the recorder (`record`) and the live view (`live_view`,
 /// beside it), the configuration (`config`),
 /// the cohort planner (`cohort`), the ROS adapter with its host (`ros`), replay on that host
 /// (`replay`). A module may import
 /// only from the layers below it: each row lists what its shipped code must never name.
 const LAYERS: &[(&str, &[&str])] = &[
+    (
+        "wfdb",
+        &[
+            "crate::edf",
+            "crate::interfaces",
+            "crate::ports",
+            "crate::record",
+            "crate::live_view",
+            "crate::config",
+            "crate::cohort",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            "ros2_client",
+            "rustdds",
+            "mcap",
+            "tokio",
+        ],
+    ),
+    (
+        "edf",
+        &[
+            "crate::interfaces",
+            "crate::ports",
+            "crate::record",
+            "crate::live_view",
+            "crate::config",
+            "crate::cohort",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            "ros2_client",
+            "rustdds",
+            "mcap",
+            "tokio",
+        ],
+    ),
     (
         "interfaces",
         &[
