@@ -38,11 +38,6 @@ impl NewFile {
         &self.target
     }
 
-    /// The temporary file, for errors about creating it.
-    pub fn temp(&self) -> &Path {
-        &self.temp
-    }
-
     /// Appends `bytes`.
     pub fn write(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.file.write_all(bytes)

@@ -29,13 +29,12 @@ pub fn onset(tick: u64, ticks_per_s: f64) -> String {
 
 /// Bytes of the time-keeping TAL whose onset is `onset`.
 pub fn time_keeping_len(onset: &str) -> usize {
-    onset.len() + 3
+    annotation_len(onset, "")
 }
 
-/// Appends the time-keeping TAL of a data record that starts at `onset`.
+/// Appends the time-keeping TAL of a data record that starts at `onset`: an empty annotation.
 pub fn time_keeping(out: &mut Vec<u8>, onset: &str) {
-    out.extend_from_slice(onset.as_bytes());
-    out.extend_from_slice(&[SEPARATOR, SEPARATOR, 0]);
+    annotation(out, onset, "");
 }
 
 /// Bytes of the TAL of `text` at `onset`.
