@@ -250,6 +250,15 @@ pub(crate) struct Writer {
   /// WouldBlock. Drained by the event loop, which enqueues this writer on those
   /// sockets' round-robin queues and arms write readiness.
   blocked_sockets: BTreeSet<SocketId>,
+  /// sh_cardio patch (change 4): HEARTBEATs piggybacked on new DATA ask for an
+  /// ACKNACK only when half the send window is unacknowledged (see
+  /// `piggyback_final_flag`). Off (`RUSTDDS_ADVISORY_HEARTBEATS=0`): every one
+  /// asks, as upstream.
+  advisory_heartbeats: bool,
+  /// sh_cardio patch (change 4): the last sequence number when the previous
+  /// periodic HEARTBEAT was sent. A reader that has not acknowledged it is
+  /// behind (fast period); one missing only newer samples is not.
+  last_change_at_heartbeat_tick: SequenceNumber,
 
   /// Contains timer that needs to be set to timeout with duration of
   /// self.heartbeat_period timed_event_handler sends notification when timer
@@ -357,6 +366,8 @@ impl Writer {
       last_sent: SequenceNumber::zero(),
       sample_cursor: SampleCursor::Fresh,
       blocked_sockets: BTreeSet::new(),
+      advisory_heartbeats: advisory_heartbeats_wanted(),
+      last_change_at_heartbeat_tick: SequenceNumber::zero(),
       timed_event_timer,
       like_stateless: i.like_stateless,
       qos_policies: i.qos_policies,
@@ -376,6 +387,31 @@ impl Writer {
 
   pub fn is_reliable(&self) -> bool {
     self.qos_policies.is_reliable()
+  }
+
+  /// sh_cardio patch (change 4): the FinalFlag of a HEARTBEAT that rides on new
+  /// DATA. Set (the reader need not answer, RTPS 2.5 8.3.7.5; a reader missing
+  /// samples still NACKs) unless some matched reliable reader has half the send
+  /// window or more unacknowledged, counting the samples just written: then
+  /// clear, so the reader acknowledges before the window fills. Upstream clears
+  /// it on every one, which makes a reader answer every sample with an ACKNACK
+  /// datagram: at 100 samples/s that is 100 more wake-ups of this event loop
+  /// (and of the reader's) a second. Built-in writers (discovery) always ask.
+  fn piggyback_final_flag(&self) -> bool {
+    if !self.advisory_heartbeats || self.my_guid.entity_id.kind().is_built_in() {
+      return false;
+    }
+    let last = i64::from(self.send_buffer.last_change_sequence_number());
+    let half_window = (self.send_buffer.window_limit() / 2).max(1) as i64;
+    !self
+      .readers
+      .values()
+      .filter(|rp| rp.qos().is_reliable())
+      .any(|rp| {
+        // A reader that has not acknowledged anything yet reports 0: from 1.
+        let first_unacked = i64::from(rp.acked_up_to_before()).max(1);
+        last - first_unacked + 1 >= half_window
+      })
   }
 
   /// Lists the known local (same DomainParticipant) ReaderProxies
@@ -742,6 +778,7 @@ impl Writer {
 
     // One trailing HEARTBEAT for the whole datagram (reliable writers only).
     if hb_reserve > 0 {
+      let final_flag = self.piggyback_final_flag();
       builder = builder.heartbeat_msg(
         self.entity_id(),
         self.send_buffer.first_change_sequence_number(),
@@ -749,8 +786,8 @@ impl Writer {
         self.next_heartbeat_count(),
         self.endianness,
         EntityId::UNKNOWN, // to all readers
-        false,             // final_flag: request ACKNACK
-        false,             // liveliness_flag
+        final_flag,
+        false, // liveliness_flag
       );
     }
 
@@ -1045,10 +1082,11 @@ impl Writer {
 
   /// This is called periodically.
   ///
-  /// Returns `true` if some matched reader still has unacknowledged data (i.e.
-  /// a HEARTBEAT was sent to prompt repair), so the caller can reschedule the
-  /// next periodic heartbeat sooner. Returns `false` when all readers are
-  /// caught up.
+  /// Returns `true` if some matched reader is behind (a HEARTBEAT was sent to
+  /// prompt repair), so the caller can reschedule the next periodic heartbeat
+  /// sooner. Returns `false` when all readers are caught up (or, with advisory
+  /// piggybacked heartbeats, miss only samples written since the previous tick:
+  /// this tick's HEARTBEAT asks for those).
   pub fn handle_heartbeat_tick(&mut self, is_manual_assertion: bool) -> bool {
     if self.like_stateless {
       info!(
@@ -1072,6 +1110,11 @@ impl Writer {
     let first_change = self.send_buffer.first_change_sequence_number();
     let last_change = self.send_buffer.last_change_sequence_number();
 
+    // sh_cardio patch (change 4): with advisory piggybacked heartbeats a reader
+    // acknowledges new samples only at half a window or at this tick, so missing
+    // acknowledgements of samples written since the previous tick are expected;
+    // only one of a sample that was there at the previous tick is "behind".
+    let tick_before = std::mem::replace(&mut self.last_change_at_heartbeat_tick, last_change);
     if self
       .readers
       .values()
@@ -1080,6 +1123,11 @@ impl Writer {
       trace!("heartbeat tick: all readers have all available data.");
       false
     } else {
+      let behind = !self.advisory_heartbeats
+        || self
+          .readers
+          .values()
+          .any(|rp| rp.all_acked_before <= tick_before);
       // the interface to .heartbeat_msg is silly: we give ref to ourself
       // and that function then queries us.
       let hb_message = MessageBuilder::new()
@@ -1126,7 +1174,7 @@ impl Writer {
           &mut self.readers.values(),
         );
       }
-      true
+      behind
     }
   }
 
@@ -2505,7 +2553,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
 
             // Add HEARTBEAT message if needed
             if send_heartbeat && !writer.like_stateless {
-              let final_flag = false; // false = request that readers acknowledge with ACKNACK.
+              let final_flag = writer.piggyback_final_flag(); // false = request an ACKNACK
               let liveliness_flag = false; // This is not a manual liveliness assertion (DDS API call), but side-effect of
                                            // writing new data.
               let hb_msg = MessageBuilder::new()
@@ -2564,7 +2612,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
 
         // Add HEARTBEAT if needed
         if send_heartbeat && !writer.like_stateless {
-          let final_flag = false; // false = request that readers acknowledge with ACKNACK.
+          let final_flag = writer.piggyback_final_flag(); // false = request an ACKNACK
           let liveliness_flag = false; // This is not a manual liveliness assertion (DDS API call), but side-effect of
                                        // writing new data.
           message_builder = message_builder.heartbeat_msg(
@@ -2591,6 +2639,22 @@ impl<'a> Iterator for FragmentationIter<'a> {
 // -------------------------------------------------------------------------------------
 // -------------------------------------------------------------------------------------
 // -------------------------------------------------------------------------------------
+
+/// sh_cardio patch (change 4): advisory piggybacked heartbeats are on unless
+/// `RUSTDDS_ADVISORY_HEARTBEATS` is `0`, `false`, `off` or `no` (read once).
+fn advisory_heartbeats_wanted() -> bool {
+  static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+  *WANTED.get_or_init(|| {
+    advisory_heartbeats_setting(std::env::var("RUSTDDS_ADVISORY_HEARTBEATS").ok().as_deref())
+  })
+}
+
+fn advisory_heartbeats_setting(setting: Option<&str>) -> bool {
+  !matches!(
+    setting.map(|s| s.trim().to_ascii_lowercase()).as_deref(),
+    Some("0" | "false" | "off" | "no")
+  )
+}
 
 #[cfg(test)]
 mod tests {
@@ -2773,6 +2837,7 @@ mod tests {
         sample_count: i64,
         payload_len: usize,
         reader_locator: Option<SocketAddr>,
+        window_limit: usize,
       ) -> Self {
         let guid = GUID::new(GuidPrefix::new(&[1; 12]), writer_id);
         let send_buffer = WriterSendBuffer::new(
@@ -2781,7 +2846,7 @@ mod tests {
           true, // reliable
           writer_id.kind().is_built_in(),
           false,
-          DEFAULT_WRITER_MAX_SAMPLES,
+          window_limit,
           DEFAULT_WRITER_MAX_SAMPLES,
           DEFAULT_WRITER_MAX_SAMPLES,
         );
@@ -2844,10 +2909,25 @@ mod tests {
           sample_count,
           payload_len,
           None,
+          DEFAULT_WRITER_MAX_SAMPLES,
         )
       }
 
       fn user(sample_count: i64, payload_len: usize, reader_locator: Option<SocketAddr>) -> Self {
+        Self::user_with_window(
+          sample_count,
+          payload_len,
+          reader_locator,
+          DEFAULT_WRITER_MAX_SAMPLES,
+        )
+      }
+
+      fn user_with_window(
+        sample_count: i64,
+        payload_len: usize,
+        reader_locator: Option<SocketAddr>,
+        window_limit: usize,
+      ) -> Self {
         let qos = QosPolicyBuilder::new()
           .reliability(Reliability::Reliable {
             max_blocking_time: Duration::from_millis(100),
@@ -2863,7 +2943,32 @@ mod tests {
           sample_count,
           payload_len,
           reader_locator,
+          window_limit,
         )
+      }
+
+      fn admit_one(&self) {
+        let data = DDSData::new(SerializedPayload::new(
+          RepresentationIdentifier::CDR_LE,
+          vec![0; 8],
+        ));
+        assert!(matches!(
+          self.writer.send_buffer.admit_blocking(
+            WriteOptions::default(),
+            data,
+            Some(StdDuration::ZERO)
+          ),
+          Admission::Admitted(_)
+        ));
+      }
+
+      fn set_acked_before(&mut self, first_unacked: i64) {
+        self
+          .writer
+          .readers
+          .get_mut(&self.reader_guid)
+          .unwrap()
+          .all_acked_before = SequenceNumber::new(first_unacked);
       }
 
       fn reader_proxy(&self) -> &RtpsReaderProxy {
@@ -3047,6 +3152,90 @@ mod tests {
       f.writer.udp_sender.flush_control(SocketId::Unicast);
       assert_eq!(f.repair_round(), 5);
       assert!(!f.reader_proxy().repair_mode);
+    }
+
+    // sh_cardio patch (change 4): a HEARTBEAT riding on new DATA asks for an
+    // ACKNACK (FinalFlag clear, so `piggyback_final_flag` is false) only once
+    // half the send window is unacknowledged; discovery's writers always ask,
+    // and with the setting off every one asks, as upstream.
+    #[test]
+    fn piggybacked_heartbeats_ask_for_an_acknack_from_half_the_window() {
+      let mut f = Fixture::user_with_window(4, 8, None, 10);
+      f.writer.advisory_heartbeats = true;
+      // Samples 1..=4, nothing acknowledged yet: 4 of 10 outstanding.
+      assert!(f.writer.piggyback_final_flag(), "asked at 4 of 10");
+      f.admit_one(); // 5 of 10
+      assert!(!f.writer.piggyback_final_flag(), "did not ask at 5 of 10");
+      f.set_acked_before(3); // samples 3..=5 outstanding
+      assert!(f.writer.piggyback_final_flag(), "asked at 3 of 10");
+      f.admit_one();
+      f.admit_one(); // 3..=7: 5 outstanding
+      assert!(!f.writer.piggyback_final_flag(), "did not ask at 5 of 10");
+
+      f.writer.advisory_heartbeats = false;
+      f.set_acked_before(7);
+      assert!(!f.writer.piggyback_final_flag(), "advisory although off");
+
+      let mut f = Fixture::user_with_window(1, 8, None, 1);
+      f.writer.advisory_heartbeats = true;
+      assert!(!f.writer.piggyback_final_flag(), "a window of one must ask");
+      f.set_acked_before(2);
+      assert!(
+        f.writer.piggyback_final_flag(),
+        "asked with nothing outstanding"
+      );
+
+      let mut f = Fixture::sedp(1, 8);
+      f.writer.advisory_heartbeats = true;
+      f.set_acked_before(2);
+      assert!(!f.writer.piggyback_final_flag(), "discovery did not ask");
+    }
+
+    // sh_cardio patch (change 4): the periodic heartbeat's fast period is for a
+    // reader that has not acknowledged what the writer held at the previous
+    // tick; one that misses only samples written since is not behind.
+    #[test]
+    fn a_reader_is_behind_only_on_samples_older_than_the_previous_tick() {
+      let mut f = Fixture::user_with_window(4, 8, None, 10);
+      f.writer.advisory_heartbeats = true;
+      assert!(
+        f.writer.handle_heartbeat_tick(false),
+        "a reader that never acknowledged"
+      );
+      f.set_acked_before(5); // all of 1..=4
+      assert!(
+        !f.writer.handle_heartbeat_tick(false),
+        "nothing outstanding"
+      );
+      f.admit_one();
+      f.admit_one(); // 5 and 6, written after that tick
+      assert!(
+        !f.writer.handle_heartbeat_tick(false),
+        "behind on new samples only"
+      );
+      assert!(
+        f.writer.handle_heartbeat_tick(false),
+        "5 and 6 unacknowledged a tick on"
+      );
+      f.set_acked_before(7);
+      assert!(!f.writer.handle_heartbeat_tick(false), "caught up");
+
+      f.writer.advisory_heartbeats = false;
+      f.admit_one();
+      assert!(
+        f.writer.handle_heartbeat_tick(false),
+        "off: any outstanding sample is behind"
+      );
+    }
+
+    #[test]
+    fn advisory_heartbeats_are_on_unless_turned_off() {
+      for off in ["0", "false", "OFF", " no "] {
+        assert!(!advisory_heartbeats_setting(Some(off)), "{off:?}");
+      }
+      for on in [None, Some("1"), Some("on"), Some("")] {
+        assert!(advisory_heartbeats_setting(on), "{on:?}");
+      }
     }
   }
 }

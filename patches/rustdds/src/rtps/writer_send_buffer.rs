@@ -363,6 +363,11 @@ impl WriterSendBuffer {
     self.shared.inner.lock().unwrap().last_seq
   }
 
+  /// The most unacknowledged samples a reliable writer may have outstanding.
+  pub fn window_limit(&self) -> usize {
+    self.shared.inner.lock().unwrap().window_limit
+  }
+
   /// Number of samples currently retained in the buffer. Test-only.
   #[cfg(test)]
   pub fn retained_len(&self) -> usize {
