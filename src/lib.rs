@@ -25,6 +25,7 @@
 //! | [`live_view`] | the live view: the node's topics as CDR with their `ros2msg` schemas over the Foxglove WebSocket protocol (Foxglove, Lichtblick), one server per process, beside the recorder |
 //! | [`wfdb`] | PhysioNet WFDB records (header, format-16 signals, multi-frequency, MIT annotations), never overwriting a record |
 //! | [`edf`] | EDF+ files (the European Data Format with annotations) of the same signals and beats, never overwriting a file |
+//! | [`waveform_files`] | a run's or an export's WFDB record and EDF+ file together: one feed, everything asked for or nothing |
 //! | [`new_file`] | output files linked into place when complete, never over an existing file |
 //! | [`replay`] | republishing a recording on its topics with its original timing |
 //!
@@ -49,4 +50,5 @@ pub mod ports;
 pub mod record;
 pub mod replay;
 pub mod ros;
+pub mod waveform_files;
 pub mod wfdb;

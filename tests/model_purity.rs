@@ -78,10 +78,14 @@ fn offences_of(files: &[std::path::PathBuf], forbidden: &[&str]) -> Vec<String> 
 }
 
 /// `src/NAME.rs` and everything under `src/NAME/`.
+/// The files of module `name`: `src/NAME.rs` and everything under `src/NAME/` (a module of
+/// one file has no directory).
 fn module_files(name: &str) -> Vec<std::path::PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = vec![root.join(format!("{name}.rs"))];
-    sources(&root.join(name), &mut files);
+    if root.join(name).is_dir() {
+        sources(&root.join(name), &mut files);
+    }
     files
 }
 
@@ -110,8 +114,9 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
     );
 }
 
-/// The layers, bottom up: the pure cores (`model`, `hrv`), the file formats (`wfdb`, `edf`:
-/// encoders and no-clobber writers, beside the cores), the wire types (`interfaces`), the
+/// The layers, bottom up: the pure cores (`model`, `hrv`), the file formats (`wfdb`, then `edf`
+/// on its record spec, then `waveform_files` feeding both: encoders and no-clobber writers,
+/// beside the cores), the wire types (`interfaces`), the
 /// ports every adapter shares (`ports`), the recorder (`record`) and the live view (`live_view`,
 /// beside it), the configuration (`config`),
 /// the cohort planner (`cohort`), the ROS adapter with its host (`ros`), replay on that host
@@ -122,6 +127,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "wfdb",
         &[
             "crate::edf",
+            "crate::waveform_files",
             "crate::interfaces",
             "crate::ports",
             "crate::record",
@@ -140,6 +146,26 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     (
         "edf",
+        &[
+            "crate::waveform_files",
+            "crate::interfaces",
+            "crate::ports",
+            "crate::record",
+            "crate::live_view",
+            "crate::config",
+            "crate::cohort",
+            "crate::ros",
+            "crate::replay",
+            "crate::batch",
+            "crate::hrv_files",
+            "ros2_client",
+            "rustdds",
+            "mcap",
+            "tokio",
+        ],
+    ),
+    (
+        "waveform_files",
         &[
             "crate::interfaces",
             "crate::ports",
@@ -257,7 +283,7 @@ fn every_layer_imports_only_from_the_layers_below_it() {
     let mut offences = Vec::new();
     for (module, forbidden) in LAYERS {
         let files = module_files(module);
-        assert!(files.len() >= 2, "{module}: found only {files:?}");
+        assert!(files[0].is_file(), "{module}: no {:?}", files[0]);
         offences.extend(offences_of(&files, forbidden));
     }
     assert!(

@@ -15,11 +15,12 @@ use std::path::{Path, PathBuf};
 
 use crate::ecg::{EcgConfig, EcgSample, EcgSynthesiser, Respiration};
 use crate::edf::writer::EdfIdentity;
-use crate::edf::{EdfWriter, WrittenEdf};
+use crate::edf::WrittenEdf;
 use crate::model::{Beat, Simulation};
 use crate::record::atomic_file::AtomicFile;
+use crate::waveform_files::{WaveformFiles, WaveformTargets};
 use crate::wfdb::writer::samples_per_frame;
-use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, SignalSpec, WrittenRecord};
+use crate::wfdb::{RecordSpec, SignalSpec, WrittenRecord};
 
 use super::run::RunSpec;
 use super::BatchError;
@@ -65,10 +66,10 @@ pub struct EcgReport {
     pub edf: Option<WrittenEdf>,
 }
 
-/// The waveform files of a run (a WFDB record, an EDF+ file or both): one layout, one feed.
+/// The waveform files of a run (a WFDB record, an EDF+ file or both) and where the run's
+/// samples fall in them.
 struct WaveformSink {
-    wfdb: Option<RecordWriter>,
-    edf: Option<EdfWriter>,
+    files: WaveformFiles,
     /// First ECG sample index of the record.
     first_ecg_index: u64,
     /// Model time of the record's sample 0, s.
@@ -177,22 +178,12 @@ impl EcgRecorder {
             signals: vec![SignalSpec::ecg_mv(spf), SignalSpec::abp_mmhg(1)],
             comments,
         };
-        let edf = match &spec.edf {
-            Some(path) => Some(EdfWriter::create(
-                path,
-                &record,
-                ecg_rate,
-                &spec.edf_identity,
-            )?),
-            None => None,
-        };
-        let wfdb = match &spec.wfdb {
-            Some(_) => Some(RecordWriter::create(&dir, record, ecg_rate)?),
-            None => None,
+        let targets = WaveformTargets {
+            wfdb_dir: spec.wfdb.as_ref().map(|_| dir.as_path()),
+            edf: spec.edf.as_deref().map(|path| (path, &spec.edf_identity)),
         };
         Ok(WaveformSink {
-            wfdb,
-            edf,
+            files: WaveformFiles::create::<BatchError>(record, ecg_rate, targets)?,
             first_ecg_index: first_frame * spf as u64,
             first_frame_s,
             abp_rate_hz: frame_rate,
@@ -211,7 +202,8 @@ impl EcgRecorder {
             let due = |k: u64| ((first_frame_s + k as f64 / abp_rate_hz) / h).round() as u64;
             // every sample due by now, from this step (the one nearest it when h ≤ 1/rate)
             while due(sink.next_abp) <= sim.steps() {
-                sink.push(1, sim.sample().pressure_mmhg)?;
+                sink.files
+                    .push::<BatchError>(1, sim.sample().pressure_mmhg)?;
                 sink.next_abp += 1;
             }
         }
@@ -240,19 +232,6 @@ impl EcgRecorder {
     }
 }
 
-impl WaveformSink {
-    /// One sample of signal `signal` (0 the ECG, 1 the pressure) to every file.
-    fn push(&mut self, signal: usize, value: f64) -> Result<(), BatchError> {
-        if let Some(w) = &mut self.wfdb {
-            w.push(signal, value)?;
-        }
-        if let Some(w) = &mut self.edf {
-            w.push(signal, value)?;
-        }
-        Ok(())
-    }
-}
-
 impl Sinks {
     fn write(&mut self, sample: &EcgSample) -> Result<(), BatchError> {
         self.report.samples += 1;
@@ -269,15 +248,10 @@ impl Sinks {
                 .map_err(BatchError::io(path.as_path()))?;
         }
         if let Some(sink) = &mut self.waveforms {
-            sink.push(0, sample.ecg_mv)?;
+            sink.files.push::<BatchError>(0, sample.ecg_mv)?;
             if sample.r_peak_beat.is_some() {
                 let tick = sample.index - sink.first_ecg_index;
-                if let Some(w) = &mut sink.wfdb {
-                    w.annotate(tick, AnnotationCode::Normal)?;
-                }
-                if let Some(w) = &mut sink.edf {
-                    w.annotate(tick)?;
-                }
+                sink.files.annotate::<BatchError>(tick)?;
             }
         }
         self.report.r_peaks += u64::from(sample.r_peak_beat.is_some());
@@ -292,23 +266,9 @@ impl Sinks {
             file.commit().map_err(BatchError::io(path.as_path()))?;
         }
         if let Some(sink) = self.waveforms.take() {
-            // the EDF+ file first: a record that cannot be put in place then takes it back
-            let edf = match sink.edf {
-                Some(w) => Some(w.finish()?),
-                None => None,
-            };
-            if let Some(w) = sink.wfdb {
-                match w.finish() {
-                    Ok(record) => self.report.record = Some(record),
-                    Err(err) => {
-                        if let Some(edf) = &edf {
-                            let _ = std::fs::remove_file(&edf.path);
-                        }
-                        return Err(err.into());
-                    }
-                }
-            }
-            self.report.edf = edf;
+            let written = sink.files.finish::<BatchError>()?;
+            self.report.record = written.record;
+            self.report.edf = written.edf;
         }
         Ok(self.report)
     }

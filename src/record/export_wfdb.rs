@@ -31,9 +31,10 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use crate::edf::writer::EdfIdentity;
-use crate::edf::{EdfError, EdfWriter, WrittenEdf};
+use crate::edf::{EdfError, WrittenEdf};
 use crate::interfaces::{BloodPressure, Ecg, Heartbeat, RosInterface};
-use crate::wfdb::{AnnotationCode, RecordSpec, RecordWriter, WfdbError, WrittenRecord};
+use crate::waveform_files::{WaveformFiles, WaveformTargets};
+use crate::wfdb::{RecordSpec, WfdbError, WrittenRecord};
 
 use self::assembler::{Assembler, Reading, RecordEnd, RecordSink, Tally};
 use self::layout::{EcgStart, Layout, LayoutError, RecordingStart, RATE_PROBE_MESSAGES};
@@ -311,51 +312,16 @@ fn probe(
     Ok((start, channels))
 }
 
-/// The files being written: the assembler's sink.
-struct Writers {
-    wfdb: Option<RecordWriter>,
-    edf: Option<EdfWriter>,
-}
-
-impl RecordSink for Writers {
+/// The assembler writes straight into the export's files.
+impl RecordSink for WaveformFiles {
     type Error = ExportWfdbError;
 
     fn push(&mut self, position: usize, value: f64) -> Result<(), ExportWfdbError> {
-        if let Some(w) = &mut self.wfdb {
-            w.push(position, value)?;
-        }
-        if let Some(w) = &mut self.edf {
-            w.push(position, value)?;
-        }
-        Ok(())
+        WaveformFiles::push(self, position, value)
     }
 
     fn annotate(&mut self, tick: u64) -> Result<(), ExportWfdbError> {
-        if let Some(w) = &mut self.wfdb {
-            w.annotate(tick, AnnotationCode::Normal)?;
-        }
-        if let Some(w) = &mut self.edf {
-            w.annotate(tick)?;
-        }
-        Ok(())
-    }
-}
-
-impl Writers {
-    /// Puts the files in place, the EDF+ file first; if the record then fails, the EDF+ file
-    /// just linked is taken back, so an export writes everything asked for or nothing.
-    fn finish(self) -> Result<(Option<WrittenRecord>, Option<WrittenEdf>), ExportWfdbError> {
-        let edf = self.edf.map(EdfWriter::finish).transpose()?;
-        let record = match self.wfdb.map(RecordWriter::finish).transpose() {
-            Ok(record) => record,
-            Err(err) => {
-                if let Some(edf) = &edf {
-                    let _ = std::fs::remove_file(&edf.path);
-                }
-                return Err(err.into());
-            }
-        };
-        Ok((record, edf))
+        WaveformFiles::annotate(self, tick)
     }
 }
 
@@ -451,39 +417,26 @@ pub fn export_wfdb(
         signals: layout.signal_specs(),
         comments,
     };
-    let edf = match targets.edf {
-        Some(path) => Some(EdfWriter::create(
-            path,
-            &spec,
-            layout.annotation_ticks_per_s(),
-            &edf_identity(&channels, &layout),
-        )?),
-        None => None,
+    let identity = edf_identity(&channels, &layout);
+    let waveform_targets = WaveformTargets {
+        wfdb_dir: targets.wfdb.map(|_| dir.unwrap_or(Path::new("."))),
+        edf: targets.edf.map(|path| (path, &identity)),
     };
-    let wfdb = match targets.wfdb {
-        Some(_) => Some(RecordWriter::create(
-            dir.unwrap_or(Path::new(".")),
-            spec,
-            layout.annotation_ticks_per_s(),
-        )?),
-        None => None,
-    };
-    let mut writers = Writers { wfdb, edf };
+    let mut files = WaveformFiles::create::<ExportWfdbError>(
+        spec,
+        layout.annotation_ticks_per_s(),
+        waveform_targets,
+    )?;
     let mut assembler = Assembler::new(layout);
     read(input, targets.namespace, |reading| {
-        assembler.take(reading, &mut writers)
+        assembler.take(reading, &mut files)
     })?;
     let (tally, end) = assembler.finish();
-    let (record, edf) = writers.finish()?;
-    let beats = match (&record, &edf) {
-        (Some(record), _) => record.annotations,
-        (None, Some(edf)) => edf.annotations,
-        (None, None) => 0,
-    };
+    let written = files.finish::<ExportWfdbError>()?;
     Ok(WfdbExport {
-        beats,
-        record,
-        edf,
+        beats: written.beats(),
+        record: written.record,
+        edf: written.edf,
         rate_hz: layout.frame_rate_hz,
         start_s: layout.start_s,
         ecg: layout.ecg.map(|ecg| EcgExport {
