@@ -19,7 +19,7 @@
 //! | [`recover`] | `sh_cardio mcap recover`: rebuild an indexed file from a damaged one |
 //! | [`info`] | `sh_cardio mcap info`: topics, counts, time range |
 //! | [`export`] | `sh_cardio export --csv`: one CSV per topic from the typed message mirrors |
-//! | [`export_wfdb`] | `sh_cardio export --wfdb`: a recording as a WFDB record (the ECG at its rate, pressure, R-peak annotations) |
+//! | [`export_waveforms`] | `sh_cardio export --wfdb/--edf`: a recording as a WFDB record and/or an EDF+ file (the ECG at its rate, pressure, R-peak annotations) |
 //! | [`atomic_file`] | output files of the repair tools that appear only when complete, and the file-identity test against the input |
 //! | [`sink`] | [`sink::McapSink`]: the recording session behind the node's `MessageSink` hook and recording services (one recording at a time, its status) |
 //!
@@ -29,7 +29,7 @@
 
 pub mod atomic_file;
 pub mod export;
-pub mod export_wfdb;
+pub mod export_waveforms;
 pub mod info;
 pub mod output;
 pub mod profile;

@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use sh_cardio::record::export::{export_csv, Decoders};
-use sh_cardio::record::export_wfdb::assembler::RecordEnd;
-use sh_cardio::record::export_wfdb::{export_wfdb, ExportTargets, WfdbExport};
+use sh_cardio::record::export_waveforms::assembler::RecordEnd;
+use sh_cardio::record::export_waveforms::{export_waveforms, ExportTargets, WaveformsExport};
 
 use super::simulate::edf_summary;
 
@@ -49,7 +49,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
             edf: args.edf.as_deref(),
             namespace: args.namespace.as_deref(),
         };
-        let out = export_wfdb(&args.file, targets, comments)?;
+        let out = export_waveforms(&args.file, targets, comments)?;
         print_wfdb_export(args.wfdb.as_deref(), &out);
     }
     let Some(csv) = &args.csv else {
@@ -73,7 +73,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
 }
 
 /// What `export --wfdb`/`--edf` wrote, and where the record ends early.
-fn print_wfdb_export(record: Option<&std::path::Path>, out: &WfdbExport) {
+fn print_wfdb_export(record: Option<&std::path::Path>, out: &WaveformsExport) {
     let ecg = match out.ecg {
         Some(ecg) => format!(
             "ECG {} Hz from ecg sample {}, {} samples ({} missing); ",

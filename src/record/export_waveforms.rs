@@ -1,4 +1,5 @@
-//! `sh_cardio export FILE --wfdb DIR/NAME`: a recording as a PhysioNet WFDB record. Arterial
+//! `sh_cardio export FILE --wfdb DIR/NAME` and `--edf FILE`: a recording as a PhysioNet WFDB
+//! record and/or an EDF+ file. Arterial
 //! pressure from `blood_pressure` at the rate it was published; when the recording has an
 //! `ecg` topic, the ECG at its own rate before it (a multi-frequency record, as `simulate
 //! --wfdb` writes) with an `N` annotation on every R peak the ECG marks, at the ECG's sample
@@ -20,7 +21,7 @@
 //! whole-second data records.
 //!
 //! This file is the shell: two scans of the input (the first messages, then all of them), the
-//! writers, and the errors with the input's name.
+//! files ([`crate::waveform_files`]), and the errors with the input's name.
 
 pub mod assembler;
 pub mod layout;
@@ -47,7 +48,7 @@ pub use self::layout::Signal;
 /// Why a recording could not be exported. No file of the record (or the EDF+ file) is left
 /// behind.
 #[derive(Debug, thiserror::Error)]
-pub enum ExportWfdbError {
+pub enum ExportWaveformsError {
     /// The input could not be opened or is not MCAP.
     #[error("reading {path}")]
     Read {
@@ -97,7 +98,7 @@ pub struct EcgExport {
 
 /// What an export wrote.
 #[derive(Debug, Clone, PartialEq)]
-pub struct WfdbExport {
+pub struct WaveformsExport {
     /// The WFDB record, if one was asked for.
     pub record: Option<WrittenRecord>,
     /// The EDF+ file, if one was asked for.
@@ -225,9 +226,9 @@ impl Channels {
 fn read(
     input: &Path,
     namespace: Option<&str>,
-    mut visit: impl FnMut(Reading<'_>) -> Result<bool, ExportWfdbError>,
-) -> Result<Channels, ExportWfdbError> {
-    let read_error = |source| ExportWfdbError::Read {
+    mut visit: impl FnMut(Reading<'_>) -> Result<bool, ExportWaveformsError>,
+) -> Result<Channels, ExportWaveformsError> {
+    let read_error = |source| ExportWaveformsError::Read {
         path: input.to_path_buf(),
         source,
     };
@@ -267,7 +268,7 @@ fn read(
             }
             _ => {}
         }
-        Ok::<(), ExportWfdbError>(())
+        Ok::<(), ExportWaveformsError>(())
     });
     result.map_err(|err| match err.into_visit() {
         Ok(visit) => visit,
@@ -281,7 +282,7 @@ fn read(
 fn probe(
     input: &Path,
     namespace: Option<&str>,
-) -> Result<(RecordingStart, Channels), ExportWfdbError> {
+) -> Result<(RecordingStart, Channels), ExportWaveformsError> {
     let mut start = RecordingStart::default();
     let mut pressure_done = false;
     let channels = read(input, namespace, |reading| {
@@ -314,13 +315,13 @@ fn probe(
 
 /// The assembler writes straight into the export's files.
 impl RecordSink for WaveformFiles {
-    type Error = ExportWfdbError;
+    type Error = ExportWaveformsError;
 
-    fn push(&mut self, position: usize, value: f64) -> Result<(), ExportWfdbError> {
+    fn push(&mut self, position: usize, value: f64) -> Result<(), ExportWaveformsError> {
         WaveformFiles::push(self, position, value)
     }
 
-    fn annotate(&mut self, tick: u64) -> Result<(), ExportWfdbError> {
+    fn annotate(&mut self, tick: u64) -> Result<(), ExportWaveformsError> {
         WaveformFiles::annotate(self, tick)
     }
 }
@@ -378,25 +379,25 @@ fn provenance(layout: &Layout) -> String {
 }
 
 /// Writes the WFDB record and/or the EDF+ file of `targets` from the recording `input`.
-pub fn export_wfdb(
+pub fn export_waveforms(
     input: &Path,
     targets: ExportTargets<'_>,
     comments: Vec<String>,
-) -> Result<WfdbExport, ExportWfdbError> {
+) -> Result<WaveformsExport, ExportWaveformsError> {
     let (start, channels) = probe(input, targets.namespace)?;
     let layout = Layout::plan(&start).map_err(|source| match source {
         LayoutError::NoPressure => match channels.wanted_name() {
-            Some(namespace) => ExportWfdbError::NoPressureInNamespace {
+            Some(namespace) => ExportWaveformsError::NoPressureInNamespace {
                 path: input.to_path_buf(),
                 namespace,
                 topics: channels.topics.join(", "),
             },
-            None => ExportWfdbError::NoPressure {
+            None => ExportWaveformsError::NoPressure {
                 path: input.to_path_buf(),
                 topics: channels.topics.join(", "),
             },
         },
-        source => ExportWfdbError::Layout {
+        source => ExportWaveformsError::Layout {
             path: input.to_path_buf(),
             source,
         },
@@ -422,7 +423,7 @@ pub fn export_wfdb(
         wfdb_dir: targets.wfdb.map(|_| dir.unwrap_or(Path::new("."))),
         edf: targets.edf.map(|path| (path, &identity)),
     };
-    let mut files = WaveformFiles::create::<ExportWfdbError>(
+    let mut files = WaveformFiles::create::<ExportWaveformsError>(
         spec,
         layout.annotation_ticks_per_s(),
         waveform_targets,
@@ -432,8 +433,8 @@ pub fn export_wfdb(
         assembler.take(reading, &mut files)
     })?;
     let (tally, end) = assembler.finish();
-    let written = files.finish::<ExportWfdbError>()?;
-    Ok(WfdbExport {
+    let written = files.finish::<ExportWaveformsError>()?;
+    Ok(WaveformsExport {
         beats: written.beats(),
         record: written.record,
         edf: written.edf,

@@ -257,7 +257,7 @@ impl Assembler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::record::export_wfdb::layout::EcgLayout;
+    use crate::record::export_waveforms::layout::EcgLayout;
 
     /// The pushes and annotations, as the writer would get them.
     #[derive(Debug, Default)]
