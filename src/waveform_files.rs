@@ -162,18 +162,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn both_files_get_every_sample_and_beat() {
-        let dir = tempfile::tempdir().unwrap();
-        let edf_path = dir.path().join("r.edf");
+    /// The files in `dir`: the record `r` if `wfdb`, and the EDF+ file `edf_name`, fed.
+    fn fed(dir: &Path, wfdb: bool, edf_name: &str) -> WaveformFiles {
+        let edf_path = dir.join(edf_name);
         let identity = identity();
         let targets = WaveformTargets {
-            wfdb_dir: Some(dir.path()),
+            wfdb_dir: wfdb.then_some(dir),
             edf: Some((&edf_path, &identity)),
         };
         let mut files = WaveformFiles::create::<AnyError>(spec(), 8.0, targets).unwrap();
         feed(&mut files);
-        let written = files.finish::<AnyError>().unwrap();
+        files
+    }
+
+    #[test]
+    fn both_files_get_every_sample_and_beat() {
+        let dir = tempfile::tempdir().unwrap();
+        let written = fed(dir.path(), true, "r.edf").finish::<AnyError>().unwrap();
         let record = written.record.as_ref().expect("a record");
         let edf = written.edf.as_ref().expect("an EDF+ file");
         assert_eq!(record.frames, 8);
@@ -189,15 +194,9 @@ mod tests {
     #[test]
     fn one_file_alone_is_written_alone() {
         let dir = tempfile::tempdir().unwrap();
-        let edf_path = dir.path().join("only.edf");
-        let identity = identity();
-        let targets = WaveformTargets {
-            wfdb_dir: None,
-            edf: Some((&edf_path, &identity)),
-        };
-        let mut files = WaveformFiles::create::<AnyError>(spec(), 8.0, targets).unwrap();
-        feed(&mut files);
-        let written = files.finish::<AnyError>().unwrap();
+        let written = fed(dir.path(), false, "only.edf")
+            .finish::<AnyError>()
+            .unwrap();
         assert!(written.record.is_none());
         assert_eq!(written.beats(), 3, "the EDF+ file's count");
         let names: Vec<_> = std::fs::read_dir(dir.path())
@@ -212,18 +211,14 @@ mod tests {
     #[test]
     fn a_record_that_fails_at_the_end_takes_the_edf_file_back() {
         let dir = tempfile::tempdir().unwrap();
-        let edf_path = dir.path().join("r.edf");
-        let identity = identity();
-        let targets = WaveformTargets {
-            wfdb_dir: Some(dir.path()),
-            edf: Some((&edf_path, &identity)),
-        };
-        let mut files = WaveformFiles::create::<AnyError>(spec(), 8.0, targets).unwrap();
-        feed(&mut files);
+        let files = fed(dir.path(), true, "r.edf");
         std::fs::write(dir.path().join("r.hea"), "someone else's\n").unwrap();
         let err = files.finish::<AnyError>().unwrap_err();
         assert!(err.downcast_ref::<WfdbError>().is_some(), "{err}");
-        assert!(!edf_path.exists(), "the EDF+ file was left in place");
+        assert!(
+            !dir.path().join("r.edf").exists(),
+            "the EDF+ file was left in place"
+        );
         assert_eq!(
             std::fs::read_to_string(dir.path().join("r.hea")).unwrap(),
             "someone else's\n",

@@ -114,6 +114,24 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
     );
 }
 
+/// The DDS, MCAP and async runtimes, which only the adapters may name.
+const RUNTIMES: &[&str] = &["ros2_client", "rustdds", "mcap", "tokio"];
+
+/// What the file formats (`wfdb`, `edf`, `waveform_files`) must never name besides
+/// [`RUNTIMES`]: every layer above the cores.
+const ABOVE_THE_FILE_FORMATS: &[&str] = &[
+    "crate::interfaces",
+    "crate::ports",
+    "crate::record",
+    "crate::live_view",
+    "crate::config",
+    "crate::cohort",
+    "crate::ros",
+    "crate::replay",
+    "crate::batch",
+    "crate::hrv_files",
+];
+
 /// The layers, bottom up: the pure cores (`model`, `hrv`), the file formats (`wfdb`, then `edf`
 /// on its record spec, then `waveform_files` feeding both: encoders and no-clobber writers,
 /// beside the cores), the wire types (`interfaces`), the
@@ -122,70 +140,23 @@ fn the_hrv_module_has_no_io_runtime_or_clock_imports() {
 /// the cohort planner (`cohort`), the ROS adapter with its host (`ros`), replay on that host
 /// (`replay`). A module may import
 /// only from the layers below it: each row lists what its shipped code must never name.
-const LAYERS: &[(&str, &[&str])] = &[
+const LAYERS: &[(&str, &[&[&str]])] = &[
     (
         "wfdb",
         &[
-            "crate::edf",
-            "crate::waveform_files",
-            "crate::interfaces",
-            "crate::ports",
-            "crate::record",
-            "crate::live_view",
-            "crate::config",
-            "crate::cohort",
-            "crate::ros",
-            "crate::replay",
-            "crate::batch",
-            "crate::hrv_files",
-            "ros2_client",
-            "rustdds",
-            "mcap",
-            "tokio",
+            &["crate::edf", "crate::waveform_files"],
+            ABOVE_THE_FILE_FORMATS,
+            RUNTIMES,
         ],
     ),
     (
         "edf",
-        &[
-            "crate::waveform_files",
-            "crate::interfaces",
-            "crate::ports",
-            "crate::record",
-            "crate::live_view",
-            "crate::config",
-            "crate::cohort",
-            "crate::ros",
-            "crate::replay",
-            "crate::batch",
-            "crate::hrv_files",
-            "ros2_client",
-            "rustdds",
-            "mcap",
-            "tokio",
-        ],
+        &[&["crate::waveform_files"], ABOVE_THE_FILE_FORMATS, RUNTIMES],
     ),
-    (
-        "waveform_files",
-        &[
-            "crate::interfaces",
-            "crate::ports",
-            "crate::record",
-            "crate::live_view",
-            "crate::config",
-            "crate::cohort",
-            "crate::ros",
-            "crate::replay",
-            "crate::batch",
-            "crate::hrv_files",
-            "ros2_client",
-            "rustdds",
-            "mcap",
-            "tokio",
-        ],
-    ),
+    ("waveform_files", &[ABOVE_THE_FILE_FORMATS, RUNTIMES]),
     (
         "interfaces",
-        &[
+        &[&[
             "crate::live_view",
             "crate::ports",
             "crate::record",
@@ -193,27 +164,26 @@ const LAYERS: &[(&str, &[&str])] = &[
             "crate::ros",
             "crate::replay",
             "crate::batch",
-        ],
+        ]],
     ),
     (
         "ports",
         &[
-            "crate::live_view",
-            "crate::record",
-            "crate::config",
-            "crate::ros",
-            "crate::replay",
-            "crate::batch",
-            "crate::hrv_files",
-            "ros2_client",
-            "rustdds",
-            "mcap",
-            "tokio",
+            &[
+                "crate::live_view",
+                "crate::record",
+                "crate::config",
+                "crate::ros",
+                "crate::replay",
+                "crate::batch",
+                "crate::hrv_files",
+            ],
+            RUNTIMES,
         ],
     ),
     (
         "record",
-        &[
+        &[&[
             "crate::live_view",
             "crate::config",
             "crate::ros",
@@ -224,11 +194,11 @@ const LAYERS: &[(&str, &[&str])] = &[
             // runtime and ros2-client stay in the adapter.
             "ros2_client",
             "DomainParticipant",
-        ],
+        ]],
     ),
     (
         "live_view",
-        &[
+        &[&[
             "crate::record",
             "crate::config",
             "crate::ros",
@@ -238,22 +208,22 @@ const LAYERS: &[(&str, &[&str])] = &[
             // the live view is a sink beside the recorder, not a DDS participant
             "ros2_client",
             "DomainParticipant",
-        ],
+        ]],
     ),
     (
         "config",
-        &[
+        &[&[
             "crate::ros",
             "crate::replay",
             "crate::batch",
             "crate::hrv_files",
             "rustdds",
             "tokio",
-        ],
+        ]],
     ),
     (
         "cohort",
-        &[
+        &[&[
             "crate::ros",
             "crate::record",
             "crate::replay",
@@ -261,20 +231,20 @@ const LAYERS: &[(&str, &[&str])] = &[
             "ros2_client",
             "rustdds",
             "tokio",
-        ],
+        ]],
     ),
     (
         "ros",
-        &[
+        &[&[
             "crate::record",
             "crate::replay",
             "crate::batch",
             "crate::hrv_files",
-        ],
+        ]],
     ),
     (
         "replay",
-        &["crate::batch", "crate::hrv_files", "crate::config"],
+        &[&["crate::batch", "crate::hrv_files", "crate::config"]],
     ),
 ];
 
@@ -284,7 +254,7 @@ fn every_layer_imports_only_from_the_layers_below_it() {
     for (module, forbidden) in LAYERS {
         let files = module_files(module);
         assert!(files[0].is_file(), "{module}: no {:?}", files[0]);
-        offences.extend(offences_of(&files, forbidden));
+        offences.extend(offences_of(&files, &forbidden.concat()));
     }
     assert!(
         offences.is_empty(),
