@@ -218,7 +218,7 @@ impl DPEventLoop {
     // sh_cardio patch (change 3): the loop coalesces its unicast datagrams per
     // destination for the length of one wake-up (`UDPSender::coalesce`);
     // RUSTDDS_COALESCE_DATAGRAMS=0 sends one datagram per message, as upstream.
-    udp_sender.set_coalescing(coalescing_wanted(
+    udp_sender.set_coalescing(switched_on(
       std::env::var("RUSTDDS_COALESCE_DATAGRAMS").ok().as_deref(),
     ));
 
@@ -1270,9 +1270,10 @@ fn check_are_endpoints_securities_compatible(
 // -----------------------------------------------------------
 // -----------------------------------------------------------
 
-/// sh_cardio patch (change 3): coalescing is on unless
-/// `RUSTDDS_COALESCE_DATAGRAMS` is `0`, `false`, `off` or `no`.
-fn coalescing_wanted(setting: Option<&str>) -> bool {
+/// sh_cardio patch (changes 3 and 4): whether an on-by-default switch read from
+/// the environment (`RUSTDDS_COALESCE_DATAGRAMS`, `RUSTDDS_ADVISORY_HEARTBEATS`)
+/// is on: it is unless set to `0`, `false`, `off` or `no`.
+pub(crate) fn switched_on(setting: Option<&str>) -> bool {
   !matches!(
     setting.map(|s| s.trim().to_ascii_lowercase()).as_deref(),
     Some("0" | "false" | "off" | "no")

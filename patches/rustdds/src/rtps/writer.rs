@@ -2645,15 +2645,10 @@ impl<'a> Iterator for FragmentationIter<'a> {
 fn advisory_heartbeats_wanted() -> bool {
   static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
   *WANTED.get_or_init(|| {
-    advisory_heartbeats_setting(std::env::var("RUSTDDS_ADVISORY_HEARTBEATS").ok().as_deref())
+    crate::rtps::dp_event_loop::switched_on(
+      std::env::var("RUSTDDS_ADVISORY_HEARTBEATS").ok().as_deref(),
+    )
   })
-}
-
-fn advisory_heartbeats_setting(setting: Option<&str>) -> bool {
-  !matches!(
-    setting.map(|s| s.trim().to_ascii_lowercase()).as_deref(),
-    Some("0" | "false" | "off" | "no")
-  )
 }
 
 #[cfg(test)]
@@ -3231,10 +3226,13 @@ mod tests {
     #[test]
     fn advisory_heartbeats_are_on_unless_turned_off() {
       for off in ["0", "false", "OFF", " no "] {
-        assert!(!advisory_heartbeats_setting(Some(off)), "{off:?}");
+        assert!(
+          !crate::rtps::dp_event_loop::switched_on(Some(off)),
+          "{off:?}"
+        );
       }
       for on in [None, Some("1"), Some("on"), Some("")] {
-        assert!(advisory_heartbeats_setting(on), "{on:?}");
+        assert!(crate::rtps::dp_event_loop::switched_on(on), "{on:?}");
       }
     }
   }
