@@ -362,9 +362,14 @@ fn rclpy_receives_every_topic_with_default_qos_a_late_joiner_clock_and_rosout() 
     assert_eq!(last["preset"], "printed", "{last}");
     assert_eq!(last["theta_cna_s"], 1.65, "{last}");
 
-    // The transient-local late joiner gets the newest status at once, published before it matched.
+    // The transient-local late joiner gets the newest status, published before it existed. The
+    // peer creates it just after a status arrives, and makes another attempt only when the
+    // next status overtook the history (discovery slower than the 1-s period: a starved
+    // machine). A volatile writer would not match this reader at all.
     let late = &r["status_late_joiner"];
+    eprintln!("late joiner on status: {} attempt(s)", late["attempts"]);
     assert!(u64_of(&late["count"]) >= 1, "{late}");
+    assert_eq!(late["first_is_history"], true, "{late}");
     assert_eq!(late["first_stamp_before_match"], true, "{late}");
 
     let clock = &r["clock"];

@@ -418,6 +418,60 @@ def data_summary(recorder, fields):
     return out
 
 
+def late_join_status(peer, status, attempts):
+    """A transient-local, depth-1 reader of `status` created while the node runs: does it get
+    a sample published before it existed?
+
+    Each attempt starts just after the default reader `status` received a sample, so the next
+    one is a publish period (1 s) away, and creates the late joiner then. Its history is the
+    sample just received; but should discovery take longer than the period (a starved
+    machine), the node's next status replaces that sample in its depth-1 history before it is
+    sent, and the late joiner's first sample is the new one: right for transient-local, and no
+    proof of it. Such an attempt is counted, its reader destroyed, and the next attempt made.
+    A volatile writer never matches this reader (it offers less durability than requested),
+    so the test's `count >= 1` fails for it. (A volatile reader is no control: RustDDS's
+    writers offer their whole history to every reliable reader that matches, and Fast DDS's
+    volatile reader takes it; DDS allows that, "does not need to keep" is not "must not".)
+    Returns the last attempt's report with the number of attempts made."""
+    report = {}
+    for attempt in range(1, attempts + 1):
+        seen = status.count
+        wait_until(lambda: status.count > seen, OBSERVE_TIMEOUT_S)
+        early_before = [stamp_ns(m.header.stamp) for m, *_ in status.snapshot()]
+        late = Recorder(peer, SimulationStatus, peer.name("status"), LATE_JOINER_QOS)
+        matched = wait_until(late.matched, DISCOVERY_TIMEOUT_S)
+        matched_ns = wall_ns() if matched else None
+        wait_until(lambda: late.count > 0, OBSERVE_TIMEOUT_S)
+        late_samples = late.snapshot()
+        early_all = [stamp_ns(m.header.stamp) for m, *_ in status.snapshot()]
+        late_first = late_samples[0] if late_samples else None
+        report = {
+            "attempts": attempt,
+            "created_ns": late.created_ns,
+            "matched_ns": matched_ns,
+            "count": len(late_samples),
+            "first": to_plain(late_first[0]) if late_first else None,
+            "first_received_ns": late_first[1] if late_first else None,
+            "first_stamp_ns": stamp_ns(late_first[0].header.stamp) if late_first else None,
+            # the default reader's last stamp before the late joiner was created
+            "early_reader_last_stamp_before_creation_ns": early_before[-1] if early_before else None,
+            "first_stamp_seen_by_early_reader": bool(late_first) and stamp_ns(late_first[0].header.stamp) in early_all,
+            "first_is_history": False,
+        }
+        if late_first:
+            first_stamp = report["first_stamp_ns"]
+            # No later than a sample the default reader had before this reader existed.
+            report["first_is_history"] = bool(early_before) and first_stamp <= early_before[-1]
+            # Published before this reader matched. (Stamps are wall time within milliseconds
+            # at time_scale 1; the match time is taken after it.)
+            report["first_stamp_before_match"] = matched_ns is not None and first_stamp < matched_ns
+            report["first_after_creation_s"] = (late_first[1] - late.created_ns) / 1e9
+        if report["first_is_history"]:
+            return report
+        peer.node.destroy_subscription(late.subscription)
+    return report
+
+
 def mode_topics(peer, args):
     rosout = Recorder(peer, Log, "/rosout", ROSOUT_QOS)
     bp = Recorder(peer, BloodPressure, peer.name("blood_pressure"), DEFAULT_QOS)
@@ -431,11 +485,7 @@ def mode_topics(peer, args):
     listen_start = wall_ns()
     # The late joiner: created after the node and the other readers have run a while.
     time.sleep(args.late_join_after_s)
-    early_before = [stamp_ns(m.header.stamp) for m, *_ in status.snapshot()]
-    late = Recorder(peer, SimulationStatus, peer.name("status"), LATE_JOINER_QOS)
-    matched = wait_until(late.matched, DISCOVERY_TIMEOUT_S)
-    matched_ns = wall_ns() if matched else None
-    wait_until(lambda: late.count > 0, OBSERVE_TIMEOUT_S)
+    late_report = late_join_status(peer, status, args.late_join_attempts)
     remaining = args.seconds - (wall_ns() - listen_start) / 1e9
     if remaining > 0:
         time.sleep(remaining)
@@ -446,29 +496,6 @@ def mode_topics(peer, args):
         and status.count >= args.min_statuses,
         OBSERVE_TIMEOUT_S,
     )
-
-    late_samples = late.snapshot()
-    early_all = [stamp_ns(m.header.stamp) for m, *_ in status.snapshot()]
-    late_first = late_samples[0] if late_samples else None
-    late_report = {
-        "created_ns": late.created_ns,
-        "matched_ns": matched_ns,
-        "count": len(late_samples),
-        "first": to_plain(late_first[0]) if late_first else None,
-        "first_received_ns": late_first[1] if late_first else None,
-        "first_stamp_ns": stamp_ns(late_first[0].header.stamp) if late_first else None,
-        # the default reader's last stamp before the late joiner was created
-        "early_reader_last_stamp_before_creation_ns": early_before[-1] if early_before else None,
-        "first_stamp_seen_by_early_reader": bool(late_first) and stamp_ns(late_first[0].header.stamp) in early_all,
-    }
-    if late_first:
-        first_stamp = late_report["first_stamp_ns"]
-        # A sample published before the reader existed: only transient-local delivers that.
-        late_report["first_is_history"] = bool(early_before) and first_stamp <= early_before[-1]
-        # Published before this reader matched: only transient-local delivers that. (Stamps are
-        # wall time within milliseconds at time_scale 1; the match time is taken after it.)
-        late_report["first_stamp_before_match"] = matched_ns is not None and first_stamp < matched_ns
-        late_report["first_after_creation_s"] = (late_first[1] - late.created_ns) / 1e9
 
     clock_samples = clock.snapshot()
     clock_ns = [stamp_ns(m.clock) for m, *_ in clock_samples]
@@ -1138,6 +1165,12 @@ def main():
     p = sub.add_parser("topics", help="every topic with rclpy's default QoS, late joiner, best effort, /clock, /rosout")
     p.add_argument("--seconds", type=float, default=6.0)
     p.add_argument("--late-join-after-s", type=float, default=2.5)
+    p.add_argument(
+        "--late-join-attempts",
+        type=int,
+        default=5,
+        help="late joiners on status tried until one gets a sample from before it existed",
+    )
     p.add_argument("--min-samples", type=int, default=0, help="then on until each 100 Hz stream and /clock gave this many")
     p.add_argument("--min-beats", type=int, default=0, help="... and heartbeat this many")
     p.add_argument("--min-statuses", type=int, default=0, help="... and status this many")
