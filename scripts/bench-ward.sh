@@ -11,7 +11,9 @@
 # Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
 # getrusage of the whole process) as % of one core, per patient and per published sample;
 # late ticks and dropped publications (the ward's report); beats lost at the subscriber (gaps
-# in beat_index); the ward's peak RSS (VmHWM) per patient; what the subscriber took.
+# in beat_index); the ward's peak RSS (VmHWM) per patient; the hypervisor's steal over the run
+# (`/proc/stat`, % of all cores' time: a virtual CPU that the host did not run, the stalls behind
+# late ticks on a VM); what the subscriber took.
 # The CPU figure covers the measured window only: the ward runs SECONDS after the subscriber
 # matched, and the report's CPU and wall are the whole run, so start-up is included; with
 # SECONDS >= 30 it is a small part.
@@ -59,9 +61,12 @@ TMP="$(mktemp -d)"
 # BENCH_KEEP=DIR keeps the ward's reports and logs and the subscriber's output there
 trap 'if [ -n "${BENCH_KEEP:-}" ]; then mkdir -p "$BENCH_KEEP" && cp -r "$TMP"/. "$BENCH_KEEP"/; fi; rm -rf "$TMP"' EXIT
 printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), ecg_block_s ${ECG_BLOCK_S}, subscriber nice ${PEER_NICE:-0}"
-printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %s\n' N discovery_s cpu_% cpu_%/pat us/message late_ticks dropped beats_lost RSS_MB/pat taken
+printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %-8s %s\n' N discovery_s cpu_% cpu_%/pat us/message late_ticks dropped beats_lost RSS_MB/pat steal_% taken
+# "steal total" of every core from /proc/stat's first line, in clock ticks
+cpu_ticks() { awk '/^cpu / {t = 0; for (i = 2; i <= NF; i++) t += $i; print $9, t; exit}' /proc/stat; }
 for N in "${NS[@]}"; do
   REPORT="$TMP/report-$N.json"
+  read -r STEAL0 TOTAL0 < <(cpu_ticks)
   # shellcheck disable=SC2086
   "$BIN" cohort --patients "$N" --graph-wait-s 0 --report "$REPORT" ${COHORT_ARGS:-} 2> "$TMP/ward-$N.err" &
   WARD=$!
@@ -69,14 +74,16 @@ for N in "${NS[@]}"; do
   HWM_KB=$(awk '/VmHWM/ {print $2}' "/proc/$WARD/status" 2> /dev/null || echo 0)
   kill -INT "$WARD" 2> /dev/null || true
   wait "$WARD" || true
+  read -r STEAL1 TOTAL1 < <(cpu_ticks)
+  STEAL_PCT=$(awk -v s=$((STEAL1 - STEAL0)) -v t=$((TOTAL1 - TOTAL0)) 'BEGIN {printf "%.2f", t > 0 ? 100 * s / t : 0}')
   if [ ! -s "$REPORT" ] || ! tail -n1 "$TMP/peer-$N.out" | grep -q '^{'; then
     echo "N=$N: no figures"; tail -n 5 "$TMP/ward-$N.err" "$TMP/peer-$N.err"; continue
   fi
   tail -n1 "$TMP/peer-$N.out" > "$TMP/peer-$N.json"
-  python3 - "$N" "$REPORT" "$TMP/peer-$N.json" "$HWM_KB" "$ECG_BLOCK_S" << 'EOF'
+  python3 - "$N" "$REPORT" "$TMP/peer-$N.json" "$HWM_KB" "$ECG_BLOCK_S" "$STEAL_PCT" << 'EOF'
 import json, sys
 n, report, peer, hwm_kb = int(sys.argv[1]), json.load(open(sys.argv[2])), json.load(open(sys.argv[3])), int(sys.argv[4])
-block_s = float(sys.argv[5])
+block_s, steal_pct = float(sys.argv[5]), float(sys.argv[6])
 wall, cpu = report["wall_s"], report["process_cpu_s"] or 0.0
 # Messages published per second at default rates: blood_pressure and neural_activity at 100 Hz,
 # ecg (when on) one block per ecg_block_s (100/s at 0), heartbeat about 1.2 Hz, status 1 Hz, per patient.
@@ -85,6 +92,6 @@ rate = 100 + 100 + 1.2 + 1 + ecg_rate
 per_sample_us = cpu / (rate * n * wall) * 1e6 if wall else float("nan")
 taken = " ".join(f"{k}={v}" for k, v in peer["samples"].items())
 print(f"{n:<5} {peer['discovery_s']:<12.1f} {100*cpu/wall:<10.1f} {100*cpu/wall/n:<12.3f} {per_sample_us:<14.1f} "
-      f"{report['late_ticks']:<10} {report['dropped_publications']:<9} {peer['beats_lost']:<11} {hwm_kb/1024/n:<12.2f} {taken}")
+      f"{report['late_ticks']:<10} {report['dropped_publications']:<9} {peer['beats_lost']:<11} {hwm_kb/1024/n:<12.2f} {steal_pct:<8.2f} {taken}")
 EOF
 done

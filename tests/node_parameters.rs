@@ -59,6 +59,11 @@ fn parameters_are_declared_validated_and_applied() {
             qos,
         )
         .expect("get_parameters client");
+    // Every client now, not before its first call: a reply is lost if the node has not yet
+    // matched the client's reply reader (the client's wait sees only its own side), and
+    // discovery matches these while the parameter calls run. Neither is ever sent twice.
+    let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
+    let reset = peer.client::<sh_cardio::interfaces::Reset>("/reset", ServiceMapping::Enhanced);
     first_message(&node.runtime, &status, "status");
 
     let got = call(
@@ -162,8 +167,7 @@ fn parameters_are_declared_validated_and_applied() {
     assert_eq!(fast.publish_rate_hz, 200.0);
     samples_after(&node, &pressure, fast.sim_time_s, "after the change");
 
-    // A service change is mirrored into the parameters.
-    let set_delays = peer.client::<SetDelays>("/set_delays", ServiceMapping::Enhanced);
+    // A service change is mirrored into the parameters before it is answered.
     let response = call(
         &node.runtime,
         &peer,
@@ -223,7 +227,6 @@ fn parameters_are_declared_validated_and_applied() {
         "{}",
         result.results[0].reason
     );
-    let reset = peer.client::<sh_cardio::interfaces::Reset>("/reset", ServiceMapping::Enhanced);
     let response = call(
         &node.runtime,
         &peer,

@@ -50,6 +50,32 @@ pub enum Command {
     Parameter(ParameterChange),
 }
 
+/// A command's reply, held until the parameters mirror what the command did ([`Driver::apply`]).
+enum Answer {
+    Command(Reply<CommandResponse>, CommandResponse),
+    StartRecording(Reply<StartRecordingResponse>, StartRecordingResponse),
+    StopRecording(Reply<StopRecordingResponse>, StopRecordingResponse),
+    None,
+}
+
+impl Answer {
+    /// Sends the reply; a client that gave up waiting is not an error.
+    fn send(self) {
+        match self {
+            Answer::Command(reply, response) => {
+                let _ = reply.send(response);
+            }
+            Answer::StartRecording(reply, response) => {
+                let _ = reply.send(response);
+            }
+            Answer::StopRecording(reply, response) => {
+                let _ = reply.send(response);
+            }
+            Answer::None => {}
+        }
+    }
+}
+
 /// The tick and status grids: ticks lie on `tick_grid + k × period`, status publications on
 /// a grid offset by half a tick so a status publication never delays a tick.
 #[derive(Debug, Clone, Copy)]
@@ -443,41 +469,46 @@ impl Driver {
         result
     }
 
-    /// Applies one command at `now`, between two steps, answers it, and mirrors the running
-    /// values into the parameters.
+    /// Applies one command at `now`, between two steps, mirrors the running values into the
+    /// parameters, and then answers it: a client that reads the parameters after its reply
+    /// (`set_delays`, then `get_parameters`) sees the values the reply announced.
     pub fn apply(&mut self, command: Command, now: Instant, out: &mut dyn Outputs) {
         let applied_change = matches!(command, Command::Parameter(_));
-        match command {
+        let answer = match command {
             Command::SetDelays(request, reply) => {
                 let response = commands::set_delays(&mut self.sim, &request);
                 self.report("set_delays", &response);
-                let _ = reply.send(response);
+                Answer::Command(reply, response)
             }
             Command::SetNoise(request, reply) => {
                 let response = commands::set_noise(&mut self.sim, &request);
                 self.report("set_noise", &response);
-                let _ = reply.send(response);
+                Answer::Command(reply, response)
             }
             Command::Reset(request, reply) => {
                 let response = self.restart(now, out, |sim| commands::reset(sim, &request));
                 self.report("reset", &response);
-                let _ = reply.send(response);
+                Answer::Command(reply, response)
             }
             Command::StartRecording(request, reply) => {
                 let response = start_recording(out.sink(), &request);
                 self.logger
                     .info(&format!("start_recording: {}", response.message));
-                let _ = reply.send(response);
+                Answer::StartRecording(reply, response)
             }
             Command::StopRecording(reply) => {
                 let response = stop_recording(out.sink());
                 self.logger
                     .info(&format!("stop_recording: {}", response.message));
-                let _ = reply.send(response);
+                Answer::StopRecording(reply, response)
             }
-            Command::Parameter(change) => self.apply_parameter(change, now, out),
-        }
+            Command::Parameter(change) => {
+                self.apply_parameter(change, now, out);
+                Answer::None
+            }
+        };
         out.parameters_changed(self.running_values(), applied_change);
+        answer.send();
     }
 
     fn apply_parameter(&mut self, change: ParameterChange, now: Instant, out: &mut dyn Outputs) {
@@ -654,6 +685,9 @@ mod tests {
         published: Vec<(TopicId, i64)>,
         mirrored: Vec<RunningValues>,
         ecg: Vec<crate::interfaces::Ecg>,
+        /// A reply the test waits for, and whether it was still unsent at each mirror.
+        reply: Option<oneshot::Receiver<CommandResponse>>,
+        reply_unsent_at_mirror: Vec<bool>,
     }
 
     impl Recorded {
@@ -679,6 +713,10 @@ mod tests {
         }
         fn parameters_changed(&mut self, running: RunningValues, _: bool) {
             self.mirrored.push(running);
+            if let Some(reply) = self.reply.as_mut() {
+                let unsent = matches!(reply.try_recv(), Err(oneshot::error::TryRecvError::Empty));
+                self.reply_unsent_at_mirror.push(unsent);
+            }
         }
     }
 
@@ -975,9 +1013,10 @@ mod tests {
     }
 
     #[test]
-    fn a_service_command_is_answered_and_mirrored_into_the_parameters() {
+    fn a_service_command_is_mirrored_into_the_parameters_before_it_is_answered() {
         let mut bench = Bench::new(1.0);
-        let (tx, mut rx) = oneshot::channel();
+        let (tx, rx) = oneshot::channel();
+        bench.out.reply = Some(rx);
         bench.apply(
             ms(5),
             Command::SetDelays(
@@ -988,7 +1027,9 @@ mod tests {
                 tx,
             ),
         );
-        assert!(rx.try_recv().unwrap().success);
+        // A client that reads the parameters after its reply sees what the reply announced.
+        assert_eq!(bench.out.reply_unsent_at_mirror, [true]);
+        assert!(bench.out.reply.take().unwrap().try_recv().unwrap().success);
         let mirrored = bench.out.mirrored.last().unwrap();
         assert_eq!(
             (mirrored.params.theta_cna_s, mirrored.params.theta_vna_s),

@@ -116,8 +116,11 @@ class Session:
         done.wait(TIMEOUT_S)
         return future.result() if future.done() else None
 
-    def call(self, srv_type, name, request):
-        client = self.node.create_client(srv_type, name)
+    def call(self, client, request):
+        """One call of `client`, which the caller created at start-up: a service's reply is
+        volatile, so it is lost if the server has not yet matched the client's reply reader
+        (`wait_for_service` sees only the client's side). Made early, the client is matched
+        long before its first call; `/reset` is not sent twice, which would restart twice."""
         if not client.wait_for_service(timeout_sec=TIMEOUT_S):
             return None
         return self.wait(client.call_async(request))
@@ -129,8 +132,11 @@ def results(reply):
 
 def main():
     s = Session()
-    out = {"first": s.first(lambda m: m["beats_used"] >= 20)}
+    # Every client first: discovery matches them while the first 20 beats arrive.
     params = AsyncParameterClient(s.node, "/hrv")
+    compute = s.node.create_client(ComputeHrv, "/compute_hrv")
+    reset = s.node.create_client(Reset, "/reset")
+    out = {"first": s.first(lambda m: m["beats_used"] >= 20)}
     out["parameter_services"] = params.wait_for_services(timeout_sec=TIMEOUT_S)
     names = ["window_s", "update_period_s", "method", "artefact_correction"]
 
@@ -153,12 +159,12 @@ def main():
     mark = s.count()
     out["after_refusals"] = s.first(lambda m: True, after=mark)
 
-    reply = s.call(ComputeHrv, "/compute_hrv", ComputeHrv.Request())
+    reply = s.call(compute, ComputeHrv.Request())
     out["compute"] = None if reply is None else {
         "success": reply.success, "message": reply.message, "metrics": plain(reply.metrics)}
 
     before = s.first(lambda m: True, after=s.count())
-    reply = s.call(Reset, "/reset", Reset.Request())
+    reply = s.call(reset, Reset.Request())
     out["reset"] = None if reply is None else {"success": reply.success, "message": reply.message}
     restarts = before["source_restarts"] if before else 0
     out["before_reset"] = before

@@ -430,8 +430,8 @@ def late_join_status(peer, status, attempts):
     proof of it. Such an attempt is counted, its reader destroyed, and the next attempt made.
     A volatile writer never matches this reader (it offers less durability than requested),
     so the test's `count >= 1` fails for it. (A volatile reader is no control: RustDDS's
-    writers offer their whole history to every reliable reader that matches, and Fast DDS's
-    volatile reader takes it; DDS allows that, "does not need to keep" is not "must not".)
+    transient-local writers offer their history to every reliable reader that matches, volatile
+    or not, and Fast DDS's volatile reader takes it; DDS allows that.)
     Returns the last attempt's report with the number of attempts made."""
     report = {}
     for attempt in range(1, attempts + 1):
@@ -860,6 +860,10 @@ def mode_parameters(peer, args):
     obs = Observer(peer)
     events = Recorder(peer, ParameterEvent, "/parameter_events", qos_profile_parameter_events)
     client = AsyncParameterClient(peer.node, peer.node_fqn())
+    # The node's service clients too, at the start: a reply is lost if the node has not yet
+    # matched the client's reply reader (wait_for_service sees only the client's side).
+    set_delays = peer.client(SetDelays, "set_delays")
+    reset = peer.client(Reset, "reset")
     out = {"ready": bool(obs.ready()), "services_ready": client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S)}
 
     def wait(future):
@@ -931,7 +935,6 @@ def mode_parameters(peer, args):
     out["set_two_get_after"] = get(["theta_cna_s", "theta_vna_s"])
 
     # a service call is mirrored into the parameters
-    set_delays = peer.client(SetDelays, "set_delays")
     out["service_set_delays"] = peer.call(set_delays, set_delays_request(2.2, 1.8))
     obs.status_where(lambda m: m.theta_cna_s == 2.2)
     out["service_mirrored_get"] = get(["theta_cna_s", "theta_vna_s"])
@@ -953,7 +956,7 @@ def mode_parameters(peer, args):
         "all_succeeded": all(r and r[0]["successful"] for r in replies),
     }
     # a reset after them: its run starts on the wall clock, between request and reply
-    out["reset_after_reanchors"] = restarts(peer, obs, peer.client(Reset, "reset"), 1)[0]
+    out["reset_after_reanchors"] = restarts(peer, obs, reset, 1)[0]
 
     # time_scale 10 and back to 1: simulated time runs ahead of the node's wall time (status
     # shows sim_time_s - wall_time_s growing, which at time_scale 1 can never be above 0), and

@@ -74,6 +74,13 @@ def main():
     def graph():
         return sorted(node.get_node_names_and_namespaces(), key=lambda p: (p[1], p[0]))
 
+    # The clients now, not when they are called: a reply is lost if the server has not yet
+    # matched the client's reply reader (wait_for_service sees only the client's side), and
+    # discovery matches them while the beats arrive. set_delays is not sent twice.
+    first = namespaces[0]
+    params = node.create_client(GetParameters, f"{first}/sh_cardio/get_parameters")
+    client = node.create_client(SetDelays, f"{first}/set_delays")
+
     wanted_nodes = {("sh_cardio", ns) for ns in namespaces}
     spin_until(lambda: wanted_nodes <= set(graph()))
     spin_until(
@@ -82,8 +89,6 @@ def main():
     topics = {name: types for name, types in node.get_topic_names_and_types()}
     services = {name: types for name, types in node.get_service_names_and_types()}
 
-    first = namespaces[0]
-    params = node.create_client(GetParameters, f"{first}/sh_cardio/get_parameters")
     parameters = None
     if params.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
         future = params.call_async(GetParameters.Request(names=["time_scale", "theta_cna_s", "seed"]))
@@ -95,7 +100,6 @@ def main():
                 "theta_cna_s": values[1].double_value,
                 "seed": values[2].integer_value,
             }
-    client = node.create_client(SetDelays, f"{first}/set_delays")
     set_delays = {"error": "set_delays not available"}
     if client.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
         future = client.call_async(SetDelays.Request(theta_cna_s=theta, theta_vna_s=theta))

@@ -132,8 +132,18 @@ def main():
             ns: DataWriter(participant, Topic(participant, f"rt{ns}/heartbeat", Heartbeat_), qos(1000))
             for ns, _, _ in streams
         }
-        while time.monotonic() < deadline and not all(w.get_matched_subscriptions() for w in writers.values()):
+        # Both directions: the monitor's heartbeat readers matched (ours know them) and its hrv
+        # writers matched (our readers know them). Each side learns of the other on its own, so
+        # the monitor may still not know our hrv readers; a volatile writer never sends a reader
+        # what it wrote before it knew it, and the first update follows the sixth beat, a few
+        # ms into the burst. The second's settle lets the monitor's side catch up (as the
+        # other peers that write, hrv_peer.py and ecg_hrv_peer.py, do).
+        while time.monotonic() < deadline and not (
+            all(w.get_matched_subscriptions() for w in writers.values())
+            and all(r.get_matched_publications() for r in hrv_readers)
+        ):
             time.sleep(0.05)
+        time.sleep(1.0)
         origin_ns = time.time_ns()
         injected = {}
         for ns, beats, refused in streams:
