@@ -136,6 +136,19 @@ pub(crate) struct Reader {
   fragment_assemblers: BTreeMap<GUID, FragmentAssembler>,
   last_fragment_garbage_collect: Timestamp,
   matched_writers: BTreeMap<GUID, RtpsWriterProxy>,
+  /// sh_cardio patch (change 5): what each writer that spoke to this reader before
+  /// the reader matched it announced (at most [`EARLY_HEARTBEATS_MAX`] writers): its
+  /// newest HEARTBEAT, its range widened to the DATA that came (from 1 when DATA
+  /// came alone), answered as a HEARTBEAT when the writer matches. The writer
+  /// matched this reader first and sent its DATA and HEARTBEAT, which were dropped;
+  /// the pre-emptive ACKNACK (base 1, empty) does not make a Fast DDS writer resend:
+  /// Fast DDS takes only base 0 as pre-emptive and restarts its periodic heartbeat
+  /// (3 s) on anything else, so the samples came 3 s late. A NACK of what was
+  /// announced is a plain request that every writer answers at once.
+  early_heartbeats: BTreeMap<GUID, Heartbeat>,
+  /// sh_cardio patch (change 5): off with `RUSTDDS_EARLY_WRITERS=0` (upstream's
+  /// behaviour: nothing kept, the pre-emptive ACKNACK only).
+  answer_early_writers: bool,
   writer_match_count_total: i32, // total count, never decreases
 
   requested_deadline_missed_count: i32,
@@ -158,6 +171,19 @@ pub(crate) struct Reader {
 const FRAGMENT_ASSEMBLY_TIMEOUT: Duration = Duration::from_secs(10);
 // minimum interval (max frequency) of AssemblyBuffer GC
 const MIN_FRAGMENT_GC_INTERVAL: Duration = Duration::from_secs(2);
+
+/// sh_cardio patch (change 5): how many writers' HEARTBEATs from before their match
+/// a reader keeps (one each; a writer usually matches within milliseconds).
+const EARLY_HEARTBEATS_MAX: usize = 64;
+
+/// sh_cardio patch (change 5): writers that spoke before their match are answered
+/// unless `RUSTDDS_EARLY_WRITERS` is `0`, `false`, `off` or `no` (read once).
+fn early_writers_wanted() -> bool {
+  static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+  *WANTED.get_or_init(|| {
+    crate::rtps::dp_event_loop::switched_on(std::env::var("RUSTDDS_EARLY_WRITERS").ok().as_deref())
+  })
+}
 
 impl Reader {
   pub(crate) fn new(
@@ -203,6 +229,8 @@ impl Reader {
       fragment_assemblers: BTreeMap::new(),
       last_fragment_garbage_collect: Timestamp::now(),
       matched_writers: BTreeMap::new(),
+      early_heartbeats: BTreeMap::new(),
+      answer_early_writers: early_writers_wanted(),
       writer_match_count_total: 0,
       requested_deadline_missed_count: 0,
       offered_incompatible_qos_count: 0,
@@ -421,9 +449,30 @@ impl Reader {
           // one comes only after the writer's heartbeat period, and a Reliable
           // reader withholds all samples received in the meantime.
           if self.reliability != policy::Reliability::BestEffort {
-            if let Some(mut writer_proxy) = self.matched_writers.remove(&writer) {
-              self.send_preemptive_acknack_to(&mut writer_proxy);
-              self.matched_writers.insert(writer, writer_proxy);
+            // sh_cardio patch (change 5): a HEARTBEAT kept from before the match is
+            // answered as if it came now, NACKing what it announced.
+            let early = self.early_heartbeats.remove(&writer);
+            let answered = early.is_some_and(|announced| {
+              let mr_state = MessageReceiverState {
+                source_guid_prefix: writer.prefix,
+                ..Default::default()
+              };
+              // Counted 1 if only DATA came; the count seen is put back after.
+              let heartbeat = Heartbeat {
+                count: announced.count.max(1),
+                ..announced
+              };
+              let answered = self.handle_heartbeat_msg(&heartbeat, false, &mr_state);
+              if let Some(writer_proxy) = self.matched_writers.get_mut(&writer) {
+                writer_proxy.received_heartbeat_count = announced.count;
+              }
+              answered
+            });
+            if !answered {
+              if let Some(mut writer_proxy) = self.matched_writers.remove(&writer) {
+                self.send_preemptive_acknack_to(&mut writer_proxy);
+                self.matched_writers.insert(writer, writer_proxy);
+              }
             }
           }
         }
@@ -466,6 +515,7 @@ impl Reader {
   }
 
   pub fn remove_writer_proxy(&mut self, writer_guid: GUID) {
+    self.early_heartbeats.remove(&writer_guid); // sh_cardio patch (change 5)
     if self.matched_writers.contains_key(&writer_guid) {
       self.matched_writers.remove(&writer_guid);
       self
@@ -753,6 +803,11 @@ impl Reader {
         // We just ignore the data in such a case
         // ... unless it is Discovery traffic.
         if writer_guid.entity_id.entity_kind.is_user_defined() {
+          // sh_cardio patch (change 5): addressed to this reader by a writer that
+          // matched it first; asked for again when the writer matches.
+          if self.reliability != policy::Reliability::BestEffort {
+            self.keep_early(writer_guid, SequenceNumber::new(1), writer_sn, 0);
+          }
           return;
         }
       }
@@ -904,6 +959,13 @@ impl Reader {
       debug!(
         "HEARTBEAT from {:?}, but no writer proxy available. topic={:?} reader={:?}",
         writer_guid, self.topic_name, self.my_guid
+      );
+      // sh_cardio patch (change 5): kept, to be answered when the writer matches.
+      self.keep_early(
+        writer_guid,
+        heartbeat.first_sn,
+        heartbeat.last_sn,
+        heartbeat.count,
       );
       return false;
     }
@@ -1394,6 +1456,46 @@ impl Reader {
     }
 
     self.encode_and_send(message, destination_guid, dst_locator_list);
+  }
+
+  /// sh_cardio patch (change 5): notes what a writer this reader has not matched
+  /// (yet) announced: a HEARTBEAT (`count` ≥ 1) replaces the range of an older one,
+  /// DATA (`count` 0, from 1 to its sequence number) only widens it. Bounded: past
+  /// [`EARLY_HEARTBEATS_MAX`] writers the one with the smallest GUID is forgotten
+  /// (its samples then come at its next periodic HEARTBEAT, as without this
+  /// change). A writer that never matches stays until it is pushed out or lost
+  /// ([`Self::remove_writer_proxy`]).
+  fn keep_early(
+    &mut self,
+    writer_guid: GUID,
+    first_sn: SequenceNumber,
+    last_sn: SequenceNumber,
+    count: i32,
+  ) {
+    if !self.answer_early_writers {
+      return;
+    }
+    if !self.early_heartbeats.contains_key(&writer_guid)
+      && self.early_heartbeats.len() >= EARLY_HEARTBEATS_MAX
+    {
+      self.early_heartbeats.pop_first();
+    }
+    let reader_id = self.entity_id();
+    let kept = self
+      .early_heartbeats
+      .entry(writer_guid)
+      .or_insert(Heartbeat {
+        reader_id,
+        writer_id: writer_guid.entity_id,
+        first_sn,
+        last_sn,
+        count,
+      });
+    if count > kept.count {
+      kept.first_sn = first_sn;
+      kept.count = count;
+    }
+    kept.last_sn = kept.last_sn.max(last_sn);
   }
 
   pub fn send_preemptive_acknacks(&mut self) {
@@ -2015,5 +2117,130 @@ mod tests {
     // 3. Verify that the reader does not contain a writer proxy for the writer that
     // we attempted to add
     assert!(reader.matched_writer(writer_guid).is_none());
+  }
+
+  /// sh_cardio patch (change 5): a writer that matched this reader before the reader
+  /// matched it has had its DATA and HEARTBEAT dropped; the HEARTBEAT is kept and, when
+  /// the writer matches, answered as if it came then (an ACKNACK NACKing what it
+  /// announced) instead of the empty pre-emptive ACKNACK.
+  #[test]
+  fn a_heartbeat_from_before_the_match_is_answered_when_the_writer_matches() {
+    let dds_cache = Arc::new(RwLock::new(DDSCache::new()));
+    let topic_name = "test_name";
+    let reliable_qos = QosPolicyBuilder::new()
+      .reliability(Reliability::Reliable {
+        max_blocking_time: Duration::from_millis(100),
+      })
+      .build();
+    let topic_cache_handle = dds_cache.write().unwrap().add_new_topic(
+      topic_name.to_string(),
+      TypeDesc::new("test_type".to_string()),
+      &reliable_qos,
+    );
+    let (notification_sender, _notification_receiver) =
+      crate::mio_source::notification_channel(100);
+    let (_notification_event_source, notification_event_sender) =
+      mio_source::make_poll_channel().unwrap();
+    let (status_sender, _status_receiver) = sync_status_channel::<DataReaderStatus>(4).unwrap();
+    let (participant_status_sender, _participant_status_receiver) =
+      sync_status_channel(256).unwrap();
+    let (_reader_command_sender, reader_command_receiver) =
+      wake_channel::<ReaderCommand>(10, &LoopWaker::new());
+    let reader_ing = ReaderIngredients {
+      guid: GUID::dummy_test_guid(EntityKind::READER_NO_KEY_USER_DEFINED),
+      notification_sender,
+      status_sender,
+      topic_name: topic_name.to_string(),
+      topic_cache_handle,
+      like_stateless: false,
+      qos_policy: reliable_qos.clone(),
+      data_reader_command_receiver: reader_command_receiver,
+      data_reader_waker: Arc::new(Mutex::new(None)),
+      poll_event_sender: notification_event_sender,
+      security_plugins: None,
+      discovery_notify: None,
+    };
+    let mut reader = Reader::new(
+      reader_ing,
+      Rc::new(UDPSender::new(0).unwrap()),
+      new_shared_timer(),
+      participant_status_sender,
+    );
+    let writer = |key: u8| {
+      GUID::new_with_prefix_and_id(
+        GuidPrefix::new(b"FakeTestGUID"),
+        EntityId::new([0, 0, key], EntityKind::WRITER_NO_KEY_USER_DEFINED),
+      )
+    };
+    let reader_id = reader.entity_id();
+    let early = |guid: GUID, last: i64, count: i32| Heartbeat {
+      reader_id,
+      writer_id: guid.entity_id,
+      first_sn: SequenceNumber::new(1),
+      last_sn: SequenceNumber::new(last),
+      count,
+    };
+    let mr_state = MessageReceiverState {
+      source_guid_prefix: writer(1).prefix,
+      ..Default::default()
+    };
+
+    // Before the match: nothing is answered, the newest HEARTBEAT is kept, and DATA
+    // that came (dropped: no writer proxy) widens its range.
+    assert!(!reader.handle_heartbeat_msg(&early(writer(1), 3, 7), false, &mr_state));
+    assert!(!reader.handle_heartbeat_msg(&early(writer(1), 2, 6), false, &mr_state));
+    assert_eq!(reader.early_heartbeats[&writer(1)].count, 7);
+    assert_eq!(
+      reader.early_heartbeats[&writer(1)].last_sn,
+      SequenceNumber::new(3)
+    );
+    reader.keep_early(writer(1), SequenceNumber::new(1), SequenceNumber::new(5), 0);
+    let kept = &reader.early_heartbeats[&writer(1)];
+    assert_eq!(
+      (kept.first_sn, kept.last_sn, kept.count),
+      (SequenceNumber::new(1), SequenceNumber::new(5), 7)
+    );
+
+    // On the match it is answered: its count is taken and one ACKNACK sent (the
+    // answer to a HEARTBEAT of 1..5 from a writer we have nothing of NACKs 1..5).
+    reader.matched_writer_add(writer(1), EntityId::UNKNOWN, vec![], vec![], &reliable_qos);
+    let proxy = reader.matched_writer(writer(1)).unwrap();
+    assert_eq!(proxy.received_heartbeat_count, 7);
+    assert_eq!(proxy.sent_ack_nack_count, 1);
+    assert!(reader.early_heartbeats.is_empty());
+
+    // DATA alone (Fast DDS sends its HEARTBEAT later): asked for from 1, and the
+    // writer's own first HEARTBEAT (count 1) is still taken after the match.
+    reader.keep_early(writer(3), SequenceNumber::new(1), SequenceNumber::new(2), 0);
+    reader.matched_writer_add(writer(3), EntityId::UNKNOWN, vec![], vec![], &reliable_qos);
+    let proxy = reader.matched_writer(writer(3)).unwrap();
+    assert_eq!(
+      (proxy.received_heartbeat_count, proxy.sent_ack_nack_count),
+      (0, 1)
+    );
+    assert!(reader.handle_heartbeat_msg(&early(writer(3), 2, 1), false, &mr_state));
+
+    // A writer that sent nothing before the match gets the pre-emptive ACKNACK.
+    reader.matched_writer_add(writer(2), EntityId::UNKNOWN, vec![], vec![], &reliable_qos);
+    let proxy = reader.matched_writer(writer(2)).unwrap();
+    assert_eq!(proxy.received_heartbeat_count, 0);
+    assert_eq!(proxy.sent_ack_nack_count, 1);
+
+    // Bounded: the smallest GUID is forgotten past the limit; a lost writer's is dropped.
+    let keys = 10..10 + EARLY_HEARTBEATS_MAX as u8 + 1;
+    for key in keys.clone() {
+      assert!(!reader.handle_heartbeat_msg(&early(writer(key), 1, 1), false, &mr_state));
+    }
+    assert_eq!(reader.early_heartbeats.len(), EARLY_HEARTBEATS_MAX);
+    assert!(!reader.early_heartbeats.contains_key(&writer(10)));
+    reader.remove_writer_proxy(writer(11));
+    assert!(!reader.early_heartbeats.contains_key(&writer(11)));
+    assert_eq!(reader.early_heartbeats.len(), EARLY_HEARTBEATS_MAX - 1);
+
+    // Off (RUSTDDS_EARLY_WRITERS=0): nothing is kept, the pre-emptive ACKNACK only.
+    reader.answer_early_writers = false;
+    reader.early_heartbeats.clear();
+    assert!(!reader.handle_heartbeat_msg(&early(writer(4), 3, 1), false, &mr_state));
+    assert!(reader.early_heartbeats.is_empty());
   }
 }
