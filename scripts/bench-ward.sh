@@ -75,7 +75,7 @@ for N in "${NS[@]}"; do
   kill -INT "$WARD" 2> /dev/null || true
   wait "$WARD" || true
   read -r STEAL1 TOTAL1 < <(cpu_ticks)
-  STEAL_PCT=$(awk -v s=$((STEAL1 - STEAL0)) -v t=$((TOTAL1 - TOTAL0)) 'BEGIN {printf "%.2f", t > 0 ? 100 * s / t : 0}')
+  STEAL_PCT=$(awk -v s=$((STEAL1 - STEAL0)) -v t=$((TOTAL1 - TOTAL0)) 'BEGIN {printf "%.2f", (t > 0) ? 100 * s / t : 0}')
   if [ ! -s "$REPORT" ] || ! tail -n1 "$TMP/peer-$N.out" | grep -q '^{'; then
     echo "N=$N: no figures"; tail -n 5 "$TMP/ward-$N.err" "$TMP/peer-$N.err"; continue
   fi
