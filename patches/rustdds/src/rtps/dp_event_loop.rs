@@ -1280,6 +1280,12 @@ pub(crate) fn switched_on(setting: Option<&str>) -> bool {
   )
 }
 
+/// sh_cardio patch (changes 4 and 5): the switch `var` of the environment, read
+/// once into `cache` (the process's setting, for every writer or reader made).
+pub(crate) fn env_switch(var: &str, cache: &'static std::sync::OnceLock<bool>) -> bool {
+  *cache.get_or_init(|| switched_on(std::env::var(var).ok().as_deref()))
+}
+
 #[cfg(test)]
 mod tests {
   use std::{sync::Mutex, thread};

@@ -180,9 +180,7 @@ const EARLY_HEARTBEATS_MAX: usize = 64;
 /// unless `RUSTDDS_EARLY_WRITERS` is `0`, `false`, `off` or `no` (read once).
 fn early_writers_wanted() -> bool {
   static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-  *WANTED.get_or_init(|| {
-    crate::rtps::dp_event_loop::switched_on(std::env::var("RUSTDDS_EARLY_WRITERS").ok().as_deref())
-  })
+  crate::rtps::dp_event_loop::env_switch("RUSTDDS_EARLY_WRITERS", &WANTED)
 }
 
 impl Reader {

@@ -2644,11 +2644,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
 /// `RUSTDDS_ADVISORY_HEARTBEATS` is `0`, `false`, `off` or `no` (read once).
 fn advisory_heartbeats_wanted() -> bool {
   static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-  *WANTED.get_or_init(|| {
-    crate::rtps::dp_event_loop::switched_on(
-      std::env::var("RUSTDDS_ADVISORY_HEARTBEATS").ok().as_deref(),
-    )
-  })
+  crate::rtps::dp_event_loop::env_switch("RUSTDDS_ADVISORY_HEARTBEATS", &WANTED)
 }
 
 #[cfg(test)]
