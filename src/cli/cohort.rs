@@ -164,6 +164,8 @@ pub fn run(args: CohortArgs) -> anyhow::Result<()> {
         first.record.clone(),
         metadata,
     ));
+    // One scheduler for the whole ward (the base configuration's), as for one node.
+    super::node::apply_realtime_priority(first.node.realtime_priority);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

@@ -188,6 +188,20 @@ async fn received(signal: Option<tokio::signal::unix::Signal>) {
     }
 }
 
+/// Puts the process under `SCHED_FIFO` at `priority` (`node.realtime_priority`; 0 leaves the
+/// normal scheduler). Called before any thread exists, so the runtime, DDS and simulation
+/// threads inherit it; a refusal (no root, `CAP_SYS_NICE` or `rtprio` limit) is a warning,
+/// not a failure, as the key's documentation says.
+pub(super) fn apply_realtime_priority(priority: u8) {
+    if priority == 0 {
+        return;
+    }
+    match sh_cardio::ros::realtime::set_fifo_priority(priority) {
+        Ok(()) => log::info!("running under SCHED_FIFO priority {priority}"),
+        Err(e) => log::warn!("node.realtime_priority not applied: {e}; running normally"),
+    }
+}
+
 pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
     let ros = RosArgs::parse(ros_tokens)?;
     let level = ros.log_level.unwrap_or(log::LevelFilter::Info);
@@ -222,16 +236,7 @@ pub fn run(args: NodeArgs, ros_tokens: &[String]) -> anyhow::Result<()> {
         preset: config.preset.to_string(),
         honour_environment: true,
     };
-    if config.node.realtime_priority > 0 {
-        // Before any thread exists, so the runtime, DDS and simulation threads inherit it.
-        match sh_cardio::ros::realtime::set_fifo_priority(config.node.realtime_priority) {
-            Ok(()) => log::info!(
-                "running under SCHED_FIFO priority {}",
-                config.node.realtime_priority
-            ),
-            Err(e) => log::warn!("node.realtime_priority not applied: {e}; running normally"),
-        }
-    }
+    apply_realtime_priority(config.node.realtime_priority);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

@@ -60,7 +60,8 @@ pub struct NodeConfig {
     pub spin_wait_us: u32,
     /// Run the node under `SCHED_FIFO` at this priority (1 ..= 99); 0 = the normal scheduler.
     /// Like `chrt -f P sh_cardio node`; needs root, `CAP_SYS_NICE` or an `rtprio` limit, and is
-    /// applied by `sh_cardio node` at start-up (a refusal is a warning, not a failure).
+    /// applied by `sh_cardio node` and `sh_cardio cohort` (the base configuration's, for the
+    /// whole ward) at start-up (a refusal is a warning, not a failure).
     pub realtime_priority: u8,
     /// Skip writing samples of the volatile topics (`blood_pressure`, `neural_activity`,
     /// `heartbeat`, `/clock`) while no subscriber is matched: nobody could receive them, and
