@@ -30,14 +30,8 @@ if [ -z "${ROS2_ENV:-}" ]; then
   fi
 fi
 export ROS2_ENV
-if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
-  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
-    export BENCH_IN_NAMESPACE=1
-    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$PROCESSES" "$CLIENTS"
-  fi
-  echo "refusing: the benchmark needs a private network namespace (run as root, with unshare and ip)" >&2
-  exit 1
-fi
+source "$ROOT/scripts/private-network.sh"
+in_private_network "$0" "$PROCESSES" "$CLIENTS"
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
 OUT="$(mktemp -d)"
 trap 'rm -rf "$OUT"' EXIT

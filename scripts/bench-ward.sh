@@ -9,14 +9,15 @@
 #   BENCH_KEEP=/tmp/ward-bench bash scripts/bench-ward.sh 30 100   (keep reports and logs)
 #
 # Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
-# getrusage of the whole process) as % of one core, per patient and per published sample;
-# late ticks and dropped publications (the ward's report); beats lost at the subscriber (gaps
+# getrusage of the whole process) as % of one core, per patient and per published sample; the
+# same over the measured window alone (`steady_*`: the subscriber reads the ward's
+# /proc/PID/stat when every reader has matched and again at the end); late ticks and dropped publications (the ward's report); beats lost at the subscriber (gaps
 # in beat_index); the ward's peak RSS (VmHWM) per patient; the hypervisor's steal over the run
 # (`/proc/stat`, % of all cores' time: a virtual CPU that the host did not run, the stalls behind
 # late ticks on a VM); what the subscriber took.
-# The CPU figure covers the measured window only: the ward runs SECONDS after the subscriber
-# matched, and the report's CPU and wall are the whole run, so start-up is included; with
-# SECONDS >= 30 it is a small part.
+# The whole-run figures (`cpu_%`, `us/message`) include start-up and discovery (the ward runs
+# SECONDS after the subscriber matched; the report's CPU and wall are the whole run), which at
+# N = 100 is a large part of a 40-s run: the `steady_*` columns are the ward at work.
 #
 # Every DDS process runs in a private network namespace with loopback only: as root the script
 # re-runs itself under `unshare -n`; otherwise it refuses (no DDS traffic may reach the network).
@@ -37,14 +38,8 @@ if [ -z "${SH_CARDIO_PYTHON:-}" ]; then # the Cyclone DDS venv, made before the 
   fi
   export SH_CARDIO_PYTHON="$PY_ENV/bin/python"
 fi
-if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
-  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
-    export BENCH_IN_NAMESPACE=1
-    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$SECONDS_RUN" "${NS[@]}"
-  fi
-  echo "refusing: the benchmark needs a private network namespace (run as root, with unshare and ip)" >&2
-  exit 1
-fi
+source "$ROOT/scripts/private-network.sh"
+in_private_network "$0" "$SECONDS_RUN" "${NS[@]}"
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
 PY="$SH_CARDIO_PYTHON"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-57}" ROS_LOCALHOST_ONLY=1 RUST_LOG=sh_cardio=warn
@@ -61,7 +56,7 @@ TMP="$(mktemp -d)"
 # BENCH_KEEP=DIR keeps the ward's reports and logs and the subscriber's output there
 trap 'if [ -n "${BENCH_KEEP:-}" ]; then mkdir -p "$BENCH_KEEP" && cp -r "$TMP"/. "$BENCH_KEEP"/; fi; rm -rf "$TMP"' EXIT
 printf '%s\n' "ward scaling, ${SECONDS_RUN} s per N after discovery, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), ecg_block_s ${ECG_BLOCK_S}, subscriber nice ${PEER_NICE:-0}"
-printf '%-5s %-12s %-10s %-12s %-14s %-10s %-9s %-11s %-12s %-8s %s\n' N discovery_s cpu_% cpu_%/pat us/message late_ticks dropped beats_lost RSS_MB/pat steal_% taken
+printf '%-5s %-12s %-10s %-12s %-14s %-12s %-13s %-10s %-9s %-11s %-12s %-8s %s\n' N discovery_s cpu_% cpu_%/pat us/message steady_cpu_% steady_us/msg late_ticks dropped beats_lost RSS_MB/pat steal_% taken
 # "steal total" of every core from /proc/stat's first line, in clock ticks
 cpu_ticks() { awk '/^cpu / {t = 0; for (i = 2; i <= NF; i++) t += $i; print $9, t; exit}' /proc/stat; }
 for N in "${NS[@]}"; do
@@ -70,7 +65,7 @@ for N in "${NS[@]}"; do
   # shellcheck disable=SC2086
   "$BIN" cohort --patients "$N" --graph-wait-s 0 --report "$REPORT" ${COHORT_ARGS:-} 2> "$TMP/ward-$N.err" &
   WARD=$!
-  nice -n "${PEER_NICE:-0}" "$PY" "$ROOT/tests/interop/ward_bench_peer.py" "$ROS_DOMAIN_ID" "$N" "$SECONDS_RUN" $ECG_FLAG > "$TMP/peer-$N.out" 2> "$TMP/peer-$N.err" || true
+  nice -n "${PEER_NICE:-0}" "$PY" "$ROOT/tests/interop/ward_bench_peer.py" "$ROS_DOMAIN_ID" "$N" "$SECONDS_RUN" $ECG_FLAG --watch-pid "$WARD" > "$TMP/peer-$N.out" 2> "$TMP/peer-$N.err" || true
   HWM_KB=$(awk '/VmHWM/ {print $2}' "/proc/$WARD/status" 2> /dev/null || echo 0)
   kill -INT "$WARD" 2> /dev/null || true
   wait "$WARD" || true
@@ -90,8 +85,12 @@ wall, cpu = report["wall_s"], report["process_cpu_s"] or 0.0
 ecg_rate = (1.0 / block_s if block_s > 0 else 100.0) if "ecg" in peer["samples"] else 0.0
 rate = 100 + 100 + 1.2 + 1 + ecg_rate
 per_sample_us = cpu / (rate * n * wall) * 1e6 if wall else float("nan")
+# the steady state: the ward's CPU over the measured window alone (every reader matched)
+window_s, window_cpu = peer["seconds"], peer.get("watched_cpu_s") or 0.0
+steady_us = window_cpu / (rate * n * window_s) * 1e6 if window_s else float("nan")
 taken = " ".join(f"{k}={v}" for k, v in peer["samples"].items())
 print(f"{n:<5} {peer['discovery_s']:<12.1f} {100*cpu/wall:<10.1f} {100*cpu/wall/n:<12.3f} {per_sample_us:<14.1f} "
+      f"{100*window_cpu/window_s:<12.1f} {steady_us:<13.1f} "
       f"{report['late_ticks']:<10} {report['dropped_publications']:<9} {peer['beats_lost']:<11} {hwm_kb/1024/n:<12.2f} {steal_pct:<8.2f} {taken}")
 EOF
 done

@@ -15,16 +15,11 @@
 # Needs target/release/sh_cardio (cargo build --release).
 #
 # As root the script re-runs itself under `unshare -n` (no DDS packet can leave the machine);
-# otherwise it says so and relies on ROS_LOCALHOST_ONLY.
+# otherwise it refuses (scripts/private-network.sh).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
-if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
-  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
-    export BENCH_IN_NAMESPACE=1
-    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$@"
-  fi
-  echo "note: not root (or no unshare/ip): no private network namespace; DDS kept on loopback by settings only"
-fi
+source "$ROOT/scripts/private-network.sh"
+in_private_network "$0" "$@"
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
 SECONDS_CASE="${1:-60}"
 OUT="$(mktemp -d)"

@@ -26,7 +26,7 @@
 #
 # Every DDS process of the benchmark runs in a private network namespace with loopback only:
 # as root the script re-runs itself under `unshare -n` (no DDS packet can leave the machine);
-# otherwise it says so and relies on the loopback settings below.
+# otherwise it refuses (scripts/private-network.sh).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
 if [ "${RCLPY:-1}" != 0 ] && [ -z "${ROS2_ENV:-}" ]; then
@@ -51,13 +51,8 @@ if [ -z "${SH_CARDIO_PYTHON:-}" ]; then # the Cyclone DDS venv, also made before
   export SH_CARDIO_PYTHON="$PY_ENV/bin/python"
 fi
 export ROS2_ENV="${ROS2_ENV:-}"
-if [ -z "${BENCH_IN_NAMESPACE:-}" ]; then
-  if [ "$(id -u)" = 0 ] && command -v unshare > /dev/null && command -v ip > /dev/null; then
-    export BENCH_IN_NAMESPACE=1
-    exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec bash "$0" "$@"' "$0" "$@"
-  fi
-  echo "note: not root (or no unshare/ip): no private network namespace; DDS kept on loopback by settings only"
-fi
+source "$ROOT/scripts/private-network.sh"
+in_private_network "$0" "$@"
 BIN="${SH_CARDIO:-$ROOT/target/release/sh_cardio}"
 PY="$SH_CARDIO_PYTHON"
 SECONDS_RT="${1:-60}"

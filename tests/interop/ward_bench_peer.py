@@ -3,12 +3,15 @@ participant with a reader on every sample topic of every patient of a ward (`blo
 `neural_activity`, `heartbeat`, and `ecg` with --ecg), as rmw_cyclonedds would create them
 (reliable, keep-last, plain CDR). Not a test: it measures.
 
-  python ward_bench_peer.py DOMAIN N SECONDS [--prefix patient_] [--ecg]
+  python ward_bench_peer.py DOMAIN N SECONDS [--prefix patient_] [--ecg] [--watch-pid PID]
 
 Prints "matched" once every reader has matched its writer (the time since start is the
 discovery time), then takes samples for SECONDS and prints one JSON object:
   {"discovery_s", "seconds", "samples": {topic: n}, "heartbeats": n, "beats_lost": n,
-   "patients_with_beats": n}
+   "patients_with_beats": n, "watched_cpu_s": s}
+With --watch-pid, `watched_cpu_s` is the CPU time (user + system, every thread) that process
+(the ward) used over the measured window alone, from /proc/PID/stat: its steady state, without
+start-up and discovery; otherwise null.
 Beats lost are gaps in each patient's beat_index over the measured window (a reader history of
 1000 beats, taken every 50 ms). Samples are taken in batches without listeners; the sensor
 counts are what this Python process managed to take, which can be fewer than were delivered
@@ -16,6 +19,7 @@ counts are what this Python process managed to take, which can be fewer than wer
 """
 
 import json
+import os
 import sys
 import time
 
@@ -27,8 +31,21 @@ from cyclone_peer import BloodPressure_, Heartbeat_, NeuralActivity_
 from hrv_peer import qos
 
 
+def cpu_s(pid):
+    """User + system CPU of process `pid` (all its threads), s, from /proc/PID/stat."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    # fields[0] is field 3 (state); utime and stime are fields 14 and 15 (proc(5))
+    return (int(fields[14 - 3]) + int(fields[15 - 3])) / os.sysconf("SC_CLK_TCK")
+
+
 def main():
     args = sys.argv[1:]
+    watch = None
+    if "--watch-pid" in args:
+        at = args.index("--watch-pid")
+        watch = int(args[at + 1])
+        del args[at:at + 2]
     prefix = "patient_"
     if "--prefix" in args:
         at = args.index("--prefix")
@@ -63,6 +80,7 @@ def main():
     lost = 0
     beats = 0
     begin = time.monotonic()
+    watched0 = cpu_s(watch) if watch else None
     while time.monotonic() - begin < seconds:
         for name, patient, r in readers:
             got = r.take(N=100_000)
@@ -75,6 +93,7 @@ def main():
                         lost += b.beat_index - previous - 1
                     last_index[patient] = b.beat_index
         time.sleep(0.05)
+    watched = cpu_s(watch) - watched0 if watch else None
     print(json.dumps({
         "discovery_s": discovery_s,
         "seconds": time.monotonic() - begin,
@@ -82,6 +101,7 @@ def main():
         "heartbeats": beats,
         "beats_lost": lost,
         "patients_with_beats": len(last_index),
+        "watched_cpu_s": watched,
     }), flush=True)
 
 
