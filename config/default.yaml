@@ -87,7 +87,7 @@ node:
   clock: auto                # publish /clock: auto (when time_scale ≠ 1) | always | never
   rosout: true               # also log to /rosout
   spin_wait_us: 0            # busy-wait this long before each tick, µs (0 ..= 5000; costs CPU)
-  realtime_priority: 0       # SCHED_FIFO priority 1 ..= 99 (like chrt -f); 0 = normal scheduler
+  realtime_priority: 0       # SCHED_FIFO priority 1 ..= 99 (like chrt -f; simulation threads one above); 0 = normal scheduler
   skip_unsubscribed: true    # write volatile topics only while a subscriber is matched (saves CPU)
   remap: {}                  # topic/service remapping, e.g. {blood_pressure: abp} (like -r from:=to)
   # The synthetic ECG on `ecg` (docs/ECG.md), each R peak a model beat; 0.5 s behind the model.

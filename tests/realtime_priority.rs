@@ -1,10 +1,11 @@
 //! `node.realtime_priority` puts every thread of `sh_cardio node` and of `sh_cardio cohort`
-//! (simulation pool, RustDDS's event loop and discovery, the runtime) under `SCHED_FIFO` at that
-//! priority, as `chrt -f P` would; where the operating system refuses it (no root, no
-//! `CAP_SYS_NICE`, no `rtprio` limit) the process warns and runs under the normal scheduler.
-//! Which of the two applies is found out by this test itself, on a thread of its own, before it
-//! looks at the processes. The waits are for the threads to exist (a generous deadline); the
-//! assertions are on the kernel's own record of each thread's policy. Domains 104 and 105.
+//! (RustDDS's event loop and discovery, the runtime) under `SCHED_FIFO` at that priority, as
+//! `chrt -f P` would, and the simulation threads one above it; where the operating system
+//! refuses it (no root, no `CAP_SYS_NICE`, no `rtprio` limit) the process warns and runs under
+//! the normal scheduler. Which of the two applies is found out by this test itself, on a thread
+//! of its own, before it looks at the processes. The waits are for the threads to exist (a
+//! generous deadline); the assertions are on the kernel's own record of each thread's policy.
+//! Domains 104 and 105.
 
 #[path = "node_support/process.rs"]
 mod process;
@@ -75,13 +76,23 @@ fn check(domain_id: u16, subcommand: &str, args: &[&str]) {
     let deadline = Instant::now() + TIMEOUT;
     let seen = loop {
         let seen = threads(pid);
-        if wanted
+        let started = wanted
             .iter()
-            .all(|name| seen.iter().any(|(comm, _, _)| comm == name))
-        {
+            .all(|name| seen.iter().any(|(comm, _, _)| comm == name));
+        // a simulation thread raises itself as its first act: wait for that too, or for the
+        // deadline (then the assertions below say which thread did not)
+        let raised = !permitted
+            || seen
+                .iter()
+                .filter(|(comm, _, _)| comm.starts_with("sh_cardio-sim"))
+                .all(|(_, rt_priority, _)| *rt_priority != PRIORITY);
+        if started && raised {
             break seen;
         }
         if Instant::now() > deadline {
+            if started {
+                break seen;
+            }
             let _ = child.kill();
             let err = process::stderr_of(&mut child);
             panic!("sh_cardio {subcommand}: threads {wanted:?} not all seen: {seen:?}\n{err}");
@@ -94,10 +105,16 @@ fn check(domain_id: u16, subcommand: &str, args: &[&str]) {
     assert!(status.success(), "sh_cardio {subcommand}: {status}\n{err}");
     if permitted {
         for (comm, rt_priority, policy) in &seen {
+            // the simulation threads one above the rest, so a due tick preempts the event loop
+            let expected = if comm.starts_with("sh_cardio-sim") {
+                PRIORITY + 1
+            } else {
+                PRIORITY
+            };
             assert_eq!(
                 (*policy, *rt_priority),
-                (SCHED_FIFO, PRIORITY),
-                "sh_cardio {subcommand}: thread `{comm}` is not under SCHED_FIFO {PRIORITY}: {seen:?}"
+                (SCHED_FIFO, expected),
+                "sh_cardio {subcommand}: thread `{comm}` is not under SCHED_FIFO {expected}: {seen:?}"
             );
         }
         assert!(

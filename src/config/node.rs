@@ -58,8 +58,9 @@ pub struct NodeConfig {
     /// Removes the operating system's wake-up lateness from the publication instants at a CPU
     /// cost of about `spin_wait_us × publish_rate_hz` (1000 µs at 100 Hz ≈ 10 % of a core).
     pub spin_wait_us: u32,
-    /// Run the node under `SCHED_FIFO` at this priority (1 ..= 99); 0 = the normal scheduler.
-    /// Like `chrt -f P sh_cardio node`; needs root, `CAP_SYS_NICE` or an `rtprio` limit, and is
+    /// Run the node under `SCHED_FIFO` at this priority (1 ..= 99), its simulation threads one
+    /// above (so a due tick preempts RustDDS's event loop); 0 = the normal scheduler. Like
+    /// `chrt -f P sh_cardio node`; needs root, `CAP_SYS_NICE` or an `rtprio` limit, and is
     /// applied by `sh_cardio node` and `sh_cardio cohort` (the base configuration's, for the
     /// whole ward) at start-up (a refusal is a warning, not a failure).
     pub realtime_priority: u8,

@@ -141,6 +141,43 @@ pub fn set_fifo_priority(priority: u8) -> Result<(), ThreadSettingError> {
     }
 }
 
+/// Raises the calling thread one `SCHED_FIFO` priority above the one it inherited, when it
+/// inherited `SCHED_FIFO` (from [`set_fifo_priority`] at start-up); returns the new priority,
+/// or `None` when the thread runs under another policy or is at the top already (99).
+///
+/// Why: threads of one FIFO priority never preempt each other, so a simulation thread whose
+/// tick is due would wait for RustDDS's event loop to end its pass (measured: a 100-patient ward
+/// under one FIFO priority ran 20 and 100 ticks late in two 40-s runs where the normal scheduler
+/// ran none). One level above, a due tick preempts the rest of the process, and everything
+/// still preempts the machine's other work.
+pub fn raise_fifo_above_inherited() -> Result<Option<u8>, ThreadSettingError> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: 0 = this thread; sched_getscheduler touches no memory.
+        if unsafe { libc::sched_getscheduler(0) } != libc::SCHED_FIFO {
+            return Ok(None);
+        }
+        let mut param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: `param` is a valid, writable sched_param; 0 = this thread.
+        if unsafe { libc::sched_getparam(0, &mut param) } != 0 {
+            return Err(ThreadSettingError::Refused {
+                what: "sched_getparam".into(),
+                reason: std::io::Error::last_os_error().to_string(),
+            });
+        }
+        let Ok(inherited) = u8::try_from(param.sched_priority) else {
+            return Ok(None);
+        };
+        if inherited >= 99 {
+            return Ok(None);
+        }
+        set_fifo_priority(inherited + 1)?;
+        Ok(Some(inherited + 1))
+    }
+    #[cfg(not(target_os = "linux"))]
+    Ok(None)
+}
+
 /// Quantiles of how late a bare timed-wait loop wakes, µs: the floor under the node's
 /// publication lateness on this machine, since the node's tick waits the same way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

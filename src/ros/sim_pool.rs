@@ -193,6 +193,11 @@ fn work(shared: &Shared, policy: WaitPolicy) {
     if let Err(e) = realtime::tighten_timer_slack() {
         log::debug!("timer slack left at the default: {e}");
     }
+    match realtime::raise_fifo_above_inherited() {
+        Ok(Some(priority)) => log::debug!("simulation thread at SCHED_FIFO priority {priority}"),
+        Ok(None) => {}
+        Err(e) => log::warn!("simulation thread left at the process's priority: {e}"),
+    }
     let mut state = shared.lock();
     loop {
         match next(&mut state, Instant::now()) {
