@@ -11,8 +11,9 @@
 # Per N: time until every reader matched (discovery), process CPU of the ward (its own report:
 # getrusage of the whole process) as % of one core, per patient and per published sample; the
 # same over the measured window alone (`steady_*`: the subscriber reads the ward's
-# /proc/PID/stat when every reader has matched and again at the end); late ticks and dropped publications (the ward's report); beats lost at the subscriber (gaps
-# in beat_index); the ward's peak RSS (VmHWM) per patient; the hypervisor's steal over the run
+# /proc/PID/stat when every reader has matched and again at the end); late ticks and dropped
+# publications (the ward's report); beats lost at the subscriber (gaps in beat_index); the
+# ward's peak RSS (VmHWM) per patient; the hypervisor's steal over the run
 # (`/proc/stat`, % of all cores' time: a virtual CPU that the host did not run, the stalls behind
 # late ticks on a VM); what the subscriber took.
 # The whole-run figures (`cpu_%`, `us/message`) include start-up and discovery (the ward runs

@@ -23,6 +23,9 @@ const PRIORITY: i32 = 3;
 /// `SCHED_FIFO` in `/proc/PID/task/TID/stat`'s `policy` field.
 const SCHED_FIFO: i32 = 1;
 
+/// The simulation threads' names (`comm`) begin so: `sh_cardio-sim`, `sh_cardio-sim1`, ...
+const SIM_THREAD: &str = "sh_cardio-sim";
+
 /// Whether this process may put a thread under `SCHED_FIFO` at [`PRIORITY`]: asked on a thread
 /// that exists only for the question, so the test's own threads keep their scheduler.
 fn fifo_is_permitted() -> bool {
@@ -72,7 +75,7 @@ fn check(domain_id: u16, subcommand: &str, args: &[&str]) {
     all.extend(["--set", &setting, "--duration-s", "120"]);
     let mut child = process::spawn_sh_cardio(domain_id, subcommand, &all);
     let pid = child.id();
-    let wanted = ["sh_cardio-sim", "RustDDS Partici", "RustDDS discove"];
+    let wanted = [SIM_THREAD, "RustDDS Partici", "RustDDS discove"];
     let deadline = Instant::now() + TIMEOUT;
     let seen = loop {
         let seen = threads(pid);
@@ -84,7 +87,7 @@ fn check(domain_id: u16, subcommand: &str, args: &[&str]) {
         let raised = !permitted
             || seen
                 .iter()
-                .filter(|(comm, _, _)| comm.starts_with("sh_cardio-sim"))
+                .filter(|(comm, _, _)| comm.starts_with(SIM_THREAD))
                 .all(|(_, rt_priority, _)| *rt_priority != PRIORITY);
         if started && raised {
             break seen;
@@ -106,7 +109,7 @@ fn check(domain_id: u16, subcommand: &str, args: &[&str]) {
     if permitted {
         for (comm, rt_priority, policy) in &seen {
             // the simulation threads one above the rest, so a due tick preempts the event loop
-            let expected = if comm.starts_with("sh_cardio-sim") {
+            let expected = if comm.starts_with(SIM_THREAD) {
                 PRIORITY + 1
             } else {
                 PRIORITY
